@@ -1,0 +1,54 @@
+"""Errors raised at the project's public boundaries."""
+from __future__ import annotations
+
+
+class ParameterError(ValueError):
+    """A user-supplied parameter is outside its allowed range.
+
+    The message always names the parameter, the value given and the allowed range.
+    """
+
+
+def check_range(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False, unit: str = ""):
+    """Raise :class:`ParameterError` unless ``lo <= value <= hi`` (open ends on request).
+
+    Returns ``float(value)`` so that callers can validate and convert in one line.
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ParameterError(f"{name} must be finite, got {value!r}")
+    lo_ok = lo is None or (v > lo if lo_open else v >= lo)
+    hi_ok = hi is None or (v < hi if hi_open else v <= hi)
+    if not (lo_ok and hi_ok):
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+        u = f" {unit}" if unit else ""
+        raise ParameterError(f"{name} = {value!r}{u} is outside the allowed range {rng}{u}")
+    return v
+
+
+class ConvergenceError(RuntimeError):
+    """Newton's method failed even after cutting the load step.
+
+    Attributes
+    ----------
+    stage : str            name of the load segment
+    step : int             global step index (0-based) that failed
+    load : dict            the load state (H, Theta, ...) that was being reached
+    residual_history : list[float]  residual norms of the last attempt
+    reason : str           short cause ("max iterations", "inverted element", ...)
+    where : tuple | None   (x, y) in h of the offending element, when known
+    """
+
+    def __init__(self, message, *, stage="", step=-1, load=None, residual_history=(), reason="", where=None):
+        super().__init__(message)
+        self.stage = stage
+        self.step = step
+        self.load = dict(load or {})
+        self.residual_history = list(residual_history)
+        self.reason = reason
+        self.where = where

@@ -1,0 +1,230 @@
+"""Titanium nickelide constitutive law, eq. (1)–(5), as pure functions of arrays at quadrature points.
+
+Tensors are 3×3 in plane strain and stored as 4 components ``[xx, yy, zz, xy]`` (symmetric, xz = yz = 0):
+the out-of-plane phase strain and stress exist (the phase strain follows the 3D stress deviator, eq. 3).
+
+Time integration of eq. (3) over a step with Δφ > 0 is *exponential*: the linear ODE
+    de/dφ = a0·e + f(φ),   f = β·g + c0·S
+is integrated exactly with f interpolated in φ between the step ends ("exp-trapezoid", second order;
+exact when S is constant) or taken at the end of the step ("exp-euler", first order). Both are implicit in
+the stress at the step end, and because eq. (3) only couples the deviators, the implicit update is solved in
+closed form: the NiTi responds within the step like a Hooke material with a reduced shear modulus
+G* = G / (1 + 2·G·c0·w1) and a prestress (see :func:`step_coefficients`). That makes the consistent tangent
+exact and the update unconditionally stable for any step size.
+
+Eq. (4) (reverse transformation) is integrated exactly: e = e0·(exp(a0 φ) − 1)/(exp(a0 φ0) − 1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import NiTiParams
+
+# component layout [xx, yy, zz, xy]
+IDENTITY4 = np.array([1.0, 1.0, 1.0, 0.0])
+_DOUBLE_DOT_W = np.array([1.0, 1.0, 1.0, 2.0])  # weights for A:B with xy counted twice
+
+
+def trace4(a):
+    return a[..., 0] + a[..., 1] + a[..., 2]
+
+
+def deviator4(a):
+    return a - trace4(a)[..., None] / 3.0 * IDENTITY4
+
+
+def stress_intensity4(t):
+    """Von Mises stress intensity σ_i = sqrt(3/2 · S:S) of a 4-component stress."""
+    s = deviator4(t)
+    return np.sqrt(1.5 * np.sum(_DOUBLE_DOT_W * s * s, axis=-1))
+
+
+# ----------------------------------------------------------------------------------------- eq. (1), (2)
+
+def phase_fraction_cosine(zeta):
+    """Eq. (1): φ_M(ζ) = 0 for ζ ≤ 0, ½(1 − cos πζ) for 0 < ζ < 1, 1 for ζ ≥ 1."""
+    z = np.clip(zeta, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * z))
+
+
+def critical_temperatures(p: NiTiParams, sigma_i=0.0):
+    """Eq. (2): (Ms^σ, Mf^σ, As^σ, Af^σ) = (Ms, Mf, As, Af) + κ·σ_i."""
+    shift = p.kappa * np.asarray(sigma_i, dtype=float)
+    return p.Ms + shift, p.Mf + shift, p.As + shift, p.Af + shift
+
+
+def phi_forward(p: NiTiParams, theta, sigma_i=0.0):
+    """Martensite fraction on the cooling branch of eq. (1): ζ = (Ms^σ − Θ)/(Ms^σ − Mf^σ)."""
+    ms, mf, _, _ = critical_temperatures(p, sigma_i)
+    return phase_fraction_cosine((ms - theta) / (ms - mf))
+
+
+def phi_reverse(p: NiTiParams, theta, sigma_i=0.0):
+    """Martensite fraction on the heating branch of eq. (1): ζ = 1 + (As^σ − Θ)/(Af^σ − As^σ)."""
+    _, _, as_, af = critical_temperatures(p, sigma_i)
+    return phase_fraction_cosine(1.0 + (as_ - theta) / (af - as_))
+
+
+def next_phase_fraction(p: NiTiParams, phi_n, theta, sigma_i=0.0):
+    """φ at the end of a step at temperature Θ, with the hysteresis of eq. (1).
+
+    Forward transformation where the cooling branch lies above the current fraction, reverse where the
+    heating branch lies below it, otherwise no change (φ is an internal variable, not a function of Θ).
+    """
+    fwd = phi_forward(p, theta, sigma_i)
+    rev = phi_reverse(p, theta, sigma_i)
+    return np.where(fwd > phi_n, fwd, np.where(rev < phi_n, rev, phi_n))
+
+
+# ----------------------------------------------------------------------------------------- eq. (5)
+
+def reuss_moduli(p: NiTiParams, phi):
+    """Eq. (5) mixing: 1/E = φ/E_M + (1−φ)/E_A, 1/G likewise; λ = (E − 2G)G/(3G − E). Returns (λ, G)."""
+    G_A = p.E_A / (2.0 * (1.0 + p.nu))
+    G_M = p.E_M / (2.0 * (1.0 + p.nu))
+    E = 1.0 / (phi / p.E_M + (1.0 - phi) / p.E_A)
+    G = 1.0 / (phi / G_M + (1.0 - phi) / G_A)
+    lam = (E - 2.0 * G) * G / (3.0 * G - E)
+    return lam, G
+
+
+# ----------------------------------------------------------------------------------------- state
+
+@dataclass
+class NiTiState:
+    """Internal state per quadrature point (arrays of shape ``shape`` or ``shape + (4,)``).
+
+    phi: martensite fraction; e_ph: phase strain; S: stress deviator at the last converged step;
+    sigma_i: stress intensity there; phi0, e0: values at the start of the current reverse transformation
+    (eq. 4); reversing: whether a reverse transformation is under way.
+    """
+
+    phi: np.ndarray
+    e_ph: np.ndarray
+    S: np.ndarray
+    sigma_i: np.ndarray
+    phi0: np.ndarray
+    e0: np.ndarray
+    reversing: np.ndarray
+
+    @classmethod
+    def initial(cls, shape, phi=0.0):
+        z = np.zeros(shape)
+        z4 = np.zeros(tuple(shape) + (4,))
+        return cls(phi=np.full(shape, float(phi)), e_ph=z4.copy(), S=z4.copy(), sigma_i=z.copy(),
+                   phi0=z.copy(), e0=z4.copy(), reversing=np.zeros(shape, dtype=bool))
+
+    def copy(self) -> "NiTiState":
+        return NiTiState(**{k: v.copy() for k, v in self.__dict__.items()})
+
+
+@dataclass
+class StepCoefficients:
+    """The NiTi law frozen over one step: T = λ*·tr(E)·g + 2G*·E + T0 (4-component, plane strain).
+
+    Also carries what :func:`finish_step` needs to update the state once the step has converged.
+    """
+
+    lam: np.ndarray      # λ* (effective Lamé parameter)
+    G: np.ndarray        # G* (effective shear modulus)
+    T0: np.ndarray       # prestress, 4 components
+    phi: np.ndarray      # φ at the step end
+    d_hat: np.ndarray    # deviatoric phase-strain predictor (forward branch)
+    w1: np.ndarray       # weight of S_{n+1} in the deviatoric update (0 off the forward branch)
+    tr_e: np.ndarray     # trace of the phase strain at the step end
+    e_fixed: np.ndarray  # phase strain at the step end where it does not depend on S (reverse / frozen)
+    forward: np.ndarray  # bool: forward transformation in this step
+    reverse: np.ndarray  # bool: reverse transformation in this step
+
+
+def exp_weights(a0, dphi, integrator="exp-trapezoid"):
+    """Weights of the exponential integrator of eq. (3) over Δφ ≥ 0.
+
+    e_{n+1} = A·e_n + (B − w1)·f_n + w1·f_{n+1},  A = exp(a0 Δφ),  B = (A − 1)/a0,
+    with w1 = B − A/a0 + (A − 1)/(a0² Δφ) for f linear in φ (second order) or w1 = B (first order).
+    """
+    dphi = np.asarray(dphi, dtype=float)
+    A = np.exp(a0 * dphi)
+    B = np.expm1(a0 * dphi) / a0
+    if integrator == "exp-euler":
+        return A, B, B.copy()
+    x = a0 * dphi
+    small = np.abs(x) < 1e-4
+    xs = np.where(small, 1.0, x)
+    # w1 = (1/a0)·[ (e^x − 1 − x)/x ] ... written stably; series for small x: Δφ·(1/2 + x/3 + x²/8)
+    w1_big = (np.expm1(xs) - xs) / (a0 * xs)
+    w1_small = dphi * (0.5 + x / 6.0 + x * x / 24.0)
+    w1 = np.where(small, w1_small, w1_big)
+    return A, B, w1
+
+
+def step_coefficients(p: NiTiParams, state: NiTiState, theta, integrator="exp-trapezoid") -> StepCoefficients:
+    """Freeze the NiTi law for a step that ends at temperature Θ (eq. 1–5).
+
+    The phase fraction at the step end uses the stress intensity of the last converged step in eq. (2)
+    (lagged; exact for κ = 0, the paper's case).
+    """
+    phi1 = next_phase_fraction(p, state.phi, theta, state.sigma_i)
+    dphi = phi1 - state.phi
+    forward = dphi > 0.0
+    reverse = dphi < 0.0
+    lam, G = reuss_moduli(p, phi1)
+    K = lam + 2.0 * G / 3.0
+
+    # forward branch, eq. (3)
+    A, B, w1 = exp_weights(p.a0, np.where(forward, dphi, 0.0), integrator)
+    tr_fwd = A * trace4(state.e_ph) + 3.0 * p.beta * B
+    d_hat = A[..., None] * deviator4(state.e_ph) + (p.c0 * (B - w1))[..., None] * state.S
+    w1 = np.where(forward, w1, 0.0)
+
+    # reverse branch, eq. (4), exact; starts a new reverse process where none is under way
+    starting = reverse & ~state.reversing
+    phi0 = np.where(starting, state.phi, state.phi0)
+    e0 = np.where(starting[..., None], state.e_ph, state.e0)
+    denom = np.expm1(p.a0 * phi0)
+    ratio = np.where(denom > 0.0, np.expm1(p.a0 * phi1) / np.where(denom > 0.0, denom, 1.0), 0.0)
+    e_rev = ratio[..., None] * e0
+    e_fixed = np.where(reverse[..., None], e_rev, state.e_ph)
+
+    tr_e = np.where(forward, tr_fwd, trace4(e_fixed))
+    Gs = G / (1.0 + 2.0 * G * p.c0 * w1)
+    lam_s = K - 2.0 * Gs / 3.0
+    # T0 = −K·tr(e)·g − 2G*·(deviatoric phase strain part)
+    dev_part = np.where(forward[..., None], d_hat, deviator4(e_fixed))
+    T0 = -(K * tr_e)[..., None] * IDENTITY4 - 2.0 * Gs[..., None] * dev_part
+    # store reverse-start values on the coefficients via e0/phi0 through finish_step
+    c = StepCoefficients(lam=lam_s, G=Gs, T0=T0, phi=phi1, d_hat=d_hat, w1=w1, tr_e=tr_e,
+                         e_fixed=e_fixed, forward=forward, reverse=reverse)
+    c._phi0, c._e0 = phi0, e0  # noqa: SLF001  (kept private: only finish_step reads them)
+    return c
+
+
+def stress4(c: StepCoefficients, E4):
+    """NiTi stress T (4 components) for a Green–Lagrange strain E4 (E_zz = 0) under frozen coefficients."""
+    return (c.lam * trace4(E4))[..., None] * IDENTITY4 + 2.0 * c.G[..., None] * E4 + c.T0
+
+
+def finish_step(p: NiTiParams, state: NiTiState, c: StepCoefficients, E4) -> NiTiState:
+    """Update the state once the step has converged with strain E4 (returns a new state)."""
+    T = stress4(c, E4)
+    S = deviator4(T)
+    e_fwd = c.d_hat + (p.c0 * c.w1)[..., None] * S + (c.tr_e / 3.0)[..., None] * IDENTITY4
+    e_ph = np.where(c.forward[..., None], e_fwd, c.e_fixed)
+    reversing = np.where(c.forward, False, np.where(c.reverse, True, state.reversing))
+    return NiTiState(phi=c.phi.copy(), e_ph=e_ph, S=S, sigma_i=stress_intensity4(T),
+                     phi0=c._phi0.copy(), e0=c._e0.copy(), reversing=reversing)
+
+
+# ----------------------------------------------------------------------------------------- closed forms
+
+def eq3_closed_form(p: NiTiParams, e0, S, phi):
+    """Eq. (3) integrated from φ = 0 at constant deviatoric stress S: e = A·e0 + (β g + c0 S)(A − 1)/a0."""
+    A = np.exp(p.a0 * phi)
+    return A * np.asarray(e0) + (p.beta * IDENTITY4 + p.c0 * np.asarray(S)) * (A - 1.0) / p.a0
+
+
+def eq4_closed_form(p: NiTiParams, e_start, phi_start, phi):
+    """Eq. (4) integrated exactly: e = e_start·(exp(a0 φ) − 1)/(exp(a0 φ_start) − 1)."""
+    return np.asarray(e_start) * np.expm1(p.a0 * phi) / np.expm1(p.a0 * phi_start)

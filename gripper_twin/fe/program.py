@@ -1,0 +1,178 @@
+"""Load programs: sequences of segments that ramp field, temperature, tip loads and constraints.
+
+Each segment ramps linearly, over ``steps`` load steps, from the state the previous segment left to the
+targets it names; quantities it does not name stay as they are. The paper's program (Fig. 3) is
+:func:`paper_program`. Programs load from TOML or JSON (:func:`load_program`).
+"""
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+from ..errors import ParameterError, check_range
+
+THETA_HOT = 313.0     # K, paper: field applied at Ms (austenite)
+THETA_COLD = 293.0    # K, paper: cooled to Mf (martensite)
+THETA_HEATED = 353.0  # K, above Af = 343 K: full reverse transformation
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One ramp of the load program (dimensionless units).
+
+    H: field magnitude target; field_angle: direction of H0 in degrees from +x (paper: 90, along y);
+    Theta: temperature target (K); tip_force: (fx, fy) total force per unit width on the end face;
+    tip_moment: moment per unit width on the end face; tip_displacement: (ux, uy) rigid translation of the
+    end face relative to its position at the segment start (the face is then held);
+    hold: names of boundary patches fixed where they are at the segment start ("contact": the top (MAE)
+    surface over the last ``contact_length`` of the finger; "tip": the end face).
+    """
+
+    name: str
+    steps: int = 10
+    H: float | None = None
+    field_angle: float | None = None
+    Theta: float | None = None
+    tip_force: tuple[float, float] | None = None
+    tip_moment: float | None = None
+    tip_displacement: tuple[float, float] | None = None
+    hold: tuple[str, ...] = ()
+    contact_length: float = 1.0
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"segment name must be a non-empty string, got {self.name!r}")
+        if int(self.steps) != self.steps or not 1 <= self.steps <= 100000:
+            raise ParameterError(f"segment {self.name!r}: steps = {self.steps!r} is outside the allowed range [1, 100000]")
+        if self.H is not None:
+            check_range(f"segment {self.name!r}: H", self.H, -10.0, 10.0)
+        if self.field_angle is not None:
+            check_range(f"segment {self.name!r}: field_angle", self.field_angle, -360, 360, unit="deg")
+        if self.Theta is not None:
+            check_range(f"segment {self.name!r}: Theta", self.Theta, 1.0, 2000.0, unit="K")
+        for nm in ("tip_force", "tip_displacement"):
+            v = getattr(self, nm)
+            if v is not None:
+                if len(v) != 2:
+                    raise ParameterError(f"segment {self.name!r}: {nm} must be a pair (x, y), got {v!r}")
+                for c, x in zip("xy", v):
+                    check_range(f"segment {self.name!r}: {nm}_{c}", x, -1e6, 1e6)
+                object.__setattr__(self, nm, (float(v[0]), float(v[1])))
+        if self.tip_moment is not None:
+            check_range(f"segment {self.name!r}: tip_moment", self.tip_moment, -1e6, 1e6)
+        allowed = ("contact", "tip")
+        hold = (self.hold,) if isinstance(self.hold, str) else tuple(self.hold)
+        for hname in hold:
+            if hname not in allowed:
+                raise ParameterError(f"segment {self.name!r}: hold = {hname!r}; allowed: {', '.join(allowed)}")
+        object.__setattr__(self, "hold", hold)
+        check_range(f"segment {self.name!r}: contact_length", self.contact_length, 0.0, 1000.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class LoadState:
+    """The load at one instant."""
+
+    H: float = 0.0
+    field_angle: float = 90.0
+    Theta: float = THETA_HOT
+    tip_force: tuple[float, float] = (0.0, 0.0)
+    tip_moment: float = 0.0
+
+    @property
+    def Hx(self) -> float:
+        return self.H * math.cos(math.radians(self.field_angle))
+
+    @property
+    def Hy(self) -> float:
+        return self.H * math.sin(math.radians(self.field_angle))
+
+    def to_dict(self):
+        return asdict(self)
+
+
+def ramp(a: LoadState, seg: Segment, s: float) -> LoadState:
+    """Load at fraction s ∈ [0, 1] of segment ``seg`` starting from ``a``."""
+
+    def lerp(x0, x1):
+        return x0 if x1 is None else x0 + s * (x1 - x0)
+
+    tf = a.tip_force if seg.tip_force is None else tuple(lerp(x0, x1) for x0, x1 in zip(a.tip_force, seg.tip_force))
+    return LoadState(H=lerp(a.H, seg.H), field_angle=lerp(a.field_angle, seg.field_angle),
+                     Theta=lerp(a.Theta, seg.Theta), tip_force=tf, tip_moment=lerp(a.tip_moment, seg.tip_moment))
+
+
+@dataclass(frozen=True)
+class Program:
+    segments: tuple[Segment, ...]
+    initial: LoadState = field(default_factory=LoadState)
+
+    def __post_init__(self):
+        if not self.segments:
+            raise ParameterError("a program needs at least one segment")
+        names = [s.name for s in self.segments]
+        if len(set(names)) != len(names):
+            raise ParameterError(f"segment names must be unique, got {names}")
+
+    def with_steps(self, steps: int) -> "Program":
+        return replace(self, segments=tuple(replace(s, steps=steps) for s in self.segments))
+
+    def to_dict(self):
+        return {"initial": asdict(self.initial), "segments": [asdict(s) for s in self.segments]}
+
+
+def paper_program(H: float = 0.1, steps: int = 10, heat: bool = False, field_angle: float = 90.0) -> Program:
+    """Fig. 3: field 0 → H at 313 K, cool to 293 K in field, field H → 0 at 293 K (optionally heat to 353 K)."""
+    segs = [Segment("field_on", steps, H=H, field_angle=field_angle),
+            Segment("cooled", steps, Theta=THETA_COLD),
+            Segment("field_off", steps, H=0.0)]
+    if heat:
+        segs.append(Segment("heated", steps, Theta=THETA_HEATED))
+    return Program(tuple(segs), LoadState(H=0.0, field_angle=field_angle, Theta=THETA_HOT))
+
+
+_SEG_KEYS = {f for f in Segment.__dataclass_fields__}
+_INIT_KEYS = {f for f in LoadState.__dataclass_fields__}
+
+
+def program_from_dict(d: dict) -> Program:
+    unknown = set(d) - {"initial", "segments"}
+    if unknown:
+        raise ParameterError(f"unknown program keys {sorted(unknown)}; allowed: 'initial', 'segments'")
+    init = d.get("initial", {})
+    bad = set(init) - _INIT_KEYS
+    if bad:
+        raise ParameterError(f"unknown keys in 'initial': {sorted(bad)}; allowed: {sorted(_INIT_KEYS)}")
+    segs = []
+    for i, s in enumerate(d.get("segments", [])):
+        bad = set(s) - _SEG_KEYS
+        if bad:
+            raise ParameterError(f"unknown keys in segment {i}: {sorted(bad)}; allowed: {sorted(_SEG_KEYS)}")
+        if "name" not in s:
+            raise ParameterError(f"segment {i} has no 'name'")
+        s = dict(s)
+        for k in ("tip_force", "tip_displacement"):
+            if k in s:
+                s[k] = tuple(s[k])
+        if "hold" in s:
+            s["hold"] = (s["hold"],) if isinstance(s["hold"], str) else tuple(s["hold"])
+        segs.append(Segment(**s))
+    if "tip_force" in init:
+        init = dict(init, tip_force=tuple(init["tip_force"]))
+    return Program(tuple(segs), LoadState(**init))
+
+
+def load_program(path) -> Program:
+    """Read a program from a .toml or .json file (keys as in :class:`Segment` and :class:`LoadState`)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"program file {str(p)!r} does not exist")
+    text = p.read_text()
+    try:
+        d = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
+        raise ParameterError(f"cannot parse program file {str(p)!r}: {e}") from None
+    return program_from_dict(d)

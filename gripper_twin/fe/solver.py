@@ -1,0 +1,456 @@
+"""Newton's method with load stepping and automatic step cutting for the bi-layer cantilever.
+
+:class:`Cantilever` holds what does not change during a run (mesh, bases, element groups, load vectors,
+dof sets, sparsity patterns); :meth:`Cantilever.run` executes a :class:`~.program.Program` and returns a
+:class:`~.results.ProgramResult`. All quantities are dimensionless (h = 1, G_MAE = 1).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from skfem import CellBasis, ElementTriP1, ElementTriP2, FacetBasis, LinearForm
+
+from ..errors import ConvergenceError, ParameterError
+from . import forms, niti
+from .assembly import ReducedScatter, assemble_vector, make_group
+from .kinematics import principal_stretch_min, to4
+from .linsolve import LinearSolveError, make_solver
+from .mesh import make_mesh, niti_elements
+from .params import Model
+from .program import LoadState, Program, Segment, ramp
+from .results import NodalFields, ProgramResult, StepRecord
+
+SVK_LIMIT_STRETCH = 1.0 / math.sqrt(3.0)
+
+
+class StepFailure(Exception):
+    def __init__(self, reason, history, where=None):
+        super().__init__(reason)
+        self.reason = reason
+        self.history = history
+        self.where = where
+
+
+@dataclass
+class SolverState:
+    """Converged state: displacement (interleaved dofs), NiTi internal variables, load."""
+
+    u: np.ndarray
+    niti: niti.NiTiState
+    load: LoadState
+
+    def copy(self) -> "SolverState":
+        return SolverState(self.u.copy(), self.niti.copy(), self.load)
+
+
+@dataclass
+class Constraints:
+    fixed: np.ndarray          # bool mask over dofs
+    values: np.ndarray         # prescribed values at the fixed dofs at the segment start (full length)
+    increment: np.ndarray      # added, times s, to the prescribed values (full length)
+    key: bytes = b""
+
+
+@dataclass
+class Counters:
+    newton: int = 0
+    assemblies: int = 0
+    factorizations: int = 0
+    cuts: int = 0
+    timing: dict = field(default_factory=lambda: {"assembly": 0.0, "constitutive": 0.0, "solve": 0.0})
+
+
+class Cantilever:
+    """The discretised cantilever of one :class:`~.params.Model`."""
+
+    def __init__(self, model: Model | None = None):
+        self.model = model = model or Model()
+        s = model.solver
+        geo = model.geometry
+        self.mesh, self.mesh_spec = make_mesh(geo, s.mesh, s.pattern)
+        element = ElementTriP2() if s.order == 2 else ElementTriP1()
+        self.basis = CellBasis(self.mesh, element, intorder=4 if s.order == 2 else 1)
+        self.ndof = 2 * self.basis.N
+        is_niti = niti_elements(self.mesh, geo.h_N)
+        self.g_niti = make_group(self.basis, np.flatnonzero(is_niti))
+        self.g_mae = make_group(self.basis, np.flatnonzero(~is_niti))
+        self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
+        self.nq = self.basis.X.shape[1]
+        self.omega_vector = forms.magnetic_couple_vector(self.g_mae, self.ndof)
+        L = geo.length
+        tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
+        fb = FacetBasis(self.mesh, element, facets=tip_facets, intorder=4)
+
+        @LinearForm
+        def unit(v, w):
+            return v
+
+        @LinearForm
+        def moment(v, w):  # t_x = −12 m (y − ½)/h³ gives a moment m about the face midpoint
+            return -12.0 * (w.x[1] - 0.5) * v
+
+        self.tip_force_vectors = np.zeros((2, self.ndof))
+        scalar = unit.assemble(fb)  # ∫ v ds over the face (face length h = 1): unit traction = unit force
+        self.tip_force_vectors[0, 0::2] = scalar
+        self.tip_force_vectors[1, 1::2] = scalar
+        self.tip_moment_vector = np.zeros(self.ndof)
+        self.tip_moment_vector[0::2] = moment.assemble(fb)
+        sdofs = self.basis.doflocs
+        self.clamp_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], 0.0)))
+        self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
+        self._probe = self.basis.probes(np.array([[L, L, L], [0.5, 0.0, 1.0]])).tocsr()
+        self._scatter_cache: dict[bytes, ReducedScatter] = {}
+        self.counters = Counters()
+
+    # ------------------------------------------------------------------ dof sets and outputs
+    def contact_dofs(self, contact_length: float) -> np.ndarray:
+        """Vector dofs of the top (MAE) surface over the last ``contact_length`` of the finger."""
+        L = self.model.geometry.length
+        d = self.basis.doflocs
+        sel = np.isclose(d[1], 1.0) & (d[0] >= L - contact_length - 1e-12)
+        return _vector_dofs(np.flatnonzero(sel))
+
+    def tip_kinematics(self, u: np.ndarray):
+        """(ux, uy, rotation) of the end face: midpoint displacement and rotation of the bottom→top chord."""
+        ux = self._probe @ u[0::2]
+        uy = self._probe @ u[1::2]
+        L = self.model.geometry.length
+        dx = (L + ux[2]) - (L + ux[1])
+        dy = (1.0 + uy[2]) - (0.0 + uy[1])
+        return float(ux[0]), float(uy[0]), float(math.atan2(-dx, dy))
+
+    def initial_state(self) -> SolverState:
+        return SolverState(np.zeros(self.ndof), niti.NiTiState.initial((self.g_niti.n_elements, self.nq)), LoadState())
+
+    def _scatter(self, c: Constraints) -> ReducedScatter:
+        sc = self._scatter_cache.get(c.key)
+        if sc is None:
+            sc = self._scatter_cache[c.key] = ReducedScatter(self.groups, ~c.fixed)
+        return sc
+
+    def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
+        fixed = np.zeros(self.ndof, dtype=bool)
+        fixed[self.clamp_dofs] = True
+        values = np.zeros(self.ndof)
+        inc = np.zeros(self.ndof)
+        key = ["clamp"]
+        if seg is not None:
+            for h in seg.hold:
+                dofs = self.tip_dofs if h == "tip" else self.contact_dofs(seg.contact_length)
+                fixed[dofs] = True
+                values[dofs] = u_start[dofs]
+                key.append(f"{h}:{seg.contact_length}")
+            if seg.tip_displacement is not None:
+                fixed[self.tip_dofs] = True
+                values[self.tip_dofs] = u_start[self.tip_dofs]
+                inc[self.tip_dofs[0::2]] = seg.tip_displacement[0]
+                inc[self.tip_dofs[1::2]] = seg.tip_displacement[1]
+                key.append("tip")
+        values[self.clamp_dofs] = 0.0
+        return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
+
+    # ------------------------------------------------------------------ laws for a step
+    def _laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
+        mae_p = self.model.mae
+        laws = []
+        if self.g_niti.n_elements:
+            S0 = np.stack([coeffs.T0[..., 0], coeffs.T0[..., 1], coeffs.T0[..., 3]], axis=-1)
+            laws.append((self.g_niti, forms.Hooke(coeffs.lam, coeffs.G, S0), None))
+        if self.g_mae.n_elements:
+            law = forms.Hooke(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms.NeoHooke(mae_p.lam, mae_p.G)
+            magnet = forms.PolarMagnet(mae_p.Mr, load.Hx, load.Hy) if mae_p.magnetization == "polar" else None
+            laws.append((self.g_mae, law, magnet))
+        return laws
+
+    def external_force(self, load: LoadState) -> np.ndarray:
+        f = self.tip_force_vectors[0] * load.tip_force[0] + self.tip_force_vectors[1] * load.tip_force[1]
+        f = f + self.tip_moment_vector * load.tip_moment
+        if self.model.mae.magnetization == "linear":
+            f = f + (self.model.mae.Mr * load.Hy) * self.omega_vector
+        return f
+
+    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None):
+        """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics."""
+        t0 = time.perf_counter()
+        res, mats, diag = [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
+        for g, law, magnet in laws:
+            k = forms.group_kinematics(g, u)
+            i = int(np.argmin(k.detF))
+            dmin = float(k.detF.ravel()[i])
+            if dmin < diag["min_detF"]:
+                diag["min_detF"] = dmin
+                diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, 2)[i])
+            if g is self.g_mae:
+                diag["min_stretch_mae"] = float(principal_stretch_min(k.F).min())
+            if dmin <= 0.0:
+                return None, None, diag
+            re, ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None)
+            res.append(re)
+            mats.append(ke)
+        r = assemble_vector(self.groups, res, self.ndof) - f_ext
+        # round-off floor of the residual: eps × the size of the summed contributions
+        diag["noise"] = 1e3 * np.finfo(float).eps * (
+            float(np.linalg.norm(assemble_vector(self.groups, [np.abs(x) for x in res], self.ndof))) + float(np.linalg.norm(f_ext)))
+        K = scatter.matrix(mats) if scatter is not None else None
+        self.counters.assemblies += 1
+        self.counters.timing["assembly"] += time.perf_counter() - t0
+        return r, K, diag
+
+    # ------------------------------------------------------------------ one load step
+    def solve_step(self, a: SolverState, load: LoadState, c: Constraints, s: float, predictor=None):
+        """Newton from state ``a`` to equilibrium under ``load`` (constraints at fraction s). Returns (state, info)."""
+        st = self.model.solver
+        t0 = time.perf_counter()
+        coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
+        self.counters.timing["constitutive"] += time.perf_counter() - t0
+        laws = self._laws(coeffs, load)
+        f_ext = self.external_force(load)
+        scatter = self._scatter(c)
+        free = scatter.free
+        u = a.u.copy() if predictor is None else predictor.copy()
+        u[c.fixed] = (c.values + s * c.increment)[c.fixed]
+        f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
+        history = []
+        ref = None
+        solver = make_solver(st.linear_solver)
+        for it in range(st.max_newton + 1):
+            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter)
+            if r is None:
+                raise StepFailure("inverted element (det F <= 0)", history, diag["where"])
+            rf = r[free]
+            nr = float(np.linalg.norm(rf))
+            if not np.isfinite(nr):
+                raise StepFailure("non-finite residual", history)
+            history.append(nr)
+            if ref is None:
+                ref = max(nr, f_scale)
+            # converged: residual below rtol, or increment below utol with the residual down by 1e4
+            # (the residual's round-off floor is ~1e-14 with NiTi moduli of 1e5, so rtol alone can stall)
+            if it > 0 and (nr <= max(st.rtol * ref, diag["noise"]) or
+                           (du_norm <= st.utol * (1.0 + np.abs(u).max()) and nr <= 1e-4 * ref)):
+                break
+            if it == st.max_newton:
+                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history)
+            if nr > 1e8 * ref:
+                raise StepFailure("diverged (residual grew by 1e8)", history)
+            t1 = time.perf_counter()
+            try:
+                solver.factor(K)
+                du = solver.solve(-rf)
+            except LinearSolveError as e:
+                raise StepFailure(f"singular tangent: {e}", history) from None
+            self.counters.factorizations += 1
+            self.counters.timing["solve"] += time.perf_counter() - t1
+            if not np.all(np.isfinite(du)):
+                raise StepFailure("non-finite Newton increment", history)
+            alpha = self._line_search(u, du, rf, free, laws, f_ext) if st.line_search else 1.0
+            u[free] += alpha * du
+            du = alpha * du
+            du_norm = float(np.abs(du).max())
+            self.counters.newton += 1
+        t0 = time.perf_counter()
+        new_niti = a.niti
+        E4_niti = None
+        if self.g_niti.n_elements:
+            k = forms.group_kinematics(self.g_niti, u)
+            E4_niti = to4(k.E)
+            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
+        self.counters.timing["constitutive"] += time.perf_counter() - t0
+        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history,
+                "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
+                "reaction": r, "negative_pivots": solver.negative_pivots() if hasattr(solver, "_lu") else -1}
+        return SolverState(u, new_niti, load), info
+
+    def _line_search(self, u, du, rf, free, laws, f_ext, max_evals=4):
+        """Step length α ∈ (0, 1] along du from the slope g(α) = du·r(u + α du) (the problem is conservative).
+
+        Full steps are kept unless the slope at α = 1 is positive and large (overshoot), in which case the
+        root of g is bracketed by regula falsi. Returns α.
+        """
+        g0 = float(du @ rf)
+        if g0 >= 0.0:
+            return 1.0
+        trial = u.copy()
+
+        def g(alpha):
+            trial[free] = u[free] + alpha * du
+            r, _, diag = self.residual_and_tangent(trial, laws, f_ext, None)
+            return None if r is None else float(du @ r[free])
+
+        g1 = g(1.0)
+        if g1 is not None and g1 <= 0.5 * abs(g0):
+            return 1.0
+        a_lo, g_lo, a_hi, g_hi = 0.0, g0, 1.0, g1
+        alpha = 0.5
+        for _ in range(max_evals):
+            if g_hi is not None:
+                alpha = min(max(a_lo - g_lo * (a_hi - a_lo) / (g_hi - g_lo), a_lo + 0.1 * (a_hi - a_lo)),
+                            a_lo + 0.9 * (a_hi - a_lo))
+            else:
+                alpha = 0.5 * (a_lo + a_hi)
+            ga = g(alpha)
+            if ga is not None and abs(ga) <= 0.5 * abs(g0):
+                return alpha
+            if ga is None or ga > 0.0:
+                a_hi, g_hi = alpha, ga
+            else:
+                a_lo, g_lo = alpha, ga
+        return alpha
+
+    # ------------------------------------------------------------------ stresses at quadrature points
+    def stress_fields(self, state: SolverState):
+        """Stress intensity at quadrature points of each group and the NiTi phase strain (xx)."""
+        out = {}
+        mae_p = self.model.mae
+        if self.g_niti.n_elements:
+            k = forms.group_kinematics(self.g_niti, state.u)
+            # the converged stress is T = dev part (state.S) + mean stress; recompute from the state
+            lam, G = niti.reuss_moduli(self.model.niti, state.niti.phi)
+            Ee = to4(k.E) - state.niti.e_ph
+            T = (lam * niti.trace4(Ee))[..., None] * niti.IDENTITY4 + 2 * G[..., None] * Ee
+            out["niti_sigma_i"] = niti.stress_intensity4(T)
+            out["niti_e_xx"] = state.niti.e_ph[..., 0]
+        if self.g_mae.n_elements:
+            k = forms.group_kinematics(self.g_mae, state.u)
+            if mae_p.law == "svk":
+                S, S33 = forms.mae.svk_stress(k.E, mae_p.lam, mae_p.G)
+            else:
+                S, S33, _ = forms.mae.neohooke_stress_tangent(k.F, mae_p.lam, mae_p.G)
+            T = np.stack([S[..., 0], S[..., 1], S33, S[..., 2]], axis=-1)
+            out["mae_sigma_i"] = niti.stress_intensity4(T)
+        return out
+
+    def nodal_fields(self, state: SolverState) -> NodalFields:
+        nv = self.mesh.p.shape[1]
+        sf = self.stress_fields(state)
+        si = np.zeros(self.mesh.t.shape[1])
+        exx = np.zeros(self.mesh.t.shape[1])
+        if self.g_niti.n_elements:
+            si[self.g_niti.elements] = sf["niti_sigma_i"].mean(axis=1)
+            exx[self.g_niti.elements] = sf["niti_e_xx"].mean(axis=1)
+        if self.g_mae.n_elements:
+            si[self.g_mae.elements] = sf["mae_sigma_i"].mean(axis=1)
+        cnt = np.bincount(self.mesh.t.ravel(), minlength=nv)
+        to_nodes = lambda v: np.bincount(self.mesh.t.ravel(), np.repeat(v[None, :], 3, 0).ravel(), minlength=nv) / cnt  # noqa: E731
+        return NodalFields(points=self.mesh.p.T.copy(), triangles=self.mesh.t.T.copy(),
+                           displacement=np.stack([state.u[0:2 * nv:2], state.u[1:2 * nv:2]], axis=1),
+                           stress_intensity=to_nodes(si), phase_strain_xx=to_nodes(exx),
+                           is_niti=np.isin(np.arange(self.mesh.t.shape[1]), self.g_niti.elements))
+
+    def record(self, state: SolverState, stage: str, step: int, info: dict, cuts: int) -> StepRecord:
+        ux, uy, rot = self.tip_kinematics(state.u)
+        sf = self.stress_fields(state)
+        si = max(float(v.max()) for k, v in sf.items() if k.endswith("sigma_i"))
+        exx = float(sf["niti_e_xx"].max()) if "niti_e_xx" in sf else 0.0
+        rec = StepRecord(stage=stage, step=step, H=state.load.H, field_angle=state.load.field_angle,
+                         Theta=state.load.Theta, tip_ux=ux, tip_uy=uy, tip_rotation=rot,
+                         max_phase_strain_xx=exx, max_stress_intensity=si,
+                         mean_phase_fraction=float(state.niti.phi.mean()) if state.niti.phi.size else 0.0,
+                         newton_iterations=info["iterations"], residual=info["residual"], cuts=cuts,
+                         min_detF=info["min_detF"], min_stretch_mae=info["min_stretch_mae"],
+                         negative_pivots=info["negative_pivots"])
+        return rec
+
+    # ------------------------------------------------------------------ whole program
+    def run(self, program: Program, state: SolverState | None = None, progress=None,
+            keep_states: bool = False, on_step=None) -> ProgramResult:
+        """Run ``program`` from ``state`` (default: undeformed, austenite, program.initial load)."""
+        t_start = time.perf_counter()
+        c0 = Counters(self.counters.newton, self.counters.assemblies, self.counters.factorizations, self.counters.cuts)
+        if state is None:
+            state = self.initial_state()
+            state.load = program.initial
+        st = self.model.solver
+        history, stages, states, reactions = [], {}, [], {}
+        step = 0
+        for seg in program.segments:
+            cons = self.constraints(seg, state.u)
+            start = state
+            n = seg.steps
+            s, ds_nom = 0.0, 1.0 / n
+            ds = ds_nom
+            cuts_here = 0
+            consecutive = 0
+            info = None
+            prev, ds_prev = None, 0.0
+            while s < 1.0 - 1e-12:
+                boundary = (math.floor(s * n + 1e-9) + 1) / n
+                s_next = min(s + ds, boundary)
+                load = ramp(start.load, seg, s_next)
+                pred = None
+                if st.extrapolate and prev is not None and ds_prev > 0:
+                    pred = state.u + (s_next - s) / ds_prev * (state.u - prev)
+                try:
+                    state_new, info = self.solve_step(state, load, cons, s_next, pred)
+                except StepFailure as f:
+                    consecutive += 1
+                    cuts_here += 1
+                    self.counters.cuts += 1
+                    if consecutive > st.max_cuts:
+                        hint = ""
+                        if "inverted" in f.reason and self.model.mae.law == "svk":
+                            hint = (" The St Venant–Kirchhoff MAE loses stability in strong compression (principal "
+                                    "stretch < 1/sqrt(3)); try the neo-Hookean MAE (law='neohooke', CLI --mae-law "
+                                    "neohooke) or a coarser mesh at the clamped corner.")
+                        where = f" at (x, y) = ({f.where[0]:.3f}, {f.where[1]:.3f}) h" if f.where else ""
+                        raise ConvergenceError(
+                            f"Newton failed in segment {seg.name!r}, step {step + 1} (fraction {s_next:.4g}), "
+                            f"load H = {load.H:.4g}, Theta = {load.Theta:.4g} K: {f.reason}{where} after "
+                            f"{consecutive - 1} step cuts; residual history {['%.3e' % v for v in f.history]}.{hint}",
+                            stage=seg.name, step=step, load=load.to_dict(), residual_history=f.history,
+                            reason=f.reason, where=f.where) from None
+                    ds = ds / 2.0
+                    continue
+                consecutive = 0
+                prev, ds_prev = state.u, s_next - s
+                state = state_new
+                if on_step is not None:
+                    on_step(state, info)
+                s = s_next
+                if abs(s * n - round(s * n)) < 1e-9:
+                    step += 1
+                    rec = self.record(state, seg.name, step, info, cuts_here)
+                    _check_finite(rec, seg.name, step)
+                    history.append(rec)
+                    if keep_states:
+                        states.append(state.copy())
+                    cuts_here = 0
+                    if progress is not None:
+                        progress(1)
+                ds = min(ds * st.max_growth, ds_nom)
+            stages[seg.name] = history[-1]
+            fixed_not_clamp = cons.fixed.copy()
+            fixed_not_clamp[self.clamp_dofs] = False
+            r = info["reaction"]
+            reactions[seg.name] = {"clamp": (float(r[self.clamp_dofs[0::2]].sum()), float(r[self.clamp_dofs[1::2]].sum())),
+                                   "held": (float(r[np.flatnonzero(fixed_not_clamp)[0::2]].sum()),
+                                            float(r[np.flatnonzero(fixed_not_clamp)[1::2]].sum()))}
+        wall = time.perf_counter() - t_start
+        return ProgramResult(model=self.model, program=program, history=history, stages=stages,
+                             reactions=reactions, fields=self.nodal_fields(state), final_state=state,
+                             states=states, dofs=self.ndof, wall_s=wall,
+                             newton_iterations=self.counters.newton - c0.newton,
+                             assemblies=self.counters.assemblies - c0.assemblies,
+                             cuts=self.counters.cuts - c0.cuts, timing=dict(self.counters.timing),
+                             mesh_spec=self.mesh_spec)
+
+
+def _vector_dofs(scalar_dofs: np.ndarray) -> np.ndarray:
+    return np.stack([2 * scalar_dofs, 2 * scalar_dofs + 1], axis=1).ravel()
+
+
+def _check_finite(rec: StepRecord, stage: str, step: int):
+    for k, v in rec.__dict__.items():
+        if isinstance(v, float) and not np.isfinite(v) and k not in ("min_stretch_mae", "min_detF"):
+            raise ConvergenceError(f"non-finite {k} in segment {stage!r}, step {step}", stage=stage, step=step,
+                                   reason=f"non-finite {k}")
+
+
+def run_program(model: Model | None = None, program: Program | None = None, **kw) -> ProgramResult:
+    """Convenience: build the cantilever for ``model`` and run ``program`` (default: the paper's)."""
+    from .program import paper_program
+
+    return Cantilever(model).run(program or paper_program(), **kw)
