@@ -11,8 +11,8 @@ import numpy as np
 
 
 def displacement_gradient(ue, dN):
-    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j]."""
-    return np.einsum("eai,eqaj->eqij", ue, dN, optimize=True)
+    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j] (batched 2×nb @ nb×2 products)."""
+    return np.matmul(ue.transpose(0, 2, 1)[:, None, :, :], dN)
 
 
 def deformation_gradient(Hu):
@@ -28,7 +28,7 @@ def green_lagrange(Hu):
     Computed from the displacement gradient, not as ½(FᵀF − I): the latter loses ~1e-16 absolute in E,
     which times the NiTi modulus (~1e5) is a residual floor far above Newton's tolerance.
     """
-    return 0.5 * (Hu + np.swapaxes(Hu, -1, -2) + np.einsum("...ki,...kj->...ij", Hu, Hu))
+    return 0.5 * (Hu + np.swapaxes(Hu, -1, -2) + np.matmul(np.swapaxes(Hu, -1, -2), Hu))
 
 
 def det2(F):
@@ -44,11 +44,11 @@ def to4(E):
 def strain_matrix(F, dN):
     """B (ne, nq, 3, 2·nb): δE_voigt = B·δu_e for the Green–Lagrange strain."""
     ne, nq, nb, _ = dN.shape
-    B = np.empty((ne, nq, 3, nb, 2))
-    for i in range(2):
-        B[:, :, 0, :, i] = F[:, :, i, 0, None] * dN[:, :, :, 0]
-        B[:, :, 1, :, i] = F[:, :, i, 1, None] * dN[:, :, :, 1]
-        B[:, :, 2, :, i] = F[:, :, i, 0, None] * dN[:, :, :, 1] + F[:, :, i, 1, None] * dN[:, :, :, 0]
+    N0 = dN[..., :, 0, None]                 # (ne, nq, nb, 1)
+    N1 = dN[..., :, 1, None]
+    F0 = F[..., None, :, 0]                  # (ne, nq, 1, 2): F_i0
+    F1 = F[..., None, :, 1]
+    B = np.stack([N0 * F0, N1 * F1, N1 * F0 + N0 * F1], axis=2)
     return B.reshape(ne, nq, 3, 2 * nb)
 
 

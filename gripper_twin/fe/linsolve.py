@@ -41,27 +41,46 @@ class SuperLUSolver:
 
 
 class PardisoSolver:  # pragma: no cover - optional
+    """MKL PARDISO, real symmetric indefinite (mtype −2) on the upper triangle.
+
+    The symbolic analysis (phase 11) is done once per sparsity pattern and reused for every numeric
+    factorisation (phase 22); the inertia comes from iparm(23).
+    """
+
     name = "pardiso"
 
     def __init__(self):
         self._solver = pypardiso.PyPardisoSolver(mtype=-2)
-        self._solver.set_phase(12)
+        self._pattern = None
 
     def factor(self, K: sp.csr_matrix):
-        self._K = sp.triu(K, format="csr")
-        self._K.sort_indices()
-        self._solver.factorize(self._K)
+        Ku = sp.triu(K, format="csr")
+        Ku.sort_indices()
+        key = (Ku.shape, Ku.nnz, hash(Ku.indices[:: max(1, Ku.nnz // 1000)].tobytes()))
+        b = np.zeros(Ku.shape[0])
+        try:
+            if key != self._pattern:
+                self._solver.set_phase(11)
+                self._solver._call_pardiso(Ku, b)
+                self._pattern = key
+            self._solver.set_phase(22)
+            self._solver._call_pardiso(Ku, b)
+        except pypardiso.pardiso_wrapper.PyPardisoError as e:
+            self._pattern = None
+            raise LinearSolveError(f"PARDISO: {e}") from None
+        self._K = Ku
         return self
 
     def solve(self, b):
-        x = self._solver.solve(self._K, np.asarray(b, dtype=float))
-        return x
+        self._solver.set_phase(33)
+        return self._solver._call_pardiso(self._K, np.asfortranarray(b, dtype=float))
 
     def negative_pivots(self) -> int:
-        return -1  # not exposed
+        return int(self._solver.iparm[22])
 
 
 def make_solver(name: str = "auto"):
+    """A solver object with ``factor(K)``, ``solve(b)`` and ``negative_pivots()``; reuse it across iterations."""
     if name == "pardiso" or (name == "auto" and HAVE_PARDISO):
         if not HAVE_PARDISO:
             raise LinearSolveError("linear_solver = 'pardiso' needs the optional package pypardiso "

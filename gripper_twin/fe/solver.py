@@ -101,8 +101,10 @@ class Cantilever:
         sdofs = self.basis.doflocs
         self.clamp_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], 0.0)))
         self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
-        self._probe = self.basis.probes(np.array([[L, L, L], [0.5, 0.0, 1.0]])).tocsr()
+        eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
+        self._probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
+        self._linsolvers: dict = {}
         self.counters = Counters()
 
     # ------------------------------------------------------------------ dof sets and outputs
@@ -130,6 +132,12 @@ class Cantilever:
         if sc is None:
             sc = self._scatter_cache[c.key] = ReducedScatter(self.groups, ~c.fixed)
         return sc
+
+    def _linear_solver(self, key: bytes):
+        """One solver per constraint set, so that PARDISO's symbolic analysis is reused."""
+        if key not in self._linsolvers:
+            self._linsolvers[key] = make_solver(self.model.solver.linear_solver)
+        return self._linsolvers[key]
 
     def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
         fixed = np.zeros(self.ndof, dtype=bool)
@@ -215,7 +223,7 @@ class Cantilever:
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
         history = []
         ref = None
-        solver = make_solver(st.linear_solver)
+        solver = self._linear_solver(c.key)
         for it in range(st.max_newton + 1):
             r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter)
             if r is None:
@@ -261,7 +269,7 @@ class Cantilever:
         self.counters.timing["constitutive"] += time.perf_counter() - t0
         info = {"iterations": len(history) - 1, "residual": history[-1], "history": history,
                 "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
-                "reaction": r, "negative_pivots": solver.negative_pivots() if hasattr(solver, "_lu") else -1}
+                "reaction": r, "negative_pivots": solver.negative_pivots()}
         return SolverState(u, new_niti, load), info
 
     def _line_search(self, u, du, rf, free, laws, f_ext, max_evals=4):
