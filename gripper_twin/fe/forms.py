@@ -68,17 +68,23 @@ def stress_and_tangent(law, k: Kinematics):
 
 def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarMagnet | None = None,
                              want_tangent: bool = True):
-    """Element residual vectors (ne, m) and, if asked, tangent matrices (ne, m, m)."""
+    """((residual, |terms|) element vectors (ne, m), tangent matrices (ne, m, m) or None).
+
+    |terms| = Σ_q W |B|ᵀ|S| bounds the magnitude of what the residual sums, so eps·|terms| is its
+    round-off floor.
+    """
     S, _, D = stress_and_tangent(law, k)
     B = kin.strain_matrix(k.F, g.dN)                      # (ne, nq, 3, m)
     BW = B * g.W[:, :, None, None]
     re = np.einsum("eqrm,eqr->em", BW, S, optimize=True)
+    # size of the summed terms, for the residual's round-off floor
+    re_abs = np.einsum("eqrm,eqr->em", np.abs(BW), np.abs(S), optimize=True)
     if magnet is not None:
         Ga, Gb = kin.rotation_gradients(g.dN)
         Wa, Wb, Waa, Wab, Wbb = mae.polar_magnetic_energy_derivatives(k.F, magnet.Mr, magnet.Hx, magnet.Hy)
         re += np.einsum("eqm,eq->em", Ga, Wa * g.W) + np.einsum("eqm,eq->em", Gb, Wb * g.W)
     if not want_tangent:
-        return re, None
+        return (re, re_abs), None
     ne, nq, _, m = B.shape
     DB = D @ B
     ke = np.matmul(BW.reshape(ne, nq * 3, m).transpose(0, 2, 1), DB.reshape(ne, nq * 3, m))
@@ -100,7 +106,7 @@ def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarM
         ke += np.einsum("eqm,eqn->emn", GbW * Wbb[..., None], Gb)
         cross = np.einsum("eqm,eqn->emn", GaW * Wab[..., None], Gb)
         ke += cross + cross.transpose(0, 2, 1)
-    return re, ke
+    return (re, re_abs), ke
 
 
 def magnetic_couple_vector(g: ElementGroup, ndof: int) -> np.ndarray:

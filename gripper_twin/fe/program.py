@@ -98,7 +98,9 @@ def ramp(a: LoadState, seg: Segment, s: float) -> LoadState:
     """Load at fraction s ∈ [0, 1] of segment ``seg`` starting from ``a``."""
 
     def lerp(x0, x1):
-        return x0 if x1 is None else x0 + s * (x1 - x0)
+        if x1 is None:
+            return x0
+        return x1 if s >= 1.0 else x0 + s * (x1 - x0)
 
     tf = a.tip_force if seg.tip_force is None else tuple(lerp(x0, x1) for x0, x1 in zip(a.tip_force, seg.tip_force))
     return LoadState(H=lerp(a.H, seg.H), field_angle=lerp(a.field_angle, seg.field_angle),

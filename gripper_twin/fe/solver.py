@@ -24,6 +24,7 @@ from .program import LoadState, Program, Segment, ramp
 from .results import NodalFields, ProgramResult, StepRecord
 
 SVK_LIMIT_STRETCH = 1.0 / math.sqrt(3.0)
+NOISE_FACTOR = 10.0  # residuals below NOISE_FACTOR·eps·(size of the summed terms) are round-off
 
 
 class StepFailure(Exception):
@@ -183,7 +184,7 @@ class Cantilever:
     def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None):
         """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics."""
         t0 = time.perf_counter()
-        res, mats, diag = [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
+        res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
         for g, law, magnet in laws:
             k = forms.group_kinematics(g, u)
             i = int(np.argmin(k.detF))
@@ -195,14 +196,20 @@ class Cantilever:
                 diag["min_stretch_mae"] = float(principal_stretch_min(k.F).min())
             if dmin <= 0.0:
                 return None, None, diag
-            re, ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None)
+            (re, re_abs), ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None)
             res.append(re)
+            res_abs.append(re_abs)
             mats.append(ke)
         r = assemble_vector(self.groups, res, self.ndof) - f_ext
-        # round-off floor of the residual: eps × the size of the summed contributions
-        diag["noise"] = 1e3 * np.finfo(float).eps * (
-            float(np.linalg.norm(assemble_vector(self.groups, [np.abs(x) for x in res], self.ndof))) + float(np.linalg.norm(f_ext)))
+        # round-off floor of the residual: eps × the size of the summed terms (see forms)
+        diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
+            float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
         K = scatter.matrix(mats) if scatter is not None else None
+        if K is not None:
+            # strains come from differences of displacements as large as |u|, so the residual cannot
+            # resolve changes below ~eps·|K|·|u|; that is its floor for large deflections
+            absK = abs(K)
+            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(absK @ np.abs(u[scatter.free])))
         self.counters.assemblies += 1
         self.counters.timing["assembly"] += time.perf_counter() - t0
         return r, K, diag
