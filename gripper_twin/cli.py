@@ -16,19 +16,38 @@ from .errors import ConvergenceError, ParameterError
 def _model_from_args(args):
     from .fe import Geometry, MAEParams, Model, NiTiParams, SolverSettings
 
+    from .fe.presets import accuracy_preset
+
+    preset = accuracy_preset(getattr(args, "accuracy", "default"))
     mesh = args.mesh
     if mesh and "," in mesh:
-        mesh = tuple(int(v) for v in mesh.split(","))
+        try:
+            mesh = tuple(int(v) for v in mesh.split(","))
+        except ValueError:
+            raise ParameterError(f"--mesh {args.mesh!r}: expected a level name or nx,nN,nM integers") from None
     return Model(geometry=Geometry(length=args.length, h_N=args.hN),
                  niti=NiTiParams(kappa=args.kappa),
                  mae=MAEParams(law=args.mae_law, magnetization=args.magnetization, lam=args.lam_mae),
-                 solver=SolverSettings(order=args.order, mesh=mesh or "default", linear_solver=args.linear_solver))
+                 solver=SolverSettings(order=args.order or preset.order, mesh=mesh or preset.mesh,
+                                       linear_solver=args.linear_solver))
+
+
+def _steps_from_args(args):
+    """(steps, field_steps): explicit --steps wins over the accuracy preset."""
+    from .fe.presets import accuracy_preset
+
+    preset = accuracy_preset(getattr(args, "accuracy", "default"))
+    if getattr(args, "steps", None):
+        return args.steps, args.steps
+    return preset.steps, preset.field_steps
 
 
 def _add_model_args(p):
     p.add_argument("--hN", type=float, default=0.1, help="NiTi thickness / h (0 <= hN < 1), default 0.1")
     p.add_argument("--length", type=float, default=10.0, help="length / h, default 10")
-    p.add_argument("--order", type=int, default=2, choices=(1, 2), help="element order (default 2)")
+    p.add_argument("--accuracy", default="default", choices=("draft", "default", "fine"),
+                   help="accuracy preset (mesh, order, steps) from the measured accuracy-vs-time front; explicit knobs override it")
+    p.add_argument("--order", type=int, default=None, choices=(1, 2), help="element order (default from --accuracy: 2)")
     p.add_argument("--mesh", default=None, help="mesh level (coarse, draft, default, medium, fine, xfine, xxfine) or nx,nN,nM")
     p.add_argument("--mae-law", default="svk", choices=("svk", "neohooke"), help="MAE elastic law (default svk, the paper's)")
     p.add_argument("--magnetization", default="linear", choices=("linear", "polar"),
@@ -43,8 +62,10 @@ def cmd_program(args):
     from .units import PAPER_SCALES
 
     model = _model_from_args(args)
-    program = load_program(args.spec) if args.spec else paper_program(H=args.H, steps=args.steps, heat=args.heat)
-    if args.spec and args.steps_override:
+    steps, field_steps = _steps_from_args(args)
+    program = load_program(args.spec) if args.spec else paper_program(H=args.H, steps=steps, heat=args.heat,
+                                                                      field_steps=field_steps)
+    if args.spec and args.steps:
         program = program.with_steps(args.steps)
     result = Cantilever(model).run(program)
     print(f"gripper-twin program: h_N = {model.geometry.h_N}, l/h = {model.geometry.length}, P{model.solver.order}, "
@@ -89,10 +110,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("program", help="run one load program (default: the paper's Fig. 3) and print the stages")
     _add_model_args(p)
     p.add_argument("--H", type=float, default=0.1, help="programming field (dimensionless, default 0.1 = 89 kA/m)")
-    p.add_argument("--steps", type=int, default=10, help="load steps per stage (default 10)")
+    p.add_argument("--steps", type=int, default=None,
+                   help="load steps per stage (default from --accuracy: 8 for cooling/heating, 2 per field ramp)")
     p.add_argument("--heat", action="store_true", help="append a heating stage to 353 K (above Af)")
     p.add_argument("--spec", default=None, help="program file (.toml or .json) instead of the paper's program")
-    p.add_argument("--steps-override", action="store_true", help="with --spec: use --steps for every segment")
     p.add_argument("--json", default=None, help="write the result as JSON")
     p.set_defaults(func=cmd_program)
 

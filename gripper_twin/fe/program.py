@@ -126,11 +126,18 @@ class Program:
         return {"initial": asdict(self.initial), "segments": [asdict(s) for s in self.segments]}
 
 
-def paper_program(H: float = 0.1, steps: int = 10, heat: bool = False, field_angle: float = 90.0) -> Program:
-    """Fig. 3: field 0 → H at 313 K, cool to 293 K in field, field H → 0 at 293 K (optionally heat to 353 K)."""
-    segs = [Segment("field_on", steps, H=H, field_angle=field_angle),
+def paper_program(H: float = 0.1, steps: int = 10, heat: bool = False, field_angle: float = 90.0,
+                  field_steps: int | None = None) -> Program:
+    """Fig. 3: field 0 → H at 313 K, cool to 293 K in field, field H → 0 at 293 K (optionally heat to 353 K).
+
+    ``steps`` load steps for the temperature stages; ``field_steps`` (default: ``steps``) for the two field
+    ramps. At constant temperature nothing transforms, so the field ramps are path independent: their step
+    count only has to let Newton converge (step cutting takes over when it is too small).
+    """
+    fs = steps if field_steps is None else field_steps
+    segs = [Segment("field_on", fs, H=H, field_angle=field_angle),
             Segment("cooled", steps, Theta=THETA_COLD),
-            Segment("field_off", steps, H=0.0)]
+            Segment("field_off", fs, H=0.0)]
     if heat:
         segs.append(Segment("heated", steps, Theta=THETA_HEATED))
     return Program(tuple(segs), LoadState(H=0.0, field_angle=field_angle, Theta=THETA_HOT))
