@@ -43,3 +43,4 @@ def cmd_grip_force(args):
 
 cmd_grip_force.add_args = _grip_args
 register("grip-force", "paper §4: blocked grip force of a programmed finger (N)")(cmd_grip_force)
+from . import paper  # noqa: F401  (gripper-twin paper)
