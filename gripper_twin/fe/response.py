@@ -1,0 +1,80 @@
+"""Static response of a converged state: centreline and tangent tip stiffness (from the FE tangent).
+
+The tip stiffness is the inverse of the compliance C (3×3) that maps small end-face loads
+(f_x, f_y per unit width, moment m per unit width; the same distributions as program tip loads) to the
+end-face kinematics (u_x, u_y of the midpoint, rotation). C comes from solving the FE tangent at the
+converged state with the three load vectors — one factorisation, three solves — not from finite
+differences of FE runs. Dimensionless: force per width in G_MAE·h, lengths in h.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import niti
+from .solver import Cantilever, SolverState
+
+
+def centreline_probe(c: Cantilever, n_points: int):
+    """Probe matrix for the mid-thickness line y = 1/2 at ``n_points`` equally spaced x in [0, l]."""
+    L = c.model.geometry.length
+    x = np.linspace(0.0, L, n_points)
+    x[-1] -= 1e-10
+    x[0] += 1e-10
+    return x, c.basis.probes(np.stack([x, np.full_like(x, 0.5)])).tocsr()
+
+
+def centreline(c: Cantilever, state: SolverState, probe) -> np.ndarray:
+    """(n, 2) displacement of the mid-thickness line at the probe points."""
+    return np.stack([probe @ state.u[0::2], probe @ state.u[1::2]], axis=1)
+
+
+def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+    """3×ndof derivative of (tip u_x, tip u_y, rotation) w.r.t. the dofs (exact for u_x, u_y; the rotation's
+    atan2 is differentiated by central differences of that explicit function along the 6 probe dofs)."""
+    P = c._probe  # rows: midpoint, bottom, top
+    J = np.zeros((3, c.ndof))
+    J[0, 0::2] = P[0].toarray().ravel()
+    J[1, 1::2] = P[0].toarray().ravel()
+    # rotation θ = atan2(−dx, dy), dx = ux_top − ux_bot, dy = 1 + uy_top − uy_bot
+    ux = P @ u[0::2]
+    uy = P @ u[1::2]
+    dx = ux[2] - ux[1]
+    dy = 1.0 + uy[2] - uy[1]
+    r2 = dx * dx + dy * dy
+    dth_ddx = -dy / r2
+    dth_ddy = dx / r2
+    top = P[2].toarray().ravel()
+    bot = P[1].toarray().ravel()
+    J[2, 0::2] = dth_ddx * (top - bot)
+    J[2, 1::2] = dth_ddy * (top - bot)
+    return J
+
+
+def tip_compliance(c: Cantilever, state: SolverState) -> np.ndarray:
+    """3×3 tangent compliance of the free end at a converged state (no transformation during the probe)."""
+    coeffs = None
+    if c.g_niti.n_elements:
+        coeffs = niti.step_coefficients(c.model.niti, state.niti, state.load.Theta, c.model.solver.integrator)
+        if np.any(coeffs.forward | coeffs.reverse):
+            # probing a state that is mid-transformation: freeze it (elastic tangent at the current φ)
+            frozen = state.niti.copy()
+            coeffs = niti.step_coefficients(c.model.niti, frozen, _neutral_temperature(c, state), c.model.solver.integrator)
+    laws = c._laws(coeffs, state.load)
+    cons = c.constraints(None, state.u)
+    sc = c._scatter(cons)
+    _, K, _ = c.residual_and_tangent(state.u, laws, c.external_force(state.load), sc)
+    solver = c._linear_solver(cons.key).factor(K)
+    loads = np.stack([c.tip_force_vectors[0], c.tip_force_vectors[1], c.tip_moment_vector])
+    J = tip_kinematics_jacobian(c, state.u)
+    C = np.zeros((3, 3))
+    for j in range(3):
+        x = np.zeros(c.ndof)
+        x[sc.free] = solver.solve(loads[j][sc.free])
+        C[:, j] = J @ x
+    return C
+
+
+def _neutral_temperature(c: Cantilever, state: SolverState) -> float:
+    """A temperature at which no point transforms from the current state (between the branches)."""
+    p = c.model.niti
+    return 0.5 * (p.Ms + p.As) if p.As > p.Ms else state.load.Theta

@@ -1,0 +1,203 @@
+"""Vectorised, C¹ interpolation of a surrogate table.
+
+Each axis uses local cubic Hermite interpolation whose node slopes are the 3-point (parabolic) estimates
+(Catmull-Rom on non-uniform grids): the interpolant and its first derivative are continuous, it is exact for
+quadratics, and a query touches 4 nodes per axis. :meth:`Surrogate.slice` fixes the programmed state and
+returns a 1-D table in the field with precomputed per-interval cubic coefficients: that is what the physics
+engine calls every control step.
+
+Queries outside the tabulated range raise :class:`~gripper_twin.errors.ParameterError` naming the range,
+unless ``clamp=True``.
+"""
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from .table import SurrogateTable, load
+
+OUTPUTS = ("tip", "stiffness", "centreline")
+
+
+def node_slopes_operator(x: np.ndarray) -> np.ndarray:
+    """Matrix D (n×n) with D @ y = 3-point slope estimates at the nodes of grid x (one-sided at the ends)."""
+    n = x.size
+    D = np.zeros((n, n))
+    if n == 2:
+        D[:, 0], D[:, 1] = -1 / (x[1] - x[0]), 1 / (x[1] - x[0])
+        return D
+    for i in range(n):
+        k = min(max(i - 1, 0), n - 3)          # stencil k, k+1, k+2 containing i
+        xs = x[k:k + 3]
+        for m in range(3):                      # derivative of the Lagrange basis at x[i]
+            others = [xs[q] for q in range(3) if q != m]
+            num = sum(np.prod([x[i] - o for o in others if o is not other]) for other in others)
+            den = np.prod([xs[m] - o for o in others])
+            D[i, k + m] = num / den
+    return D
+
+
+def hermite_weights(x: np.ndarray, D: np.ndarray, q: np.ndarray):
+    """(cells (N,), weights (N, n)) of the C¹ interpolant at queries q (inside [x0, x_end])."""
+    i = np.clip(np.searchsorted(x, q, side="right") - 1, 0, x.size - 2)
+    h = x[i + 1] - x[i]
+    t = (q - x[i]) / h
+    t2, t3 = t * t, t * t * t
+    h00 = 2 * t3 - 3 * t2 + 1
+    h10 = t3 - 2 * t2 + t
+    h01 = -2 * t3 + 3 * t2
+    h11 = t3 - t2
+    W = (h10 * h)[:, None] * D[i] + (h11 * h)[:, None] * D[i + 1]
+    W[np.arange(q.size), i] += h00
+    W[np.arange(q.size), i + 1] += h01
+    return i, W
+
+
+def _check_range(name, q, grid, clamp):
+    lo, hi = grid[0], grid[-1]
+    if not np.all(np.isfinite(q)):
+        raise ParameterError(f"{name} must be finite, got {q[~np.isfinite(q)][:3].tolist()}")
+    if clamp:
+        return np.clip(q, lo, hi)
+    bad = (q < lo - 1e-12) | (q > hi + 1e-12)
+    if bad.any():
+        raise ParameterError(f"{name} = {q[bad][0]:.6g} is outside the surrogate's range [{lo:g}, {hi:g}]; "
+                             "pass clamp=True to clamp, or build a table that covers it")
+    return np.clip(q, lo, hi)
+
+
+@dataclass
+class Response:
+    """Interpolated finger response (dimensionless). Shapes: tip (..., 3) = u_x, u_y, rotation;
+    stiffness (..., 3, 3); centreline (..., nC, 2) at x = centreline_x."""
+
+    tip: np.ndarray | None
+    stiffness: np.ndarray | None
+    centreline: np.ndarray | None
+    centreline_x: np.ndarray
+
+
+class Surrogate:
+    """Queries of a :class:`SurrogateTable` (default: the shipped paper finger)."""
+
+    def __init__(self, table: SurrogateTable | None = None):
+        self.table = table if table is not None else load()
+        s = self.table.spec
+        self.grids = [np.asarray(g, dtype=float) for g in (s.H_program, s.retention, s.H)]
+        self.names = ("H_program", "retention", "H")
+        self.D = [node_slopes_operator(g) for g in self.grids]
+        n = [g.size for g in self.grids]
+        self._flat = {
+            "tip": self.table.tip.reshape(n + [-1]),
+            "stiffness": self.table.stiffness.reshape(n + [-1]),
+            "centreline": self.table.centreline.reshape(n + [-1]),
+        }
+        self.n_evaluations = 0   # counted queries (for "effects cost nothing" checks)
+
+    @property
+    def ranges(self) -> dict:
+        return {n: (float(g[0]), float(g[-1])) for n, g in zip(self.names, self.grids)}
+
+    def query(self, H_program, retention, H, outputs=OUTPUTS, clamp: bool = False) -> Response:
+        """Response at arrays (broadcast together) of programming field, retention and operating field."""
+        qs = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (H_program, retention, H)))
+        shape = qs[0].shape
+        qs = [_check_range(n, q.ravel(), g, clamp) for n, q, g in zip(self.names, qs, self.grids)]
+        Ws = [hermite_weights(g, D, q)[1] for g, D, q in zip(self.grids, self.D, qs)]
+        self.n_evaluations += qs[0].size
+        out = {}
+        # combined weights of the two state axes (N, nP·nR), then one matmul per output over the field axis
+        Wpr = (Ws[0][:, :, None] * Ws[1][:, None, :]).reshape(qs[0].size, -1)
+        for name in OUTPUTS:
+            if name in outputs:
+                T = self._flat[name]                       # (nP, nR, nH, k)
+                nP, nR, nH, k = T.shape
+                v = Ws[2] @ T.reshape(nP * nR, nH, k).transpose(1, 0, 2).reshape(nH, nP * nR * k)
+                v = np.einsum("nsk,ns->nk", v.reshape(-1, nP * nR, k), Wpr)
+                tail = getattr(self.table, name).shape[3:]
+                out[name] = v.reshape(shape + tail)
+        return Response(out.get("tip"), out.get("stiffness"), out.get("centreline"), self.table.centreline_x)
+
+    def slice(self, H_program: float, retention: float = 1.0, clamp: bool = False) -> "SurrogateSlice":
+        """The 1-D response in the operating field for a fixed programmed state."""
+        p = _check_range("H_program", np.array([float(H_program)]), self.grids[0], clamp)
+        r = _check_range("retention", np.array([float(retention)]), self.grids[1], clamp)
+        w0 = hermite_weights(self.grids[0], self.D[0], p)[1][0]
+        w1 = hermite_weights(self.grids[1], self.D[1], r)[1][0]
+        cols = {name: np.einsum("pqhk,p,q->hk", self._flat[name], w0, w1) for name in OUTPUTS}
+        return SurrogateSlice(self.grids[2], self.D[2], cols, self.table, float(p[0]), float(r[0]))
+
+
+class SurrogateSlice:
+    """Response vs operating field H for one programmed state: per-interval cubic coefficients.
+
+    ``tip(H)``, ``stiffness(H)``, ``centreline(H)`` accept a float (fast scalar path) or an array.
+    """
+
+    def __init__(self, x, D, cols: dict, table: SurrogateTable, H_program: float, retention: float):
+        self.x = x
+        self.H_program, self.retention = H_program, retention
+        self.centreline_x = table.centreline_x
+        self._shapes = {n: getattr(table, n).shape[3:] for n in cols}
+        h = np.diff(x)
+        self._coef = {}
+        for n, y in cols.items():
+            m = D @ y                                   # node slopes (nH, k)
+            y0, y1, m0, m1 = y[:-1], y[1:], m[:-1] * h[:, None], m[1:] * h[:, None]
+            # y(t) = a + b t + c t² + d t³ on each interval, t ∈ [0, 1]
+            self._coef[n] = np.stack([y0, m0, 3 * (y1 - y0) - 2 * m0 - m1, 2 * (y0 - y1) + m0 + m1], axis=1)
+        self._h = h
+        self._xl, self._hl = x.tolist(), h.tolist()
+        self._ts = np.concatenate([self._coef["tip"], self._coef["stiffness"]], axis=-1)
+        self.lo, self.hi = float(x[0]), float(x[-1])
+        self.n_evaluations = 0
+
+    def _eval(self, name, H, clamp):
+        scalar = np.ndim(H) == 0
+        if scalar:
+            Hf = float(H)
+            if not (self.lo <= Hf <= self.hi):
+                if clamp:
+                    Hf = min(max(Hf, self.lo), self.hi)
+                else:
+                    raise ParameterError(f"H = {Hf:.6g} is outside the surrogate's range [{self.lo:g}, {self.hi:g}]; "
+                                         "pass clamp=True to clamp")
+            i = min(max(int(np.searchsorted(self.x, Hf, side="right")) - 1, 0), self.x.size - 2)
+            t = (Hf - self.x[i]) / self._h[i]
+            a, b, c, d = self._coef[name][i]
+            self.n_evaluations += 1
+            return (a + t * (b + t * (c + t * d))).reshape(self._shapes[name])
+        q = _check_range("H", np.asarray(H, dtype=float).ravel(), self.x, clamp)
+        i = np.clip(np.searchsorted(self.x, q, side="right") - 1, 0, self.x.size - 2)
+        t = ((q - self.x[i]) / self._h[i])[:, None]
+        C = self._coef[name][i]
+        self.n_evaluations += q.size
+        v = C[:, 0] + t * (C[:, 1] + t * (C[:, 2] + t * C[:, 3]))
+        return v.reshape(np.shape(H) + self._shapes[name])
+
+    def evaluate(self, H: float, clamp: bool = False):
+        """(tip (3,), stiffness (3, 3)) at a scalar field: one interval search, one Horner evaluation."""
+        Hf = float(H)
+        if not (self.lo <= Hf <= self.hi):
+            if not clamp or Hf != Hf:
+                raise ParameterError(f"H = {Hf:.6g} is outside the surrogate's range [{self.lo:g}, {self.hi:g}]; "
+                                     "pass clamp=True to clamp")
+            Hf = min(max(Hf, self.lo), self.hi)
+        i = min(max(bisect.bisect_right(self._xl, Hf) - 1, 0), len(self._xl) - 2)
+        t = (Hf - self._xl[i]) / self._hl[i]
+        a, b, c, d = self._ts[i]
+        v = a + t * (b + t * (c + t * d))
+        self.n_evaluations += 1
+        return v[:3], v[3:].reshape(3, 3)
+
+    def tip(self, H, clamp=False):
+        return self._eval("tip", H, clamp)
+
+    def stiffness(self, H, clamp=False):
+        return self._eval("stiffness", H, clamp)
+
+    def centreline(self, H, clamp=False):
+        return self._eval("centreline", H, clamp)

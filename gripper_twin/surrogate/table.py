@@ -1,0 +1,105 @@
+"""The surrogate table on disk: arrays in ``surrogate.npz``, provenance in ``surrogate.json``.
+
+The JSON holds the spec (design, materials, solver settings, grids), package version, date, FE cost, the
+accuracy report of ``gripper-twin surrogate check`` and a SHA-256 of the arrays' contents; :func:`load`
+verifies it and says how to rebuild when it does not match.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..io import atomic_write_bytes, atomic_write_text
+from .spec import SurrogateSpec
+
+ARRAYS = ("tip", "stiffness", "centreline", "centreline_x")
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+
+def default_table_path() -> Path:
+    """The shipped surrogate of the paper's finger (h_N = 0.1, l = 10 h)."""
+    return MODELS_DIR / "paper_finger" / "surrogate.npz"
+
+
+class SurrogateFileError(ParameterError):
+    pass
+
+
+@dataclass
+class SurrogateTable:
+    """tip (nP, nR, nH, 3): u_x, u_y, rotation; stiffness (nP, nR, nH, 3, 3); centreline (nP, nR, nH, nC, 2)
+    displacements of the mid-thickness line at x = centreline_x (nC,). Dimensionless."""
+
+    spec: SurrogateSpec
+    tip: np.ndarray
+    stiffness: np.ndarray
+    centreline: np.ndarray
+    centreline_x: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    def content_hash(self) -> str:
+        h = hashlib.sha256()
+        for name in ARRAYS:
+            a = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            h.update(name.encode())
+            h.update(str(a.shape).encode())
+            h.update(a.tobytes())
+        h.update(json.dumps(self.spec.to_dict(), sort_keys=True).encode())
+        return h.hexdigest()
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **{n: getattr(self, n) for n in ARRAYS})
+        meta = dict(self.meta)
+        meta["spec"] = self.spec.to_dict()
+        meta["sha256"] = self.content_hash()
+        atomic_write_bytes(path, buf.getvalue())
+        atomic_write_text(path.with_suffix(".json"), json.dumps(meta, indent=2, default=_json_default))
+        return path
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def rebuild_hint(path: Path, meta: dict | None = None) -> str:
+    return (f"rebuild it with: gripper-twin surrogate build --out {path.parent}"
+            + (" --design DESIGN.json (the design in the file's metadata)" if meta else ""))
+
+
+def load(path=None, verify: bool = True) -> SurrogateTable:
+    """Read a table; with ``verify`` check the SHA-256 of its contents against its metadata."""
+    path = Path(path) if path is not None else default_table_path()
+    if path.is_dir():
+        path = path / "surrogate.npz"
+    meta_path = path.with_suffix(".json")
+    if not path.is_file() or not meta_path.is_file():
+        raise SurrogateFileError(f"surrogate table {str(path)!r} (or its {meta_path.name}) does not exist; "
+                                 + rebuild_hint(path))
+    try:
+        meta = json.loads(meta_path.read_text())
+        spec = SurrogateSpec.from_dict(meta["spec"])
+        with np.load(path) as z:
+            arrays = {n: z[n] for n in ARRAYS}
+    except Exception as e:  # noqa: BLE001 - any corruption is reported the same way
+        raise SurrogateFileError(f"surrogate table {str(path)!r} cannot be read ({type(e).__name__}: {e}); "
+                                 + rebuild_hint(path)) from None
+    table = SurrogateTable(spec=spec, meta=meta, **arrays)
+    if verify:
+        h = table.content_hash()
+        if h != meta.get("sha256"):
+            raise SurrogateFileError(f"surrogate table {str(path)!r} does not match its metadata hash "
+                                     f"(file {h[:12]}…, metadata {str(meta.get('sha256'))[:12]}…): corrupted or "
+                                     "edited; " + rebuild_hint(path, meta))
+    return table
