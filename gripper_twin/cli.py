@@ -117,9 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="write the result as JSON")
     p.set_defaults(func=cmd_program)
 
-    for name, (helptext, adder, func) in COMMANDS.items():
+    for name, (helptext, func) in COMMANDS.items():
         q = sub.add_parser(name, help=helptext)
-        adder(q)
+        getattr(func, "add_args", lambda parser: None)(q)  # looked up now, so it may be set after @register
         q.set_defaults(func=func)
     return ap
 
@@ -128,7 +128,7 @@ def register(name, helptext):
     """Decorator for other modules: ``@register("paper", "...")`` on ``def cmd(args)`` with ``cmd.add_args``."""
 
     def deco(func):
-        COMMANDS[name] = (helptext, getattr(func, "add_args", lambda p: None), func)
+        COMMANDS[name] = (helptext, func)
         return func
 
     return deco

@@ -13,7 +13,7 @@ def _grip_args(p):
     p.add_argument("--h-mm", type=float, default=5.0, help="finger thickness h in mm (default 5, the paper's)")
     p.add_argument("--G-MPa", type=float, default=1.0, help="MAE shear modulus in MPa (default 1, the paper's)")
     p.add_argument("--patch", default="tip", choices=("tip", "contact"), help="held patch: end face (default) or top surface")
-    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--steps", type=int, default=None, help="load steps per stage (default from --accuracy)")
     p.add_argument("--json", default=None)
 
 
@@ -27,7 +27,10 @@ def cmd_grip_force(args):
     width_m = check_range("width_mm", args.width_mm, 0, 1e4, lo_open=True, unit="mm") * 1e-3
     H_grip = sc.field_from_kA_m(args.H_kA_m)
     H_prog = 0.1 if args.H_program is None else args.H_program
-    g = grip_force(_model_from_args(args), H_program=H_prog, H_grip=H_grip, patch=args.patch, steps=args.steps)
+    from .cli import _steps_from_args
+
+    g = grip_force(_model_from_args(args), H_program=H_prog, H_grip=H_grip, patch=args.patch,
+                   steps=_steps_from_args(args)[0])
     F = g.newtons(width_m, sc)
     print(f"grip force: {F:.3f} N for a {args.width_mm:g} mm wide finger (h = {args.h_mm:g} mm, l_c = h, G_MAE = {args.G_MPa:g} MPa, "
           f"H = {args.H_kA_m:g} kA/m = {H_grip:.4f} dimensionless, programmed at H = {H_prog:.4f})")
@@ -44,3 +47,4 @@ def cmd_grip_force(args):
 cmd_grip_force.add_args = _grip_args
 register("grip-force", "paper §4: blocked grip force of a programmed finger (N)")(cmd_grip_force)
 from . import paper  # noqa: F401  (gripper-twin paper)
+from .surrogate import commands as _surrogate_commands  # noqa: F401,E402  (gripper-twin surrogate)

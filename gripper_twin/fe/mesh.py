@@ -60,7 +60,9 @@ def graded_coordinates(length: float, n: int, ratio: float) -> np.ndarray:
         return np.linspace(0.0, length, n + 1)
     q = ratio ** (1.0 / (n - 1))
     sizes = q ** np.arange(n)
-    return np.concatenate([[0.0], np.cumsum(sizes)]) * (length / sizes.sum())
+    x = np.concatenate([[0.0], np.cumsum(sizes)]) * (length / sizes.sum())
+    x[-1] = length  # exact end (the cumulative sum misses it by rounding)
+    return x
 
 
 def y_coordinates(h_N: float, spec: MeshSpec) -> np.ndarray:
@@ -74,7 +76,9 @@ def y_coordinates(h_N: float, spec: MeshSpec) -> np.ndarray:
     uniform = hM / spec.nM
     ratio = 1.0 if uniform <= dyN else min(spec.size_ratio, _growth_for(hM, spec.nM, dyN, spec.size_ratio))
     yM = h_N + graded_coordinates(hM, spec.nM, ratio)
-    return np.concatenate([yN, yM[1:]])
+    y = np.concatenate([yN, yM[1:]])
+    y[-1] = 1.0
+    return y
 
 
 def _growth_for(total, n, first, cap):
