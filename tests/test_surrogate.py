@@ -1,0 +1,167 @@
+"""Surrogate: interpolation properties, FE agreement at nodes and held-out points, file integrity, resumable build."""
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from gripper_twin.errors import ParameterError
+from gripper_twin.surrogate import FingerDesign, Surrogate, SurrogateSpec, load
+from gripper_twin.surrogate import build as build_mod
+from gripper_twin.surrogate.query import hermite_weights, node_slopes_operator
+from gripper_twin.surrogate.spec import heating_temperature, phi_from_retention, retention_from_phi
+from gripper_twin.surrogate.table import SurrogateFileError, default_table_path
+
+TINY = SurrogateSpec(design=FingerDesign(mesh=(12, 2, 3), steps=3, field_steps=1),
+                     H_program=(0.0, 0.05, 0.1), retention=(0.0, 1.0), H=(-0.1, -0.05, 0.0, 0.05, 0.1), n_centreline=6)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sur")
+    table = build_mod.build(TINY, out, workers=1, progress=False, log=lambda *a: None)
+    return out, table
+
+
+def test_hermite_weights_exact_for_quadratics_and_c1():
+    x = np.array([0.0, 0.1, 0.3, 0.35, 0.7, 1.0])
+    D = node_slopes_operator(x)
+    q = np.linspace(0, 1, 101)
+    _, W = hermite_weights(x, D, q)
+    for f in (np.ones_like, lambda v: v, lambda v: v * v - 0.3 * v):
+        np.testing.assert_allclose(W @ f(x), f(q), atol=1e-12)  # 3-point slopes are exact for quadratics
+    # C¹ at interior nodes: one-sided derivatives of the interpolant of a cubic agree
+    y = x ** 3
+    for xn in x[1:-1]:
+        e = 1e-7
+        _, Wl = hermite_weights(x, D, np.array([xn - 2 * e, xn - e]))
+        _, Wr = hermite_weights(x, D, np.array([xn + e, xn + 2 * e]))
+        dl = (Wl[1] - Wl[0]) @ y / e
+        dr = (Wr[1] - Wr[0]) @ y / e
+        assert abs(dl - dr) < 1e-5 * max(1.0, abs(dl))
+
+
+def test_retention_inverse_and_heating_temperature():
+    from gripper_twin.fe.niti import phi_reverse
+    from gripper_twin.fe.params import NiTiParams
+
+    p = NiTiParams()
+    for r in (0.1, 0.5, 0.9):
+        phi = phi_from_retention(p.a0, r)
+        assert retention_from_phi(p.a0, phi) == pytest.approx(r, rel=1e-12)
+        assert phi_reverse(p, heating_temperature(p, r)) == pytest.approx(phi, abs=1e-12)
+
+
+def test_table_reproduces_fe_at_nodes(tiny):
+    """At grid nodes the interpolant returns the FE values (programmed finger, paper protocol)."""
+    from gripper_twin.fe import Cantilever, paper_program
+
+    _, table = tiny
+    sur = Surrogate(table)
+    d = TINY.design
+    res = Cantilever(d.model()).run(paper_program(H=0.1, steps=d.steps, field_steps=d.field_steps))
+    q = sur.query(0.1, 1.0, 0.0)
+    assert q.tip[1] == pytest.approx(res.stages["field_off"].tip_uy, rel=1e-9)
+    assert q.tip[1] > 1.0  # a programmed finger is bent
+    # unprogrammed, fully recovered finger is straight at zero field
+    assert np.abs(sur.query(0.1, 0.0, 0.0).tip).max() < 1e-9
+    # the zero-field shape of a straight finger deflects antisymmetrically in ±H (linear range)
+    a, b = sur.query(0.0, 0.0, 0.05).tip[1], sur.query(0.0, 0.0, -0.05).tip[1]
+    assert a > 0 and a == pytest.approx(-b, rel=2e-2)
+
+
+def test_stiffness_is_inverse_fe_compliance_and_positive(tiny):
+    _, table = tiny
+    K = table.stiffness
+    ev = np.linalg.eigvals(0.5 * (K + np.swapaxes(K, -1, -2)))
+    assert np.all(ev.real > 0)  # stable equilibria: positive definite (symmetric part)
+
+
+def test_slice_agrees_with_full_query(tiny):
+    _, table = tiny
+    sur = Surrogate(table)
+    H = np.linspace(-0.1, 0.1, 17)
+    sl = sur.slice(0.07, 0.6)
+    np.testing.assert_allclose(sl.tip(H), sur.query(0.07, 0.6, H).tip, atol=1e-12)
+    np.testing.assert_allclose(sl.stiffness(H), sur.query(0.07, 0.6, H).stiffness, atol=1e-9)
+    tip, K = sl.evaluate(0.033)
+    np.testing.assert_allclose(tip, sur.query(0.07, 0.6, 0.033).tip, atol=1e-12)
+
+
+def test_out_of_range_is_refused_with_the_range_and_clamped_on_request(tiny):
+    _, table = tiny
+    sur = Surrogate(table)
+    with pytest.raises(ParameterError, match=r"H = 0.3 is outside the surrogate's range \[-0.1, 0.1\]"):
+        sur.query(0.1, 1.0, 0.3)
+    with pytest.raises(ParameterError, match="H_program"):
+        sur.query(0.5, 1.0, 0.0)
+    with pytest.raises(ParameterError, match="finite"):
+        sur.query(0.1, 1.0, float("nan"))
+    np.testing.assert_allclose(sur.query(0.1, 1.0, 0.3, clamp=True).tip, sur.query(0.1, 1.0, 0.1).tip)
+    with pytest.raises(ParameterError, match="outside"):
+        sur.slice(0.1).evaluate(0.2)
+
+
+def test_corrupted_or_edited_file_is_detected(tiny, tmp_path):
+    out, _ = tiny
+    dst = tmp_path / "copy"
+    shutil.copytree(out, dst)
+    meta = json.loads((dst / "surrogate.json").read_text())
+    meta["spec"]["H"][0] = -0.11  # metadata no longer matches the arrays
+    (dst / "surrogate.json").write_text(json.dumps(meta))
+    with pytest.raises(SurrogateFileError, match="rebuild it with: gripper-twin surrogate build"):
+        load(dst)
+    (dst / "surrogate.npz").write_bytes(b"not a zip")
+    with pytest.raises(SurrogateFileError, match="cannot be read"):
+        load(dst)
+    with pytest.raises(SurrogateFileError, match="does not exist"):
+        load(tmp_path / "nowhere")
+
+
+def test_interrupted_build_resumes_without_recomputing(tiny, tmp_path, monkeypatch):
+    out, table = tiny
+    dst = tmp_path / "resume"
+    shutil.copytree(out, dst)
+    parts = sorted((dst / "parts").glob("*.npz"))
+    parts[-1].unlink()  # as if the build had been interrupted before the last column
+    calls = []
+    real = build_mod.compute_column
+    monkeypatch.setattr(build_mod, "compute_column", lambda *a, **k: calls.append(a[1:3]) or real(*a, **k))
+    t2 = build_mod.build(TINY, dst, workers=1, progress=False, log=lambda *a: None)
+    assert len(calls) == 1
+    np.testing.assert_allclose(t2.tip, table.tip, atol=1e-12)
+
+
+def test_dask_local_cluster_build_matches(tiny, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out, table = tiny
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        t2 = build_mod.build(TINY, tmp_path / "dask", scheduler=cl.scheduler_address, progress=False, log=lambda *a: None)
+    np.testing.assert_allclose(t2.tip, table.tip, atol=1e-10)
+
+
+def test_off_grid_point_against_fe(tiny):
+    """Between nodes (H_program = 0.075, H = −0.025, 0.025, 0.075) the C¹ interpolant stays within a few per cent
+    of a direct FE run even on this 3-node programming grid (cubic error ~ (ΔH_p)³ ∂³u/∂H_p³)."""
+    _, table = tiny
+    sur = Surrogate(table)
+    spec = SurrogateSpec(design=TINY.design, H_program=(0.0, 0.075), retention=(0.0, 1.0), H=TINY.H, n_centreline=6)
+    hs = np.array([-0.025, 0.025, 0.075])
+    fe = build_mod.compute_column(spec.to_dict(), 1, 1, H_values=hs)
+    q = sur.query(0.075, 1.0, hs)
+    rel = np.abs(q.tip[:, 1] - fe["tip"][:, 1]) / np.abs(fe["tip"][:, 1])
+    assert rel.max() < 0.03, rel
+    Krel = np.abs(q.stiffness - fe["stiffness"]).max(axis=(1, 2)) / np.linalg.norm(fe["stiffness"], axis=(1, 2))
+    assert Krel.max() < 0.08, Krel  # measured 5.8 % here; the shipped 9-node grid halves ΔH_p (see its held-out report)
+
+
+def test_shipped_default_table_verifies():
+    path = default_table_path()
+    if not path.is_file():
+        pytest.skip("default table not built yet")
+    t = load(path)
+    sur = Surrogate(t)
+    assert sur.ranges["H"][0] <= -0.2 and sur.ranges["H"][1] >= 0.2
+    assert t.meta["accuracy"]["max_tip_error"] < 0.005
