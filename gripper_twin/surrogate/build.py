@@ -6,8 +6,8 @@ programmed state, down through the negative ones, recording at each grid value t
 centreline and the tangent tip stiffness (:mod:`gripper_twin.fe.response`). At constant temperature nothing
 transforms (κ = 0), so the sweep is path independent and its values are those of a direct run.
 
-Finished columns are kept as ``<out>/parts/<spec key>_<i>_<j>.npz`` (written atomically), so an
-interrupted build resumes without recomputing them. Workers: local processes, or a dask.distributed
+Finished columns are kept as ``<out>/parts/<column key>_P<H_program>_R<retention>.npz`` (written
+atomically), so an interrupted build resumes without recomputing them, and a refined grid reuses them. Workers: local processes, or a dask.distributed
 scheduler.
 """
 from __future__ import annotations
@@ -78,7 +78,9 @@ def compute_column(spec_dict: dict, i: int, j: int, H_values=None) -> dict:
 
 
 def _part_path(out_dir: Path, spec: SurrogateSpec, i: int, j: int) -> Path:
-    return out_dir / "parts" / f"{spec.key()}_{i}_{j}.npz"
+    """A column's file: keyed by what determines its numbers (design, field grid, centreline points and the
+    column's own H_program and retention), so that refining the other axes reuses finished columns."""
+    return out_dir / "parts" / f"{spec.column_key()}_P{spec.H_program[i]:.6g}_R{spec.retention[j]:.6g}.npz"
 
 
 def _save_part(path: Path, col: dict):

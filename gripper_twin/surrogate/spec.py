@@ -84,11 +84,12 @@ def heating_temperature(niti: NiTiParams, r: float) -> float:
 
 @dataclass(frozen=True)
 class SurrogateSpec:
-    """Grids of the table. Defaults: H_program 0..0.2 (9), retention 0..1 (5), H −0.2..0.2 (41), 21 centreline points."""
+    """Grids of the table. Defaults: H_program 0..0.2 (9), retention 0..1 (7, denser near 0 where the martensite
+    fraction changes fastest with it), H −0.2..0.2 (41), 21 centreline points."""
 
     design: FingerDesign = field(default_factory=FingerDesign)
     H_program: tuple = tuple(np.round(np.linspace(0.0, 0.2, 9), 6))
-    retention: tuple = (0.0, 0.25, 0.5, 0.75, 1.0)
+    retention: tuple = (0.0, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
     H: tuple = tuple(np.round(np.linspace(-0.2, 0.2, 41), 6))
     n_centreline: int = 21
 
@@ -120,6 +121,11 @@ class SurrogateSpec:
         if "design" in d:
             d["design"] = FingerDesign.from_dict(d["design"])
         return cls(**d)
+
+    def column_key(self) -> str:
+        """Hash of what determines one FE column's numbers (not the programming or retention grids)."""
+        d = {"design": self.design.to_dict(), "H": list(self.H), "n_centreline": self.n_centreline}
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     def key(self) -> str:
         """Hash of everything that determines the table's numbers."""
