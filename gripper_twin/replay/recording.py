@@ -1,0 +1,102 @@
+"""The one place a rerun ``RecordingStream`` is opened: an .rrd file written atomically.
+
+The stream saves to a temporary file in the target's folder (``.NAME.XXXX.rrd.tmp``); :meth:`close`
+flushes, disconnects (which writes the footer) and renames it over the target with ``os.replace``, so a
+reader never sees a half-written recording and an interrupted run leaves the previous file in place.
+:meth:`abort` (or an exception inside ``with``) deletes the temporary file.
+
+rerun-sdk 0.41 keeps every ``RecordingStream`` (its threads and some buffers, ~4 threads and 1–4 MB with a
+blueprint) until the process exits, even after ``disconnect`` (rerun issue #2116), so opening thousands of
+recordings in one process is not free.
+
+Only the timelines the caller sets are recorded (rerun's automatic ``log_time`` and ``log_tick`` are off),
+so recordings are reproducible and their timelines are exactly the simulation's.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ..errors import ParameterError
+
+
+def import_rerun():
+    """Import rerun (lazily) with a one-line error if it is missing."""
+    try:
+        import rerun as rr
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ParameterError("recording needs rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')") from None
+    return rr
+
+
+class AtomicRecording:
+    """``RecordingStream(app_id)`` saving to ``path`` atomically, with an optional default blueprint."""
+
+    def __init__(self, path, app_id: str, blueprint=None, recording_id: str | None = None):
+        rr = import_rerun()
+        self.path = Path(path)
+        if self.path.suffix != ".rrd":
+            raise ParameterError(f"recording file {str(self.path)!r} must end in .rrd")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        os.close(fd)
+        self.tmp = Path(tmp)
+        self.rr = rr
+        try:
+            self.stream = rr.RecordingStream(app_id, recording_id=recording_id)
+            self.stream.set_log_time_enabled(False)
+            self.stream.set_log_tick_enabled(False)
+            self.stream.save(self.tmp, default_blueprint=blueprint)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
+        self.closed = False
+
+    # the few stream calls the recorders use
+    def log(self, entity_path, entity, *, static: bool = False):
+        self.stream.log(entity_path, entity, static=static)
+
+    def set_time(self, timeline: str, **kw):
+        self.stream.set_time(timeline, **kw)
+
+    def send_columns(self, entity_path, indexes, columns):
+        self.stream.send_columns(entity_path, indexes=indexes, columns=columns)
+
+    def send_blueprint(self, blueprint):
+        self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def close(self) -> Path:
+        """Finish the file and move it into place. Returns the final path."""
+        if self.closed:
+            return self.path
+        self.closed = True
+        try:
+            self.stream.flush()
+            self.stream.disconnect()
+            with open(self.tmp, "rb+") as f:
+                os.fsync(f.fileno())
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
+        return self.path
+
+    def abort(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self.stream.disconnect()
+        finally:
+            self.tmp.unlink(missing_ok=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+        return False

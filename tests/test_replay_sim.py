@@ -1,0 +1,180 @@
+"""Simulation replay helpers: SimRecorder, the MuJoCo adapters and the RecordEpisode gymnasium wrapper."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rerun")
+
+from gripper_twin.errors import ParameterError  # noqa: E402
+from gripper_twin.replay import blueprint as bp  # noqa: E402
+from gripper_twin.replay.read import component_at, scalar_series, summarize  # noqa: E402
+from gripper_twin.replay.sim import Geom, SimRecorder  # noqa: E402
+
+NS = 1_000_000_000
+
+
+def test_importing_the_replay_package_does_not_import_rerun():
+    code = ("import sys, gripper_twin.fe, gripper_twin.replay, gripper_twin.replay.sim, gripper_twin.replay.fe, "
+            "gripper_twin.replay.blueprint; r = gripper_twin.replay.sim.SimRecorder(None); r.log_geometry([]); "
+            "assert not r.due() and r.log_frame(0.0) is False and r.close() is None; "
+            "bad = [m for m in ('rerun', 'gymnasium', 'mujoco') if m in sys.modules]; assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _quat_z(angle):  # (w, x, y, z)
+    return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
+
+
+def test_sim_recorder_every_k(tmp_path):
+    geoms = [Geom("floor", "plane", (1.0, 1.0, 0.1), (0.8, 0.8, 0.8, 1.0)),
+             {"name": "box", "type": "box", "size": (0.1, 0.2, 0.3), "rgba": (1, 0, 0, 1), "body": "obj"},
+             Geom("pin", "cylinder", (0.01, 0.05), body="finger", pos=(0, 0, 0.1)),
+             Geom("tipball", "sphere", (0.02,), body="finger"),
+             Geom("pad", "capsule", (0.01, 0.04), body="finger")]
+    n, k, dt = 10, 3, 0.002
+    with SimRecorder(tmp_path / "ep.rrd", every=k, force_scale=0.5) as rec:
+        rec.log_geometry(geoms)
+        for i in range(n):
+            due = rec.due()
+            logged = rec.log_frame(i * dt, {"obj": ([0.0, 0.0, 0.1 * i], _quat_z(0.1 * i)),
+                                            "finger": ([1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])},
+                                   contacts=np.full((i % 4, 3), 0.5), forces=np.tile([0.0, 0.0, 2.0], (i % 4, 1)),
+                                   scalars={"gripper/force_N": 2.0 * i, "object/z": 0.1 * i})
+            assert logged == due == (i % k == 0)
+    assert rec.frames == 4 and rec.calls == n
+    p = tmp_path / "ep.rrd"
+    s = summarize(p)
+    assert s.timeline_length(bp.SIM_FRAME_TIMELINE) == 4 and s.timeline_length(bp.SIM_TIMELINE) == 4
+    assert list(s.timelines[bp.SIM_FRAME_TIMELINE]) == [0, 3, 6, 9]
+    for e in ("/world/static/floor", "/world/bodies/obj/box", "/world/bodies/finger/pin", "/world/bodies/finger/tipball",
+              "/world/bodies/finger/pad"):
+        assert s.entities[e].static and not s.entities[e].temporal, e
+    assert "Capsules3D:lengths" in s.entities["/world/bodies/finger/pad"].components
+    for e in ("/world/bodies/obj", "/world/contacts/points", "/world/contacts/forces", "/plots/gripper/force_N"):
+        assert s.timeline_length(bp.SIM_FRAME_TIMELINE, e) == 4, e
+    assert s.blueprints == 1 and s.blueprint_views == 3        # world + one plot per scalar group
+    t, f = scalar_series(p, "plots/gripper/force_N", bp.SIM_TIMELINE)
+    assert np.array_equal(f, [0.0, 6.0, 12.0, 18.0]) and np.allclose(t, np.array([0, 3, 6, 9]) * dt * NS)
+    tr = component_at(p, "world/bodies/obj", "Transform3D:translation", bp.SIM_FRAME_TIMELINE, 6)
+    assert np.allclose(tr, [[0.0, 0.0, 0.6]])
+    q = np.array(component_at(p, "world/bodies/obj", "Transform3D:quaternion", bp.SIM_FRAME_TIMELINE, 6))[0]
+    assert np.allclose(q, [0.0, 0.0, np.sin(0.3), np.cos(0.3)], atol=1e-6)   # stored x, y, z, w
+    assert component_at(p, "world/contacts/forces", "Arrows3D:vectors", bp.SIM_FRAME_TIMELINE, 0) == []
+    assert len(component_at(p, "world/contacts/points", "Points3D:positions", bp.SIM_FRAME_TIMELINE, 3)) == 3
+    assert np.allclose(component_at(p, "world/contacts/forces", "Arrows3D:vectors", bp.SIM_FRAME_TIMELINE, 9),
+                       [[0.0, 0.0, 1.0]])   # 2 N × 0.5 m/N
+    # the capsule is centred as in MuJoCo: rerun places one end at its translation
+    start = _static_value(p, "/world/bodies/finger/pad", "Capsules3D:translations")
+    assert np.allclose(start, [[0.0, 0.0, -0.04]])
+
+
+def _static_value(path, entity, component):
+    from rerun.chunk import RrdReader
+
+    for ch in RrdReader(path).stream():
+        if str(ch.entity_path) == entity and ch.is_static:
+            b = ch.to_record_batch()
+            if component in b.schema.names:
+                return b.column(component)[0].as_py()
+    raise KeyError(entity)
+
+
+def test_geom_and_argument_checks(tmp_path):
+    with pytest.raises(ParameterError, match="kind"):
+        Geom("x", "torus", (1.0,))
+    with pytest.raises(ParameterError, match="needs 3"):
+        Geom("x", "box", (1.0,))
+    with pytest.raises(ParameterError, match="every"):
+        SimRecorder(tmp_path / "a.rrd", every=0)
+    with pytest.raises(ParameterError, match="force vectors"):
+        with SimRecorder(tmp_path / "b.rrd") as rec:
+            rec.log_frame(0.0, contacts=np.zeros((2, 3)), forces=np.zeros((1, 3)))
+    assert not list(tmp_path.iterdir())   # nothing written (aborted recordings leave no file)
+
+
+XML = """<mujoco><option timestep="0.002"/><worldbody>
+<geom name="floor" type="plane" size="1 1 0.1" rgba=".8 .8 .8 1"/>
+<body name="box" pos="0 0 0.06"><freejoint/><geom name="boxg" type="box" size="0.05 0.05 0.05" mass="1"/>
+<geom name="cap" type="capsule" size="0.01 0.05" pos="0 0 0.08" mass="0"/></body>
+<body name="ball" pos="0.3 0 0.05"><freejoint/><geom name="ballg" type="sphere" size="0.04" mass="0.5"/></body>
+</worldbody></mujoco>"""
+
+
+def test_mujoco_adapters(tmp_path):
+    mujoco = pytest.importorskip("mujoco")
+    from gripper_twin.replay.sim import mujoco_frame, mujoco_geoms
+
+    m = mujoco.MjModel.from_xml_string(XML)
+    d = mujoco.MjData(m)
+    g = {x.name: x for x in mujoco_geoms(m)}
+    assert {n: (x.kind, x.body) for n, x in g.items()} == {"floor": ("plane", None), "boxg": ("box", "box"),
+                                                         "cap": ("capsule", "box"), "ballg": ("sphere", "ball")}
+    for _ in range(500):
+        mujoco.mj_step(m, d)
+    f = mujoco_frame(m, d, scalars={"n": d.ncon}, geoms=True)
+    assert set(f["bodies"]) == {"box", "ball"} and len(f["geoms"]) == 4
+    # at rest the contact forces carry the weights, pointing up (force of geom 1 = floor on geom 2)
+    assert f["forces"][:, 2].sum() == pytest.approx(1.5 * 9.81, rel=0.02)
+    with SimRecorder(tmp_path / "mj.rrd") as rec:
+        rec.log_geometry(f["geoms"])
+        rec.log_frame(f["time"], f["bodies"], f["contacts"], f["forces"], f["scalars"])
+    tr = component_at(tmp_path / "mj.rrd", "world/bodies/ball", "Transform3D:translation", "frame", 0)
+    assert np.allclose(tr[0], d.xpos[m.body("ball").id], atol=1e-6)
+
+
+def _env(length=7):
+    """A gymnasium env with sim_frame(): a point falling for ``length`` steps, then truncated."""
+    import gymnasium
+
+    class FallingPoint(gymnasium.Env):
+        observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (1,))
+        action_space = gymnasium.spaces.Box(-1.0, 1.0, (1,))
+
+        def __init__(self):
+            self.t = 0
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            self.t = 0
+            return np.zeros(1, np.float32), {}
+
+        def step(self, action):
+            self.t += 1
+            return np.zeros(1, np.float32), float(self.t), False, self.t >= length, {}
+
+        def sim_frame(self):
+            return {"time": 0.01 * self.t, "bodies": {"point": ([0.0, 0.0, -0.1 * self.t], [1.0, 0.0, 0.0, 0.0])},
+                    "scalars": {"point/z": -0.1 * self.t},
+                    "geoms": [Geom("p", "sphere", (0.01,), body="point")]}
+
+    return FallingPoint()
+
+
+def test_record_episode_wrapper(tmp_path):
+    gymnasium = pytest.importorskip("gymnasium")
+    from gripper_twin.replay.sim import RecordEpisode
+
+    # through another wrapper: sim_frame is found with get_wrapper_attr
+    w = RecordEpisode(gymnasium.wrappers.ClipAction(_env(length=7)), str(tmp_path / "ep{episode:02d}.rrd"), every_n=2, every_k=2)
+    assert isinstance(w, gymnasium.Wrapper)
+    for _ in range(5):
+        w.reset()
+        done = False
+        while not done:
+            _, _, term, trunc, _ = w.step(w.action_space.sample())
+            done = term or trunc
+    w.close()
+    assert [p.name for p in w.paths] == ["ep00.rrd", "ep02.rrd", "ep04.rrd"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ep00.rrd", "ep02.rrd", "ep04.rrd"]
+    s = summarize(w.paths[0])
+    # the reset frame (call 0) and steps 2, 4, 6 (calls 2, 4, 6 of 0..7)
+    assert list(s.timelines["frame"]) == [0, 2, 4, 6]
+    assert "/world/bodies/point/p" in s.entities
+    t, r = scalar_series(w.paths[0], "plots/reward", "frame")
+    assert list(t) == [2, 4, 6] and np.array_equal(r, [2.0, 4.0, 6.0])
+    with pytest.raises(ParameterError):
+        RecordEpisode(_env(), "x{run}.rrd")
