@@ -37,7 +37,7 @@ def _steps_from_args(args):
     from .fe.presets import accuracy_preset
 
     preset = accuracy_preset(getattr(args, "accuracy", "default"))
-    if getattr(args, "steps", None):
+    if getattr(args, "steps", None) is not None:  # --steps 0 must fail validation, not fall back
         return args.steps, args.steps
     return preset.steps, preset.field_steps
 
@@ -65,9 +65,11 @@ def cmd_program(args):
     steps, field_steps = _steps_from_args(args)
     program = load_program(args.spec) if args.spec else paper_program(H=args.H, steps=steps, heat=args.heat,
                                                                       field_steps=field_steps)
-    if args.spec and args.steps:
+    if args.spec and args.steps is not None:
         program = program.with_steps(args.steps)
-    result = Cantilever(model).run(program)
+    from .replay.commands import maybe_record, wants_recording
+
+    result = Cantilever(model).run(program, keep_states=wants_recording(args))
     print(f"gripper-twin program: h_N = {model.geometry.h_N}, l/h = {model.geometry.length}, P{model.solver.order}, "
           f"{result.dofs} dofs, {result.newton_iterations} Newton iterations, {result.wall_s:.2f} s")
     print(f"{'stage':<12}{'H':>8}{'Theta/K':>9}{'tip ux/h':>11}{'tip uy/h':>11}{'rot/deg':>9}{'uy/mm':>9}{'max e_ph,xx':>13}")
@@ -78,6 +80,7 @@ def cmd_program(args):
     print("(dimensionless: lengths in h, field in sqrt(G_MAE/mu0); mm for h = 5 mm, G_MAE = 1 MPa)")
     if args.json:
         _write_json(args.json, result.to_dict())
+    maybe_record(args, result)
     return 0
 
 
@@ -103,8 +106,15 @@ def _json_default(o):
 COMMANDS = {}
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors (exit status 2), like the other user errors of the CLI."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="gripper-twin", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="gripper-twin", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("program", help="run one load program (default: the paper's Fig. 3) and print the stages")
@@ -115,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heat", action="store_true", help="append a heating stage to 353 K (above Af)")
     p.add_argument("--spec", default=None, help="program file (.toml or .json) instead of the paper's program")
     p.add_argument("--json", default=None, help="write the result as JSON")
+    from .replay.commands import add_rerun_option
+
+    add_rerun_option(p)
     p.set_defaults(func=cmd_program)
 
     for name, (helptext, func) in COMMANDS.items():
@@ -145,7 +158,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ParameterError, ConvergenceError, FileNotFoundError) as e:
+    except (ParameterError, ConvergenceError, OSError) as e:
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
         print(f"gripper-twin {args.command}: error: {msg}", file=sys.stderr)
         return 2
@@ -154,5 +167,7 @@ def main(argv=None) -> int:
         return 130
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # run the package's module, so that plugins register into the same COMMANDS
+    from gripper_twin.cli import main as _main
+
+    sys.exit(_main())

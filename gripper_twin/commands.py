@@ -48,3 +48,5 @@ cmd_grip_force.add_args = _grip_args
 register("grip-force", "paper §4: blocked grip force of a programmed finger (N)")(cmd_grip_force)
 from . import paper  # noqa: F401  (gripper-twin paper)
 from .surrogate import commands as _surrogate_commands  # noqa: F401,E402  (gripper-twin surrogate)
+from .bench import _add_args as _bench_args  # noqa: F401,E402  (gripper-twin bench accuracy|scaling)
+from .replay import commands as _replay_commands  # noqa: F401,E402  (gripper-twin replay)
