@@ -129,7 +129,7 @@ def build(spec: SurrogateSpec, out_dir, workers: int = 1, scheduler: str | None 
         "gripper_twin_version": __version__, "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
         "python": platform.python_version(), "build_wall_s": wall, "workers": workers if not scheduler else f"dask:{scheduler}",
         "columns": len(tasks), "units": "dimensionless (h = 1, G_MAE = 1, H in sqrt(G_MAE/mu0))",
-        "how_to_rebuild": f"gripper-twin surrogate build --out {out_dir} --design {out_dir / 'design.json'}",
+        "how_to_rebuild": f"gripper-twin surrogate build --out {_display(out_dir)} --design {_display(out_dir / 'design.json')}",
     })
     atomic_write_bytes(out_dir / "design.json", json.dumps(spec.to_dict(), indent=2).encode())
     if check_points:
@@ -138,6 +138,14 @@ def build(spec: SurrogateSpec, out_dir, workers: int = 1, scheduler: str | None 
         table.meta["accuracy"] = check(table, n_points=check_points, progress=progress, log=log)
     table.save(out_dir / "surrogate.npz")
     return table
+
+
+def _display(p: Path) -> str:
+    """Path relative to the working directory when inside it (provenance must not name this machine's folders)."""
+    try:
+        return str(Path(p).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
 
 
 def assemble(spec: SurrogateSpec, out_dir: Path) -> SurrogateTable:

@@ -106,17 +106,28 @@ class Surrogate:
         qs = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (H_program, retention, H)))
         shape = qs[0].shape
         qs = [_check_range(n, q.ravel(), g, clamp) for n, q, g in zip(self.names, qs, self.grids)]
-        Ws = [hermite_weights(g, D, q)[1] for g, D, q in zip(self.grids, self.D, qs)]
-        self.n_evaluations += qs[0].size
+        N = qs[0].size
+        self.n_evaluations += N
+        # local 4-node windows per axis (the Hermite weights with 3-point slopes have that support)
+        starts, locals_ = [], []
+        for g, D, q in zip(self.grids, self.D, qs):
+            cell, W = hermite_weights(g, D, q)
+            w = min(4, g.size)
+            st = np.clip(cell - 1, 0, g.size - w)
+            cols = st[:, None] + np.arange(w)
+            starts.append(cols)
+            locals_.append(np.take_along_axis(W, cols, axis=1))
+        wp, wr, wh = locals_
+        w3 = (wp[:, :, None, None] * wr[:, None, :, None] * wh[:, None, None, :]).reshape(N, -1)
+        ip = starts[0][:, :, None, None]
+        ir = starts[1][:, None, :, None]
+        ih = starts[2][:, None, None, :]
         out = {}
-        # combined weights of the two state axes (N, nP·nR), then one matmul per output over the field axis
-        Wpr = (Ws[0][:, :, None] * Ws[1][:, None, :]).reshape(qs[0].size, -1)
         for name in OUTPUTS:
             if name in outputs:
                 T = self._flat[name]                       # (nP, nR, nH, k)
-                nP, nR, nH, k = T.shape
-                v = Ws[2] @ T.reshape(nP * nR, nH, k).transpose(1, 0, 2).reshape(nH, nP * nR * k)
-                v = np.einsum("nsk,ns->nk", v.reshape(-1, nP * nR, k), Wpr)
+                block = T[ip, ir, ih].reshape(N, -1, T.shape[-1])   # (N, 64, k)
+                v = np.einsum("nsk,ns->nk", block, w3)
                 tail = getattr(self.table, name).shape[3:]
                 out[name] = v.reshape(shape + tail)
         return Response(out.get("tip"), out.get("stiffness"), out.get("centreline"), self.table.centreline_x)
