@@ -44,9 +44,12 @@ def make_group(basis: CellBasis, elements: np.ndarray) -> ElementGroup:
 
 
 class ReducedScatter:
-    """CSR pattern of the stiffness restricted to free dofs, and the map element entry → CSR slot."""
+    """CSR pattern of the stiffness restricted to free dofs, and the map element entry → CSR slot.
 
-    def __init__(self, groups: list[ElementGroup], free_mask: np.ndarray):
+    ``upper=True`` keeps only the upper triangle (for symmetric solvers that read that).
+    """
+
+    def __init__(self, groups: list[ElementGroup], free_mask: np.ndarray, upper: bool = False):
         ndof = free_mask.size
         ridx = np.full(ndof, -1, dtype=np.int64)
         free = np.flatnonzero(free_mask)
@@ -61,6 +64,8 @@ class ReducedScatter:
             rr = np.broadcast_to(r, (g.n_elements, m, m)).ravel()
             cc = np.broadcast_to(c, (g.n_elements, m, m)).ravel()
             keep = (rr >= 0) & (cc >= 0)
+            if upper:  # the matrix is symmetric: keep the upper triangle only
+                keep &= rr <= cc
             keep_list.append(keep)
             key_list.append(rr[keep] * self.nfree + cc[keep])
         self.keep = keep_list
@@ -71,6 +76,7 @@ class ReducedScatter:
         self.indices = (uniq % self.nfree).astype(np.int32)
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=self.nfree))]).astype(np.int32)
         self.nnz = uniq.size
+        self.upper = upper
 
     def matrix(self, element_matrices: list[np.ndarray]) -> sp.csr_matrix:
         vals = np.concatenate([ke.ravel()[k] for ke, k in zip(element_matrices, self.keep)])

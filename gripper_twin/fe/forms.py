@@ -76,16 +76,17 @@ def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarM
     S, _, D = stress_and_tangent(law, k)
     B = kin.strain_matrix(k.F, g.dN)                      # (ne, nq, 3, m)
     BW = B * g.W[:, :, None, None]
-    re = np.einsum("eqrm,eqr->em", BW, S, optimize=True)
+    ne, nq, _, m = B.shape
+    BWf = BW.reshape(ne, nq * 3, m)
+    re = np.matmul(S.reshape(ne, 1, nq * 3), BWf)[:, 0, :]
     # size of the summed terms, for the residual's round-off floor
-    re_abs = np.einsum("eqrm,eqr->em", np.abs(BW), np.abs(S), optimize=True)
+    re_abs = np.matmul(np.abs(S).reshape(ne, 1, nq * 3), np.abs(BWf))[:, 0, :]
     if magnet is not None:
         Ga, Gb = kin.rotation_gradients(g.dN)
         Wa, Wb, Waa, Wab, Wbb = mae.polar_magnetic_energy_derivatives(k.F, magnet.Mr, magnet.Hx, magnet.Hy)
         re += np.einsum("eqm,eq->em", Ga, Wa * g.W) + np.einsum("eqm,eq->em", Gb, Wb * g.W)
     if not want_tangent:
         return (re, re_abs), None
-    ne, nq, _, m = B.shape
     DB = D @ B
     ke = np.matmul(BW.reshape(ne, nq * 3, m).transpose(0, 2, 1), DB.reshape(ne, nq * 3, m))
     # geometric stiffness: Σ_q W ∇N_a · S · ∇N_b, on both components

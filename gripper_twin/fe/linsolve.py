@@ -24,6 +24,7 @@ class LinearSolveError(RuntimeError):
 
 class SuperLUSolver:
     name = "superlu"
+    wants_upper = False
 
     def factor(self, K: sp.csr_matrix):
         try:
@@ -53,8 +54,10 @@ class PardisoSolver:  # pragma: no cover - optional
         self._solver = pypardiso.PyPardisoSolver(mtype=-2)
         self._pattern = None
 
+    wants_upper = True
+
     def factor(self, K: sp.csr_matrix):
-        Ku = sp.triu(K, format="csr")
+        Ku = K if getattr(K, "_gt_upper", False) else sp.triu(K, format="csr")
         Ku.sort_indices()
         key = (Ku.shape, Ku.nnz, hash(Ku.indices[:: max(1, Ku.nnz // 1000)].tobytes()))
         b = np.zeros(Ku.shape[0])

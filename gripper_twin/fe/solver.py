@@ -131,7 +131,8 @@ class Cantilever:
     def _scatter(self, c: Constraints) -> ReducedScatter:
         sc = self._scatter_cache.get(c.key)
         if sc is None:
-            sc = self._scatter_cache[c.key] = ReducedScatter(self.groups, ~c.fixed)
+            upper = self._linear_solver(c.key).wants_upper
+            sc = self._scatter_cache[c.key] = ReducedScatter(self.groups, ~c.fixed, upper=upper)
         return sc
 
     def _linear_solver(self, key: bytes):
@@ -209,7 +210,12 @@ class Cantilever:
             # strains come from differences of displacements as large as |u|, so the residual cannot
             # resolve changes below ~eps·|K|·|u|; that is its floor for large deflections
             absK = abs(K)
-            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(absK @ np.abs(u[scatter.free])))
+            au = np.abs(u[scatter.free])
+            Ku = absK @ au
+            if scatter.upper:  # |K| = |U| + |U|ᵀ − diag
+                Ku += absK.T @ au - absK.diagonal() * au
+                K._gt_upper = True
+            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
         self.counters.assemblies += 1
         self.counters.timing["assembly"] += time.perf_counter() - t0
         return r, K, diag
