@@ -14,19 +14,19 @@ def check_range(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=Fa
 
     Returns ``float(value)`` so that callers can validate and convert in one line.
     """
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+    u = f" {unit}" if unit else ""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+        raise ParameterError(f"{name} must be a number in the allowed range {rng}{u}, got {value!r}") from None
     if v != v or v in (float("inf"), float("-inf")):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(f"{name} must be a finite number in the allowed range {rng}{u}, got {value!r}")
     lo_ok = lo is None or (v > lo if lo_open else v >= lo)
     hi_ok = hi is None or (v < hi if hi_open else v <= hi)
     if not (lo_ok and hi_ok):
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
-        u = f" {unit}" if unit else ""
         raise ParameterError(f"{name} = {value!r}{u} is outside the allowed range {rng}{u}")
     return v
 

@@ -37,6 +37,12 @@ class NiTiParams:
             raise ParameterError(f"Mf = {self.Mf} K must be below Ms = {self.Ms} K (allowed: 0 < Mf < Ms)")
         if not self.As < self.Af:
             raise ParameterError(f"As = {self.As} K must be below Af = {self.Af} K (allowed: 0 < As < Af)")
+        # the heating branch of eq. (1) must lie above the cooling branch, or heating above Af does not give
+        # austenite (Af < Ms) and phi chatters between the branches on heating (As < Mf)
+        if not self.Ms <= self.Af:
+            raise ParameterError(f"Af = {self.Af} K must not be below Ms = {self.Ms} K (allowed: Mf <= As, Ms <= Af)")
+        if not self.Mf <= self.As:
+            raise ParameterError(f"As = {self.As} K must not be below Mf = {self.Mf} K (allowed: Mf <= As, Ms <= Af)")
         check_range("kappa", self.kappa, 0, None)
         check_range("beta", self.beta, -0.1, 0.1)
         check_range("a0", self.a0, 0, 10, lo_open=True)
@@ -114,10 +120,17 @@ class SolverSettings:
             raise ParameterError(f"integrator = {self.integrator!r}; allowed: 'exp-trapezoid', 'exp-euler'")
         if self.linear_solver not in ("auto", "superlu", "pardiso"):
             raise ParameterError(f"linear_solver = {self.linear_solver!r}; allowed: 'auto', 'superlu', 'pardiso'")
-        check_range("max_newton", self.max_newton, 2, 1000)
+        for name, lo, hi in (("max_newton", 2, 1000), ("max_cuts", 0, 40)):
+            v = getattr(self, name)
+            check_range(name, v, lo, hi)
+            if isinstance(v, bool) or int(v) != v:
+                raise ParameterError(f"{name} = {v!r} must be an integer in the allowed range [{lo}, {hi}]")
+        check_range("max_growth", self.max_growth, 1, 64)  # 0 would stall the step size (endless loop)
         check_range("rtol", self.rtol, 0, 1e-2, lo_open=True)
         check_range("utol", self.utol, 0, 1e-2, lo_open=True)
-        check_range("max_cuts", self.max_cuts, 0, 40)
+        from .mesh import MeshSpec  # late import: mesh.py imports this module
+
+        MeshSpec.from_level(self.mesh)  # an unknown level or a bad (nx, nN, nM) fails here, not at the first run
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,11 @@ class Segment:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"segment name must be a non-empty string, got {self.name!r}")
-        if int(self.steps) != self.steps or not 1 <= self.steps <= 100000:
+        try:
+            bad_steps = isinstance(self.steps, bool) or int(self.steps) != self.steps or not 1 <= self.steps <= 100000
+        except (TypeError, ValueError, OverflowError):  # None, "abc", nan, inf
+            bad_steps = True
+        if bad_steps:
             raise ParameterError(f"segment {self.name!r}: steps = {self.steps!r} is outside the allowed range [1, 100000]")
         if self.H is not None:
             check_range(f"segment {self.name!r}: H", self.H, -10.0, 10.0)
@@ -56,7 +60,7 @@ class Segment:
         for nm in ("tip_force", "tip_displacement"):
             v = getattr(self, nm)
             if v is not None:
-                if len(v) != 2:
+                if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 2:
                     raise ParameterError(f"segment {self.name!r}: {nm} must be a pair (x, y), got {v!r}")
                 for c, x in zip("xy", v):
                     check_range(f"segment {self.name!r}: {nm}_{c}", x, -1e6, 1e6)
@@ -64,6 +68,8 @@ class Segment:
         if self.tip_moment is not None:
             check_range(f"segment {self.name!r}: tip_moment", self.tip_moment, -1e6, 1e6)
         allowed = ("contact", "tip")
+        if not isinstance(self.hold, (str, tuple, list)):
+            raise ParameterError(f"segment {self.name!r}: hold = {self.hold!r}; allowed: a list of 'contact', 'tip'")
         hold = (self.hold,) if isinstance(self.hold, str) else tuple(self.hold)
         for hname in hold:
             if hname not in allowed:
@@ -118,6 +124,15 @@ class Program:
         names = [s.name for s in self.segments]
         if len(set(names)) != len(names):
             raise ParameterError(f"segment names must be unique, got {names}")
+        a = self.initial  # same ranges as the segments' targets
+        check_range("initial H", a.H, -10.0, 10.0)
+        check_range("initial field_angle", a.field_angle, -360, 360, unit="deg")
+        check_range("initial Theta", a.Theta, 1.0, 2000.0, unit="K")
+        if isinstance(a.tip_force, (str, bytes)) or not hasattr(a.tip_force, "__len__") or len(a.tip_force) != 2:
+            raise ParameterError(f"initial tip_force must be a pair (x, y), got {a.tip_force!r}")
+        for c, x in zip("xy", a.tip_force):
+            check_range(f"initial tip_force_{c}", x, -1e6, 1e6)
+        check_range("initial tip_moment", a.tip_moment, -1e6, 1e6)
 
     def with_steps(self, steps: int) -> "Program":
         return replace(self, segments=tuple(replace(s, steps=steps) for s in self.segments))
@@ -148,10 +163,16 @@ _INIT_KEYS = {f for f in LoadState.__dataclass_fields__}
 
 
 def program_from_dict(d: dict) -> Program:
+    if not isinstance(d, dict):
+        raise ParameterError(f"a program must be a table with keys 'initial', 'segments', got {type(d).__name__}")
     unknown = set(d) - {"initial", "segments"}
     if unknown:
         raise ParameterError(f"unknown program keys {sorted(unknown)}; allowed: 'initial', 'segments'")
     init = d.get("initial", {})
+    if not isinstance(init, dict):
+        raise ParameterError(f"'initial' must be a table of {sorted(_INIT_KEYS)}, got {init!r}")
+    if not isinstance(d.get("segments", []), list) or not all(isinstance(s, dict) for s in d.get("segments", [])):
+        raise ParameterError(f"'segments' must be a list of tables ([[segments]] in TOML), got {d.get('segments')!r}")
     bad = set(init) - _INIT_KEYS
     if bad:
         raise ParameterError(f"unknown keys in 'initial': {sorted(bad)}; allowed: {sorted(_INIT_KEYS)}")
@@ -164,12 +185,12 @@ def program_from_dict(d: dict) -> Program:
             raise ParameterError(f"segment {i} has no 'name'")
         s = dict(s)
         for k in ("tip_force", "tip_displacement"):
-            if k in s:
+            if isinstance(s.get(k), list):
                 s[k] = tuple(s[k])
         if "hold" in s:
-            s["hold"] = (s["hold"],) if isinstance(s["hold"], str) else tuple(s["hold"])
+            s["hold"] = (s["hold"],) if isinstance(s["hold"], str) else tuple(s["hold"]) if isinstance(s["hold"], list) else s["hold"]
         segs.append(Segment(**s))
-    if "tip_force" in init:
+    if isinstance(init.get("tip_force"), list):
         init = dict(init, tip_force=tuple(init["tip_force"]))
     return Program(tuple(segs), LoadState(**init))
 
