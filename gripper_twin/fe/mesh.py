@@ -83,7 +83,7 @@ def y_coordinates(h_N: float, spec: MeshSpec) -> np.ndarray:
 
 def _growth_for(total, n, first, cap):
     """Ratio last/first of n geometric cells summing to ``total`` whose first cell is ``first``."""
-    if n == 1:
+    if n == 1 or cap <= 1.0:
         return 1.0
     lo, hi = 1.0, cap
     for _ in range(60):

@@ -99,7 +99,7 @@ class SolverSettings:
     """
 
     order: int = 2
-    mesh: object = "default"
+    mesh: object = "medium"      # the 'default' accuracy preset (bench accuracy: < 1 % tip error)
     pattern: str = "diag"       # "diag" (2 triangles per cell) or "x" (4, mirror-symmetric)
     integrator: str = "exp-trapezoid"
     linear_solver: str = "auto"

@@ -28,11 +28,12 @@ NOISE_FACTOR = 10.0  # residuals below NOISE_FACTOR·eps·(size of the summed te
 
 
 class StepFailure(Exception):
-    def __init__(self, reason, history, where=None):
+    def __init__(self, reason, history, where=None, min_stretch=np.inf):
         super().__init__(reason)
         self.reason = reason
         self.history = history
         self.where = where
+        self.min_stretch = min_stretch
 
 
 @dataclass
@@ -236,37 +237,42 @@ class Cantilever:
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
         history = []
         ref = None
+        min_stretch = np.inf
         solver = self._linear_solver(c.key)
         for it in range(st.max_newton + 1):
             r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter)
             if r is None:
-                raise StepFailure("inverted element (det F <= 0)", history, diag["where"])
+                raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
+                                  min(min_stretch, diag["min_stretch_mae"]))
+            min_stretch = min(min_stretch, diag["min_stretch_mae"])
             rf = r[free]
             nr = float(np.linalg.norm(rf))
             if not np.isfinite(nr):
-                raise StepFailure("non-finite residual", history)
+                raise StepFailure("non-finite residual", history, min_stretch=min_stretch)
             history.append(nr)
             if ref is None:
                 ref = max(nr, f_scale)
-            # converged: residual below rtol, or increment below utol with the residual down by 1e4
-            # (the residual's round-off floor is ~1e-14 with NiTi moduli of 1e5, so rtol alone can stall)
-            if it > 0 and (nr <= max(st.rtol * ref, diag["noise"]) or
-                           (du_norm <= st.utol * (1.0 + np.abs(u).max()) and nr <= 1e-4 * ref)):
+            # converged: increment below utol and the residual below rtol (or its round-off floor, which
+            # dominates at large deflections), or down by 1e4 from the step's first residual
+            # a small increment is always required: a residual relative to a large first residual alone
+            # can accept an iterate whose displacement is still off by ~1e-6 h (e.g. heating in one step)
+            if it > 0 and du_norm <= st.utol * (1.0 + np.abs(u).max()) and (
+                    nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
                 break
             if it == st.max_newton:
-                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history)
+                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
             if nr > 1e8 * ref:
-                raise StepFailure("diverged (residual grew by 1e8)", history)
+                raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
             t1 = time.perf_counter()
             try:
                 solver.factor(K)
                 du = solver.solve(-rf)
             except LinearSolveError as e:
-                raise StepFailure(f"singular tangent: {e}", history) from None
+                raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
             self.counters.factorizations += 1
             self.counters.timing["solve"] += time.perf_counter() - t1
             if not np.all(np.isfinite(du)):
-                raise StepFailure("non-finite Newton increment", history)
+                raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
             alpha = self._line_search(u, du, rf, free, laws, f_ext) if st.line_search else 1.0
             u[free] += alpha * du
             du = alpha * du
@@ -284,6 +290,9 @@ class Cantilever:
                 "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
                 "reaction": r, "negative_pivots": solver.negative_pivots()}
         return SolverState(u, new_niti, load), info
+
+    def _refusal(self, seg, step, s_next, load, attempts) -> ConvergenceError:
+        return _refusal_message(self.model, seg, step, s_next, load, attempts)
 
     def _line_search(self, u, du, rf, free, laws, f_ext, max_evals=4):
         """Step length α ∈ (0, 1] along du from the slope g(α) = du·r(u + α du) (the problem is conservative).
@@ -395,11 +404,14 @@ class Cantilever:
             ds = ds_nom
             cuts_here = 0
             consecutive = 0
+            attempts: list[StepFailure] = []
             info = None
             prev, ds_prev = None, 0.0
             while s < 1.0 - 1e-12:
                 boundary = (math.floor(s * n + 1e-9) + 1) / n
                 s_next = min(s + ds, boundary)
+                if boundary - s_next < 1e-9:  # do not stop a rounding error short of a step boundary
+                    s_next = boundary
                 load = ramp(start.load, seg, s_next)
                 pred = None
                 if st.extrapolate and prev is not None and ds_prev > 0:
@@ -410,22 +422,13 @@ class Cantilever:
                     consecutive += 1
                     cuts_here += 1
                     self.counters.cuts += 1
+                    attempts.append(f)
                     if consecutive > st.max_cuts:
-                        hint = ""
-                        if "inverted" in f.reason and self.model.mae.law == "svk":
-                            hint = (" The St Venant–Kirchhoff MAE loses stability in strong compression (principal "
-                                    "stretch < 1/sqrt(3)); try the neo-Hookean MAE (law='neohooke', CLI --mae-law "
-                                    "neohooke) or a coarser mesh at the clamped corner.")
-                        where = f" at (x, y) = ({f.where[0]:.3f}, {f.where[1]:.3f}) h" if f.where else ""
-                        raise ConvergenceError(
-                            f"Newton failed in segment {seg.name!r}, step {step + 1} (fraction {s_next:.4g}), "
-                            f"load H = {load.H:.4g}, Theta = {load.Theta:.4g} K: {f.reason}{where} after "
-                            f"{consecutive - 1} step cuts; residual history {['%.3e' % v for v in f.history]}.{hint}",
-                            stage=seg.name, step=step, load=load.to_dict(), residual_history=f.history,
-                            reason=f.reason, where=f.where) from None
+                        raise self._refusal(seg, step, s_next, load, attempts) from None
                     ds = ds / 2.0
                     continue
                 consecutive = 0
+                attempts = []
                 prev, ds_prev = state.u, s_next - s
                 state = state_new
                 if on_step is not None:
@@ -434,7 +437,7 @@ class Cantilever:
                 if abs(s * n - round(s * n)) < 1e-9:
                     step += 1
                     rec = self.record(state, seg.name, step, info, cuts_here)
-                    _check_finite(rec, seg.name, step)
+                    _check_finite(rec, seg.name, step, state.load, info["history"])
                     history.append(rec)
                     if keep_states:
                         states.append(state.copy())
@@ -459,15 +462,38 @@ class Cantilever:
                              mesh_spec=self.mesh_spec)
 
 
+def _refusal_message(model, seg, step, s_next, load, attempts) -> ConvergenceError:
+    last = attempts[-1]
+    reasons = []
+    for a in attempts:
+        txt = a.reason + (f" at (x, y) = ({a.where[0]:.3f}, {a.where[1]:.3f}) h" if a.where else "")
+        if txt not in reasons:
+            reasons.append(txt)
+    min_stretch = min(a.min_stretch for a in attempts)
+    inverted = [a for a in attempts if "inverted" in a.reason]
+    where = inverted[0].where if inverted else last.where
+    hint = ""
+    if model.mae.law == "svk" and (inverted or min_stretch < SVK_LIMIT_STRETCH):
+        hint = (f" The smallest MAE principal stretch reached was {min_stretch:.3f}; the St Venant–Kirchhoff MAE "
+                f"loses stability in compression below 1/sqrt(3) = {SVK_LIMIT_STRETCH:.3f}: try the neo-Hookean MAE "
+                "(MAEParams(law='neohooke'), CLI --mae-law neohooke) or a coarser mesh at the clamped corner.")
+    return ConvergenceError(
+        f"Newton failed in segment {seg.name!r}, step {step + 1} (fraction {s_next:.4g}), load H = {load.H:.4g}, "
+        f"Theta = {load.Theta:.4g} K, after {len(attempts) - 1} step cuts: {'; '.join(reasons)}; last residual "
+        f"history {['%.3e' % v for v in last.history]}.{hint}",
+        stage=seg.name, step=step, load=load.to_dict(), residual_history=last.history, reason=last.reason, where=where)
+
+
 def _vector_dofs(scalar_dofs: np.ndarray) -> np.ndarray:
     return np.stack([2 * scalar_dofs, 2 * scalar_dofs + 1], axis=1).ravel()
 
 
-def _check_finite(rec: StepRecord, stage: str, step: int):
+def _check_finite(rec: StepRecord, stage: str, step: int, load: LoadState, history):
     for k, v in rec.__dict__.items():
         if isinstance(v, float) and not np.isfinite(v) and k not in ("min_stretch_mae", "min_detF"):
-            raise ConvergenceError(f"non-finite {k} in segment {stage!r}, step {step}", stage=stage, step=step,
-                                   reason=f"non-finite {k}")
+            raise ConvergenceError(f"non-finite {k} in segment {stage!r}, step {step} at load H = {load.H:.4g}, "
+                                   f"Theta = {load.Theta:.4g} K", stage=stage, step=step, load=load.to_dict(),
+                                   residual_history=history, reason=f"non-finite {k}")
 
 
 def run_program(model: Model | None = None, program: Program | None = None, **kw) -> ProgramResult:
