@@ -1,0 +1,229 @@
+"""``gripper-twin grasp`` and ``gripper-twin sim validate|bench|model|render``."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from ..cli import register
+from ..errors import ParameterError
+
+
+def _design_args(p):
+    p.add_argument("--table", default=None, help="surrogate table (file or folder; default: the shipped paper finger)")
+    p.add_argument("--H-program", type=float, default=None, help="programming field, dimensionless (default 0.1 = 89 kA/m)")
+    p.add_argument("--retention", type=float, default=None, help="retained phase strain after heating (default 1)")
+    p.add_argument("--segments", type=int, default=None, help="hinge segments per finger (default 10)")
+    p.add_argument("--timestep", type=float, default=None, help="physics time step in s (default 0.001)")
+    p.add_argument("--stiffness", default=None, choices=("field-response", "hybrid", "tip-rotation"),
+                   help="joint stiffness rule (default field-response; tip-rotation: uniform k = N/C_θθ)")
+    p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default 10)")
+
+
+def _object_args(p):
+    p.add_argument("--object", default=None, choices=("box", "sphere", "cylinder"), help="object shape (default box)")
+    p.add_argument("--object-size-mm", default=None,
+                   help="box: x,y,z edges; sphere: diameter; cylinder: diameter,length (axis along the finger width)")
+    p.add_argument("--object-mass-g", type=float, default=None, help="object mass in g (default 10)")
+    p.add_argument("--friction", type=float, default=None, help="finger–object friction coefficient (default 0.8)")
+    p.add_argument("--table-top", action="store_true", help="put the object on a table (lowered away after closing)")
+
+
+def _design_from_args(args):
+    from .design import FingerSpec, GripperDesign, ObjectSpec, load_design
+
+    base = GripperDesign()
+    scene_path = getattr(args, "scene", None)
+    if scene_path and Path(scene_path).suffix.lower() == ".json":
+        base = load_design(scene_path)
+    kw = {}
+    for a, k in (("H_program", "H_program"), ("retention", "retention"), ("segments", "segments"),
+                 ("timestep", "timestep"), ("stiffness", "stiffness"), ("table", "surrogate")):
+        v = getattr(args, a, None)
+        if v is not None:
+            kw[k] = v
+    if getattr(args, "width_mm", None) is not None:
+        fd = base.finger.__dict__.copy()
+        fd["width_m"] = args.width_mm * 1e-3
+        kw["finger"] = FingerSpec(**fd)
+    if hasattr(args, "object") and base.object is not None:
+        od = dict(base.object.__dict__)
+        if args.object is not None:
+            od["shape"] = args.object
+            od["size_m"] = {"box": (0.02, 0.02, 0.02), "sphere": (0.02,), "cylinder": (0.02, 0.02)}[args.object]
+        if args.object_size_mm:
+            try:
+                od["size_m"] = tuple(float(v) * 1e-3 for v in str(args.object_size_mm).split(","))
+            except ValueError:
+                raise ParameterError(f"--object-size-mm {args.object_size_mm!r}: expected comma-separated numbers") from None
+        if args.object_mass_g is not None:
+            od["mass_kg"] = args.object_mass_g * 1e-3
+        if args.friction is not None:
+            od["friction"] = args.friction
+        kw["object"] = ObjectSpec(**od)
+        if args.table_top:
+            kw["table"] = True
+    return base.replace(**kw)
+
+
+def _surrogate(args, design):
+    from ..surrogate import Surrogate, load
+
+    return Surrogate(load(getattr(args, "table", None) or design.surrogate))
+
+
+# ---------------------------------------------------------------------------------------------- grasp
+def _grasp_args(p):
+    p.add_argument("--scene", default=None, help="scene: an MJCF written by gripper-twin (sim model / --write-scene) or a design JSON")
+    p.add_argument("--field", type=float, default=90.0, help="grip field in kA/m (default 90, the paper's)")
+    p.add_argument("--json", default=None, help="write the result as JSON")
+    p.add_argument("--write-scene", default=None, help="also write the generated MJCF here")
+    p.add_argument("--png", default=None, help="render the gripped state to this PNG (MUJOCO_GL=egl/osmesa)")
+    p.add_argument("--rrd", default=None, help="rerun recording of the run (needs the rerun recorder module)")
+    p.add_argument("--ramp-s", type=float, default=0.2, help="field ramp duration in s (default 0.2)")
+    p.add_argument("--hold-s", type=float, default=0.5, help="hold time after release in s (default 0.5)")
+    p.add_argument("--quiet", action="store_true")
+    _design_args(p)
+    _object_args(p)
+
+
+def cmd_grasp(args):
+    from .contact import grasp
+    from .mjcf import build_scene, load_scene
+    from .simulator import GripperSim
+
+    log = (lambda *a: None) if args.quiet else print
+    t0 = time.perf_counter()
+    if args.scene and Path(args.scene).suffix.lower() == ".xml":
+        scene = load_scene(args.scene)
+        design = scene.design
+        sur = _surrogate(args, design)
+        if any(getattr(args, a) is not None for a in ("segments", "timestep", "stiffness", "object", "width_mm")):
+            raise ParameterError("--scene FILE.xml fixes the design; change it in the file or pass a design JSON")
+        sim = GripperSim(scene, sur)
+        if args.H_program is not None or args.retention is not None:
+            sim.program(args.H_program if args.H_program is not None else design.H_program,
+                        args.retention if args.retention is not None else design.retention)
+    else:
+        design = _design_from_args(args)
+        sur = _surrogate(args, design)
+        scene = build_scene(design, sur)
+        sim = GripperSim(scene, sur)
+    if args.write_scene:
+        scene.write(args.write_scene)
+        log(f"wrote {args.write_scene}")
+    log(f"gripper-twin grasp: model ready in {time.perf_counter() - t0:.2f} s")
+    recorder = None
+    if args.rrd:
+        from .recording import make_recorder
+
+        recorder = make_recorder(args.rrd)
+    res = grasp(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log, recorder=recorder)
+    w = design.finger.width_m
+    print(f"grip force: {res.grip_force_N:.3f} N per finger (mean normal force; "
+          + ", ".join(f"{F}: {fc.normal_N:.3f} N" for F, fc in res.fingers.items())
+          + f") at {args.field:g} kA/m for {w * 1e3:g} mm wide fingers; object "
+          + ("HELD" if res.held else "NOT HELD") + f" (slip {res.slip_m * 1e3:.3f} mm, weight {res.weight_N:.3f} N, "
+          f"friction capacity {res.friction_capacity_N:.3f} N)")
+    print(f"  paper §4 blocked estimate: 1.25 N (width not stated); {res.coupling['updates']} model updates from the "
+          f"surrogate, {res.coupling['surrogate_evaluations']} surrogate evaluations (all when programmed)")
+    if args.png:
+        from .render import render, save_png
+
+        save_png(render(sim.model, sim.data, camera="front"), args.png)
+        log(f"wrote {args.png}")
+    if args.json:
+        from ..cli import _write_json
+
+        _write_json(args.json, res.to_dict())
+    return 0
+
+
+cmd_grasp.add_args = _grasp_args
+register("grasp", "MuJoCo gripper: program, close on an object with the field, report the grip force (N)")(cmd_grasp)
+
+
+# ---------------------------------------------------------------------------------------------- sim ...
+def _sim_args(p):
+    sub = p.add_subparsers(dest="sim_command", required=True)
+    v = sub.add_parser("validate", help="MuJoCo vs FE: free tip, tip stiffness, blocked force (paper §4)")
+    _design_args(v)
+    v.add_argument("--fields", default=None, help="comma-separated dimensionless fields for (1) and (2) "
+                                                  "(default -0.2,-0.1,0,0.05,0.1,0.15,0.2)")
+    v.add_argument("--no-grip-force", action="store_true", help="skip the direct grip_force() FE run at 90 kA/m")
+    v.add_argument("--json", default=None)
+    b = sub.add_parser("bench", help="physics steps/s on one core, surrogate update cost; --sweep: accuracy and speed vs N")
+    _design_args(b)
+    b.add_argument("--steps", type=int, default=20000, help="physics steps per timing (default 20000)")
+    b.add_argument("--sweep", default=None, help="comma-separated N values to compare (e.g. 4,6,8,10,16)")
+    b.add_argument("--json", default=None)
+    mo = sub.add_parser("model", help="write the generated MJCF (and the design JSON next to it)")
+    _design_args(mo)
+    _object_args(mo)
+    mo.add_argument("--out", default=None, help="output .xml (default: <temp>/gripper_twin/gripper_scene.xml)")
+    r = sub.add_parser("render", help="render the programmed and the closed gripper to a PNG (offscreen)")
+    _design_args(r)
+    _object_args(r)
+    r.add_argument("--out", default="docs/grasp.png")
+    r.add_argument("--field", type=float, default=90.0, help="grip field in kA/m (default 90)")
+
+
+def cmd_sim(args):
+    from ..cli import _write_json
+
+    sc = args.sim_command
+    design = _design_from_args(args)
+    sur = _surrogate(args, design)
+    if sc == "validate":
+        from .validate import DEFAULT_FIELDS, format_report, validate
+
+        fields = DEFAULT_FIELDS
+        if args.fields:
+            try:
+                fields = tuple(float(v) for v in args.fields.split(","))
+            except ValueError:
+                raise ParameterError(f"--fields {args.fields!r}: expected comma-separated numbers") from None
+        print(f"gripper-twin sim validate: N = {design.segments}, dt = {design.timestep:g} s, stiffness = {design.stiffness}, "
+              f"H_program = {design.H_program}, retention = {design.retention}")
+        rep = validate(sur, design, fields, check_grip_force=not args.no_grip_force)
+        print(format_report(rep))
+        if args.json:
+            _write_json(args.json, rep.to_dict())
+        return 0
+    if sc == "bench":
+        from .bench import bench_speed, sweep_segments
+
+        res = bench_speed(sur, design, n_steps=args.steps)
+        print(f"gripper-twin sim bench: two fingers + object gripped at 90 kA/m ({res['contacts']} contacts), "
+              f"N = {res['segments_per_finger']}, dt = {res['timestep_s'] * 1e3:g} ms, {res['integrator']}, one core")
+        for k, v in res.items():
+            print(f"  {k:<40} {v:,.4g}" if isinstance(v, float) else f"  {k:<40} {v}")
+        out = {"speed": res}
+        if args.sweep:
+            Ns = [int(v) for v in args.sweep.split(",")]
+            print("accuracy and speed vs N (free tip over H = 0, 0.1, 0.2; blocked force at 90 kA/m):")
+            out["sweep"] = sweep_segments(sur, Ns, design, log=print)
+        if args.json:
+            _write_json(args.json, out)
+        return 0
+    if sc == "model":
+        from .mjcf import build_scene
+
+        scene = build_scene(design, sur)
+        path = scene.write(args.out)
+        from ..io import atomic_write_text
+
+        atomic_write_text(path.with_suffix(".design.json"), json.dumps(design.to_dict(), indent=2))
+        print(f"wrote {path} (gap {scene.gap_m * 1e3:.2f} mm, N = {design.segments}) and {path.with_suffix('.design.json')}")
+        return 0
+    if sc == "render":
+        from .render import render_grasp_figure
+
+        path = render_grasp_figure(design, sur, args.out, H_grip_kA_m=args.field)
+        print(f"wrote {path}")
+        return 0
+    raise ParameterError(f"unknown sim command {sc!r}")
+
+
+cmd_sim.add_args = _sim_args
+register("sim", "MuJoCo gripper: validate against the FE, bench, write the model, render")(cmd_sim)

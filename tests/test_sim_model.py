@@ -1,0 +1,180 @@
+"""MuJoCo gripper model: design validation, MJCF generation, chain geometry, surrogate coupling."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from gripper_twin.errors import ParameterError
+from gripper_twin.sim import FingerSpec, GripperDesign, ObjectSpec
+from gripper_twin.sim.chain import ChainLayout, CentrelineFit, compliance, kinematics, stiffness_tip_rotation
+from gripper_twin.sim.mjcf import FINGER_AXES, MAGNETIZATION_SIGN, build_scene, load_scene
+from sim_support import tiny_sur  # noqa: F401  (fixture: tiny FE surrogate, built once)
+
+
+def test_design_validation_names_parameter_and_range():
+    with pytest.raises(ParameterError, match="segments"):
+        GripperDesign(segments=1)
+    with pytest.raises(ParameterError, match="object shape"):
+        ObjectSpec(shape="cone")
+    with pytest.raises(ParameterError, match="needs 1 value"):
+        ObjectSpec(shape="sphere", size_m=(0.01, 0.02))
+    with pytest.raises(ParameterError, match="stiffness"):
+        GripperDesign(stiffness="magic")
+    with pytest.raises(ParameterError, match="density_mae"):
+        FingerSpec(density_mae=0.0)
+    d = GripperDesign(object=ObjectSpec(shape="cylinder", size_m=(0.02, 0.015)))
+    assert GripperDesign.from_dict(d.to_dict()) == d
+    with pytest.raises(ParameterError, match="unknown gripper design keys"):
+        GripperDesign.from_dict({"fingres": 2})
+
+
+def test_design_must_match_surrogate_finger(tiny_sur):
+    with pytest.raises(ParameterError, match="l/h"):
+        build_scene(GripperDesign(finger=FingerSpec(length_m=0.04)), tiny_sur)
+    with pytest.raises(ParameterError, match="h_N"):
+        build_scene(GripperDesign(finger=FingerSpec(h_N=0.2)), tiny_sur)
+
+
+def test_mjcf_compiles_with_mirrored_fingers_and_right_masses(tiny_sur, tmp_path):
+    d = GripperDesign(segments=6)
+    scene = build_scene(d, tiny_sur)
+    m = mujoco.MjModel.from_xml_string(scene.xml)
+    data = mujoco.MjData(m)
+    for F in "AB":
+        for j in range(1, 7):
+            jid = m.joint(f"{F}_j{j}").id
+            assert m.jnt_type[jid] == mujoco.mjtJoint.mjJNT_HINGE
+    # finger mass = volume × layer densities (SI)
+    fs = d.finger
+    root = m.body("A_root").id
+    assert m.body_subtreemass[root] == pytest.approx(fs.mass_kg, rel=1e-9)
+    assert fs.mass_kg == pytest.approx(0.05 * 0.01 * 0.005 * (0.1 * 6450 + 0.9 * 3000))
+    # mirror images in x = 0 (straight chain at qpos0)
+    mujoco.mj_forward(m, data)
+    for j in range(1, 7):
+        pa, pb = data.xpos[m.body(f"A_seg{j}").id], data.xpos[m.body(f"B_seg{j}").id]
+        np.testing.assert_allclose(pb, pa * np.array([-1, 1, 1]), atol=1e-12)
+    # hinge axis = width direction; B's frame is A's turned by 180° about z
+    np.testing.assert_allclose(FINGER_AXES["B"], np.diag([-1, -1, 1]) @ FINGER_AXES["A"])
+    for F in "AB":
+        nid = m.numeric(f"gripper_twin/{F}/magnetization_sign").id
+        assert m.numeric_data[m.numeric_adr[nid]] == MAGNETIZATION_SIGN[F]
+    assert MAGNETIZATION_SIGN["A"] == -MAGNETIZATION_SIGN["B"]
+    # written files are self-describing
+    path = scene.write(tmp_path / "g.xml")
+    back = load_scene(path)
+    assert back.design == d and back.gap_m == pytest.approx(scene.gap_m)
+    np.testing.assert_allclose(back.object_pos, scene.object_pos)
+
+
+def test_auto_gap_leaves_the_requested_clearance(tiny_sur):
+    from gripper_twin.sim.simulator import GripperSim
+
+    d = GripperDesign(clearance_m=1e-3, gravity=False)
+    sim = GripperSim(d, tiny_sur)
+    ob = d.object
+    for F, s in (("A", 1), ("B", -1)):
+        corner = sim.data.site_xpos[sim.site_corner[F]]
+        # inner corner of the fingertip, programmed, no field: clearance from the object's side face
+        assert s * (-ob.half_width_x * s - corner[0]) == pytest.approx(1e-3, abs=2e-5)
+
+
+def test_chain_fits_a_circular_arc_and_has_exact_rotational_compliance():
+    L, N, ya = 10.0, 8, 0.05
+    lay = ChainLayout(N, L, ya)
+    xc = np.linspace(0, L, 41)
+    kappa = 0.08          # axis bent into a circle of radius 1/κ (inextensible axis line)
+    s = xc
+    ax = np.stack([np.sin(kappa * s) / kappa, ya + (1 - np.cos(kappa * s)) / kappa], 1)
+    th = kappa * s
+    mid = ax + np.stack([-np.sin(th), np.cos(th)], 1) * (0.5 - ya)
+    cl = mid - np.stack([xc, np.full_like(xc, 0.5)], 1)
+    tip = np.array([cl[-1, 0], cl[-1, 1], th[-1]])
+    q = CentrelineFit(lay, xc).rest_angles(cl, tip)
+    _, tip_chain, rot = kinematics(lay, q)
+    # the last chord's angle lags the end face by κl/4, which the ½ − y_a offset of the end-face midpoint turns
+    # into the dominant tip error; the chords' shortening (κl)²/24 per segment is second order
+    e_offset = (0.5 - ya) * kappa * (L / N) / 4
+    assert np.hypot(*(tip_chain - mid[-1])) < 1.3 * e_offset
+    assert abs(rot - th[-1]) == pytest.approx(kappa * L / N / 4, rel=0.02)
+    # and it converges with N
+    lay2 = ChainLayout(4 * N, L, ya)
+    _, tip2, _ = kinematics(lay2, CentrelineFit(lay2, xc).rest_angles(cl, tip))
+    assert np.hypot(*(tip2 - mid[-1])) < 0.3 * np.hypot(*(tip_chain - mid[-1]))
+    K_fe = np.linalg.inv(np.diag([1.0, 50.0, 3.0]))
+    k = stiffness_tip_rotation(N, K_fe)
+    C = compliance(lay, np.zeros(N), k)
+    assert C[2, 2] == pytest.approx(3.0, rel=1e-12)          # Σ 1/k = C_θθ exactly
+    # straight chain, midpoint hinges: C_yy = L³/(3EI)(1 − 1/(4N²)) with EI = L/C_θθ
+    EI = L / 3.0
+    assert C[1, 1] == pytest.approx(L ** 3 / (3 * EI) * (1 - 1 / (4 * N * N)), rel=1e-12)
+
+
+def test_coupling_costs_nothing_without_field_changes(tiny_sur):
+    from gripper_twin.sim.simulator import GripperSim
+
+    sim = GripperSim(GripperDesign(), tiny_sur)
+    c = sim.coupling
+    n_up, n_ev = c.n_updates, c.n_evaluations
+    for _ in range(200):
+        sim.set_field(0.0)
+        sim.step(5)
+    assert (c.n_updates, c.n_evaluations) == (n_up, n_ev)
+    assert sim.set_field(0.05) is True and c.n_updates == n_up + 1
+    assert c.n_evaluations == n_ev        # table mode: the slice was evaluated once, when programmed
+    with pytest.raises(ParameterError, match="outside the surrogate's range"):
+        sim.set_field(0.5)
+
+
+def test_coupling_table_matches_direct_evaluation_and_both_fingers_see_plus_H(tiny_sur):
+    from gripper_twin.sim.coupling import SurrogateCoupling
+
+    scene = build_scene(GripperDesign(), tiny_sur)
+    m1 = mujoco.MjModel.from_xml_string(scene.xml)
+    m2 = mujoco.MjModel.from_xml_string(scene.xml)
+    ct = SurrogateCoupling(m1, scene, tiny_sur, evaluation="table")
+    cd = SurrogateCoupling(m2, scene, tiny_sur, evaluation="direct")
+    assert ct.h_sign == {"A": 1.0, "B": 1.0}
+    for H in (-0.2, -0.0731, 0.0, 0.0412, 0.1, 0.1999):
+        qa, ka = ct.chain_parameters(H)
+        qb, kb = cd.chain_parameters(H)
+        np.testing.assert_allclose(qa, qb, atol=2e-6)
+        np.testing.assert_allclose(ka, kb, rtol=2e-3)
+    ct.set_field(0.1)
+    np.testing.assert_array_equal(m1.qpos_spring[ct.qadr["A"]], m1.qpos_spring[ct.qadr["B"]])
+    assert np.all(m1.jnt_stiffness[ct.jid["A"]] > 0) and np.all(m1.dof_damping[ct.dadr["A"]] > 0)
+    # damping ratio of the first mode: β = 2ζ/ω₁ with ζ = 1
+    beta = m1.dof_damping[ct.dadr["A"]] / m1.jnt_stiffness[ct.jid["A"]]
+    assert np.allclose(beta, beta[0]) and beta[0] * ct.omega1 == pytest.approx(2.0, rel=1e-9)
+
+
+def test_field_closes_both_fingers_and_reversed_magnetization_opens_B(tiny_sur):
+    from gripper_twin.sim.simulator import GripperSim
+
+    sim = GripperSim(GripperDesign(object=None, gravity=False), tiny_sur)
+    sim.settle(tol=1e-7)
+    x0 = {F: sim.data.site_xpos[sim.site_tip[F], 0] for F in "AB"}
+    sim.set_field(0.1)
+    sim.settle(tol=1e-7)
+    assert sim.data.site_xpos[sim.site_tip["A"], 0] > x0["A"] + 1e-3      # A moves toward +x
+    assert sim.data.site_xpos[sim.site_tip["B"], 0] < x0["B"] - 1e-3      # B toward −x: the grip closes
+    # a B magnetised like A (parallel, not mirrored) would see −H and open
+    scene = build_scene(GripperDesign(object=None, gravity=False), tiny_sur)
+    xml = scene.xml.replace('name="gripper_twin/B/magnetization_sign" data="-1"', 'name="gripper_twin/B/magnetization_sign" data="1"')
+    from gripper_twin.sim.coupling import SurrogateCoupling
+
+    c = SurrogateCoupling(mujoco.MjModel.from_xml_string(xml), scene, tiny_sur)
+    assert c.h_sign["B"] == -1.0
+
+
+def test_unstable_simulation_is_reported_not_reset(tiny_sur):
+    from gripper_twin.sim.simulator import GripperSim, SimulationError
+
+    sim = GripperSim(GripperDesign(object=None, integrator="Euler", damping_ratio=0.0, timestep=5e-3), tiny_sur)
+    sim.set_field(0.2)
+    with pytest.raises(SimulationError, match="unstable"):
+        sim.settle(max_time_s=2.0)
+    assert math.isfinite(sim.data.time)
