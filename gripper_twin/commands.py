@@ -51,3 +51,4 @@ from .surrogate import commands as _surrogate_commands  # noqa: F401,E402  (grip
 from .bench import _add_args as _bench_args  # noqa: F401,E402  (gripper-twin bench accuracy|scaling)
 from .replay import commands as _replay_commands  # noqa: F401,E402  (gripper-twin replay)
 from .design import command as _design_command  # noqa: F401,E402  (gripper-twin design)
+from .sim import commands as _sim_commands  # noqa: F401,E402  (gripper-twin grasp, gripper-twin sim)

@@ -19,7 +19,7 @@ from .solver import Cantilever
 
 @dataclass
 class GripForce:
-    """Reaction on the held patch. Dimensionless force per unit width f̄ = f / (G_MAE·h)."""
+    """Force of the finger on the object at the held patch. Dimensionless force per unit width f̄ = f / (G_MAE·h)."""
 
     fx: float
     fy: float
@@ -44,7 +44,8 @@ def grip_force(model: Model | None = None, H_program: float = 0.1, H_grip: float
                patch: str = "tip", steps: int = 10) -> GripForce:
     """Program with the paper's protocol at ``H_program``, hold ``patch``, ramp the field to ``H_grip``.
 
-    Returns the force the object exerts on the finger's patch (equal and opposite to the grip force).
+    Returns the force the finger exerts on the object through the held patch (the grip force; f_y > 0 toward
+    the MAE side, the side the finger closes to); the object pushes back with the opposite force.
     """
     if patch not in ("tip", "contact"):
         raise ParameterError(f"patch = {patch!r}; allowed: 'tip' (end face), 'contact' (top surface)")
