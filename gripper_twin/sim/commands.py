@@ -79,7 +79,7 @@ def _grasp_args(p):
     p.add_argument("--json", default=None, help="write the result as JSON")
     p.add_argument("--write-scene", default=None, help="also write the generated MJCF here")
     p.add_argument("--png", default=None, help="render the gripped state to this PNG (MUJOCO_GL=egl/osmesa)")
-    p.add_argument("--rrd", default=None, help="rerun recording of the run (needs the rerun recorder module)")
+    p.add_argument("--rerun", "--rrd", dest="rrd", default=None, help="write a rerun recording (.rrd) of the grasp")
     p.add_argument("--ramp-s", type=float, default=0.2, help="field ramp duration in s (default 0.2)")
     p.add_argument("--hold-s", type=float, default=0.5, help="hold time after release in s (default 0.5)")
     p.add_argument("--quiet", action="store_true")
