@@ -77,6 +77,7 @@ class Design:
     p1_levels: list
     alt_solver_levels: list
     field_steps: list[int] = field(default_factory=list)
+    field_steps_levels: list = field(default_factory=list)   # further P2 levels that get the field_steps variants
     integrators: list[str] = field(default_factory=list)
     shipped_presets: bool = True
     ref_factor: int = 2
@@ -91,7 +92,9 @@ class Design:
         if self.alt_solver_levels:
             lines.append(f"other linear solver on the P2 levels: {', '.join(_mesh_name(m) for m in self.alt_solver_levels)}")
         if self.field_steps:
-            lines.append(f"field ramps with {self.field_steps} steps at the default point (path independent)")
+            lines.append(f"field ramps with {self.field_steps} steps at the default point"
+                         + (f" (and {self.field_steps[-1]} on {', '.join(_mesh_name(m) for m in self.field_steps_levels)})"
+                            if self.field_steps_levels else "") + ": path independent, so only the cost changes")
         if self.integrators:
             lines.append(f"integrator variants at the default point: {self.integrators}")
         if self.shipped_presets:
@@ -119,7 +122,8 @@ def make_design(quick: bool, primary_solver: str = "superlu", have_pardiso: bool
                   p2_levels=["coarse", "draft", "default", "medium", "fine", "xfine", "xxfine"],
                   p1_levels=["default", "medium", "fine", "xfine", "xxfine"],
                   alt_solver_levels=["coarse", "draft", "default", "medium", "fine"] if alt else [],
-                  field_steps=[1, 2], integrators=["exp-euler"], shipped_presets=True)
+                  field_steps=[1, 2], field_steps_levels=["medium", "fine"], integrators=["exp-euler"],
+                  shipped_presets=True)
 
 
 # ---------------------------------------------------------------------------------------------- numerics
@@ -265,6 +269,13 @@ def run_benchmark(design: Design, isolate: bool = True, log=print, time_metric: 
     else:
         mesh_conv["finest_pair_rel_diff"] = {st: math.nan for st in STAGES}
     ref_unc = max(mesh_conv["finest_pair_rel_diff"].values())
+    sd = [max(d[st] for st in STAGES) for d in mesh_conv.get("successive_rel_diff", [])]
+    mesh_conv["asymptotic"] = bool(len(sd) >= 2 and sd[-1] < sd[-2])
+    mesh_conv["note"] = ("too few converging levels to judge the asymptotic range" if len(sd) < 2 else
+                         "successive changes decrease at the finest levels" if mesh_conv["asymptotic"] else
+                         "the change between the two finest levels is not smaller than the one before: the meshes are "
+                         "not in the asymptotic range (clamp-corner singularity, SVK), so the true mesh error of the "
+                         "reference is likely larger than the finest-pair difference")
 
     log("[4/5] P1 mesh sweep, other linear solver, variants", flush=True)
     for m in design.p1_levels:
@@ -275,6 +286,10 @@ def run_benchmark(design: Design, isolate: bool = True, log=print, time_metric: 
             b.run(replace(D, mesh=m, linear_solver=alt), "solver")
     for fs in design.field_steps:
         b.run(replace(D, field_steps=fs), "field-steps")
+    if design.field_steps:
+        for m in design.field_steps_levels:
+            if any(_mesh_name(m) == _mesh_name(c) for c, r in converged):
+                b.run(replace(D, mesh=m, field_steps=design.field_steps[-1]), "field-steps")
     for integ in design.integrators:
         b.run(replace(D, integrator=integ), "integrator")
     shipped = {}
@@ -378,7 +393,9 @@ def run_benchmark(design: Design, isolate: bool = True, log=print, time_metric: 
         r = next((x for x in rows if x["key"] == s["config"]), None)
         if r is not None and r["status"] == "ok":
             s.update(max_error=r["max_error"], error_bound=r.get("error_bound"), robust_error=r["robust_error"],
-                     time_s=r["time_s"], meets_target=r["robust_error"] < s["target_error"], on_front=r["pareto"])
+                     time_s=r["time_s"], meets_target=r["max_error"] < s["target_error"],
+                     meets_target_robustly=r["robust_error"] < s["target_error"], on_front=r["pareto"],
+                     on_robust_front=r["pareto_robust"])
         elif r is not None:
             s.update(status="failed", reason=r.get("reason"))
     # the same choice with the other time metric (wall vs CPU), as a check of the timing noise
@@ -486,6 +503,8 @@ def format_report(res: dict) -> str:
         d = mc["finest_pair_rel_diff"]
         L.append(f"  mesh dependence left: {mc['finest_pair'][0]} vs {mc['finest_pair'][1]}: cooled {d['cooled']:.3%}, "
                  f"field_off {d['field_off']:.3%} (= uncertainty of the reference, {ref['mesh_uncertainty']:.3%})")
+    if mc.get("note"):
+        L.append(f"  {mc['note']}")
     if mc["failed"]:
         for f in mc["failed"]:
             where = f" at (x, y) = ({f['where'][0]:.3f}, {f['where'][1]:.3f}) h" if f.get("where") else ""
@@ -523,9 +542,12 @@ def format_report(res: dict) -> str:
         L.append("shipped presets (gripper_twin/fe/presets.py) as measured:")
         for name, s in res["shipped_presets"].items():
             if "max_error" in s:
+                verdict = ("meets it (error and bound)" if s["meets_target_robustly"] else
+                           "meets it by its error, NOT by its bound" if s["meets_target"] else "MISSES it")
+                fr = ", ".join(n for n, f in (("front", s["on_front"]), ("robust front", s["on_robust_front"])) if f)
                 L.append(f"  {name:<8} {s['config']:<32} max error {s['max_error']:.3%}, bound {_pct(s.get('error_bound'))} "
-                         f"vs target {s['target_error']:.1%}: {'meets' if s['meets_target'] else 'MISSES'} it, "
-                         f"{s['time_s']:.2f} s{', on the front' if s['on_front'] else ''}")
+                         f"vs target {s['target_error']:.1%}: {verdict}; {s['time_s']:.2f} s"
+                         f"{'; on the ' + fr if fr else ''}")
             else:
                 L.append(f"  {name:<8} {s['config']:<32} {s.get('status', '?')}: {s.get('reason')}")
     L.append(f"total benchmark time {res['total_wall_s']:.0f} s; load average start "
