@@ -1,0 +1,385 @@
+"""``run_scene(path) -> SceneResult``: build the gripper a scene file describes and run its phases,
+simulating only the effects it calls for (:mod:`gripper_twin.scenes.effects`), with per-effect counters.
+
+Counters (``SceneResult.counters``):
+
+* ``programming``: surrogate evaluations while programming (the coupling's slice, the linearisation if
+  large_deflection is off) and, with ``programming.method = "fe"``, the FE run's Newton iterations and wall time;
+* ``magnetic``: model updates from field changes and the surrogate evaluations they cost;
+* ``thermal``: integration steps, re-programmings and their surrogate evaluations;
+* ``contact``: contact pairs generated (Σ data.ncon over the control steps) and the largest count at once;
+* ``large_deflection``: field updates through the full (nonlinear) surrogate response, or through the linear
+  response when it is off (those cost no surrogate evaluations).
+
+The hook for other code (e.g. a gym env's ``scene=`` kwarg) is :class:`SceneRuntime`:
+``rt = SceneRuntime(load_scene(path))`` gives ``rt.sim`` (a :class:`~gripper_twin.sim.simulator.GripperSim`
+with the effects applied), ``rt.apply(H_kA_m=..., T_set_K=...)`` before each control step, ``rt.step()`` for
+one control step, and ``rt.counters()``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from .effects import LinearFieldResponse, ThermalFinger
+from .schema import EFFECTS, SceneSpec, load_scene
+
+SLIP_TOL_M = 1e-3
+
+
+@dataclass
+class SceneResult:
+    name: str
+    path: str | None
+    description: str
+    effects: dict                 # effect -> requested on/off
+    effects_ran: list             # effects that were simulated
+    counters: dict                # per effect (see the module doc)
+    sim_time_s: float
+    wall_s: float                 # wall time of the phase loop (setup and programming not included)
+    wall_per_sim_s: float         # wall seconds per simulated second
+    setup_s: float
+    phases: list                  # per phase end: state summary
+    grip_force_N: float | None    # mean finger normal force at the end (scenes with contact and an object)
+    peak_normal_N: float | None
+    held: bool | None
+    straightness: float           # max over fingers |tip displacement from straight| / finger length, at the end
+    programming: dict
+    rerun: str | None = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def summary(self) -> str:
+        lines = [f"scene {self.name}: {self.description}",
+                 f"  effects run: {', '.join(self.effects_ran) or 'none'}; off: "
+                 + (", ".join(e for e, on in self.effects.items() if not on) or "none"),
+                 f"  simulated {self.sim_time_s:.3f} s in {self.wall_s:.2f} s wall ({self.wall_per_sim_s:.2f} s per "
+                 f"simulated second; setup {self.setup_s:.2f} s)"]
+        for ph in self.phases:
+            s = (f"  [{ph['name']}] t = {ph['t_s']:.3f} s, H = {ph['H_kA_m']:.1f} kA/m, tip y A = {ph['tip_y_mm'].get('A', float('nan')):.3f} mm")
+            if ph.get("T_K") is not None:
+                s += f", T = {ph['T_K']:.1f} K, retention {ph['retention']:.4f}"
+            if ph.get("normal_N"):
+                s += ", normal " + ", ".join(f"{F} {v:.3f} N" for F, v in ph["normal_N"].items())
+            if "held_by_fingers" in ph:
+                s += ", held" if ph["held_by_fingers"] else ", not held"
+            lines.append(s)
+        if self.grip_force_N is not None:
+            lines.append(f"  grip force: {self.grip_force_N:.3f} N per finger (mean normal), peak {self.peak_normal_N:.3f} N; "
+                         f"object {'HELD' if self.held else 'NOT HELD'}")
+        lines.append(f"  straightness at the end: {self.straightness:.2e} of the finger length")
+        p = self.programming
+        if "fe_tip_uy_mm" in p:
+            lines.append(f"  FE programming ({p['fe_mesh']}): programmed tip u_y = {p['fe_tip_uy_mm']:.3f} mm; surrogate "
+                         f"{p['surrogate_tip_uy_mm']:.3f} mm")
+        for eff, c in self.counters.items():
+            lines.append(f"  counters {eff}: " + ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                                                          for k, v in c.items()))
+        if self.rerun:
+            lines.append(f"  replay: {self.rerun}")
+        return "\n".join(lines)
+
+
+def _design(spec: SceneSpec):
+    from ..sim.design import FingerSpec, GripperDesign, ObjectSpec
+
+    g = spec.gripper
+    obj = None
+    if spec.object is not None:
+        o = spec.object
+        obj = ObjectSpec(shape=o.shape, size_m=o.size_m, mass_kg=o.mass_kg, friction=o.friction)
+    return GripperDesign(finger=FingerSpec(width_m=g.width_m), segments=g.segments, H_program=g.H_program,
+                         retention=g.retention, object=obj, gravity=spec.effects.gravity, timestep=g.timestep_s,
+                         fingers=g.fingers, damping_ratio=g.damping_ratio, surrogate=g.surrogate,
+                         table=g.table)
+
+
+class SceneRuntime:
+    """A GripperSim with only the scene's effects switched on, and their counters."""
+
+    def __init__(self, spec: SceneSpec, surrogate=None):
+        from ..sim.coupling import SurrogateCoupling
+        from ..sim.simulator import GripperSim
+        from ..surrogate import Surrogate, load
+
+        t0 = time.perf_counter()
+        self.spec = spec
+        eff = self.effects = spec.effects
+        design = _design(spec)
+        self.sur = surrogate if surrogate is not None else Surrogate(load(design.surrogate))
+        self.niti = self.sur.table.spec.design.niti
+        self.programming = {"method": spec.programming.method}
+        if spec.programming.method == "fe":
+            self._fe_programming(design)
+        sim = self.sim = GripperSim(design, self.sur)
+        n_table = sim.coupling.n_evaluations   # GripperSim's own (table) coupling, replaced below
+        # direct evaluation: every field change evaluates the surrogate, so its cost is counted (and is 0
+        # when the scene leaves the field out)
+        sim.coupling = SurrogateCoupling(sim.model, sim.scene, self.sur, evaluation="direct")
+        self.c = {"programming": {"surrogate_evaluations": int(n_table)},
+                  "magnetic": {"field_updates": 0, "surrogate_evaluations": 0},
+                  "thermal": {"steps": 0, "reprograms": 0, "surrogate_evaluations": 0},
+                  "contact": {"contacts_generated": 0, "max_contacts": 0},
+                  "large_deflection": {"nonlinear_updates": 0, "linear_updates": 0}}
+        self._last = (None, 0)
+        self.linear = None
+        self.thermal = None
+        if eff.thermal:
+            th = spec.thermal
+            self.thermal = ThermalFinger(self.niti, th.tau_s, th.T0_K, design.retention)
+            if self.thermal.needs_reprogram():   # T0 already above As
+                self._reprogram(self.thermal.retention, count="programming")
+        sim.coupling.set_field(0.0, force=True)
+        if not eff.large_deflection:
+            self.linear = LinearFieldResponse(sim.coupling)
+        self._drain("programming")
+        if not eff.contact:
+            sim.model.geom_contype[:] = 0
+            sim.model.geom_conaffinity[:] = 0
+        sim.reset()
+        self.H = 0.0
+        self.T_set = None
+        sub = spec.control_dt_s / design.timestep
+        self.sub = max(1, int(round(sub)))
+        self.dt = self.sub * design.timestep
+        self.reader = None
+        if eff.contact and sim.object_body >= 0:
+            from ..sim.contact import ContactReader
+
+            self.reader = ContactReader(sim.model, sim.fingers)
+        self.setup_s = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ programming
+    def _fe_programming(self, design):
+        from ..fe import Cantilever, Model, SolverSettings, paper_program
+        from ..fe.params import Geometry
+
+        p = self.spec.programming
+        fd = self.sur.table.spec.design
+        model = Model(geometry=Geometry(length=fd.length, h_N=fd.h_N), niti=fd.niti, mae=fd.mae,
+                      solver=SolverSettings(order=fd.order, mesh=p.fe_mesh))
+        w = time.perf_counter()
+        res = Cantilever(model).run(paper_program(H=design.H_program, steps=p.fe_steps, field_steps=1))
+        h_mm = design.finger.thickness_m * 1e3
+        sl = self.sur.slice(design.H_program, 1.0)
+        tip_s = np.asarray(sl.tip(np.array([0.0])))[0]
+        self.programming.update({
+            "fe_mesh": p.fe_mesh, "fe_steps": p.fe_steps, "fe_newton_iterations": int(res.newton_iterations),
+            "fe_wall_s": time.perf_counter() - w, "fe_dofs": int(res.dofs),
+            "fe_stages_tip_uy_mm": {k: float(r.tip_uy) * h_mm for k, r in res.stages.items()},
+            "fe_tip_uy_mm": float(res.stages["field_off"].tip_uy) * h_mm,
+            "surrogate_tip_uy_mm": float(tip_s[1]) * h_mm})
+        self._fe_evals = sl.n_evaluations
+
+    def _drain(self, effect: str):
+        c = self.sim.coupling
+        sl, seen = self._last
+        n = c.slice.n_evaluations - (seen if sl is c.slice else 0)
+        self._last = (c.slice, c.slice.n_evaluations)
+        self.c[effect]["surrogate_evaluations"] += int(n)
+
+    def _reprogram(self, r: float, count: str = "thermal"):
+        c = self.sim.coupling
+        self._drain("magnetic" if count == "thermal" else count)
+        c.program(c.H_program, r)
+        H = 0.0 if getattr(self, "H", None) is None else self.H
+        if self.linear is not None:
+            self.linear = LinearFieldResponse(c)
+            self.linear.set_field(H)
+        else:
+            c.set_field(H, force=True)
+        self.thermal.applied = r
+        self.c["thermal"]["reprograms"] += 1 if count == "thermal" else 0
+        self._drain(count)
+
+    # ------------------------------------------------------------------ control
+    def apply(self, H_kA_m: float | None = None, T_set_K: float | None = None):
+        """Set the field (ignored when magnetic is off) and the thermal set point (ignored when thermal is off)."""
+        if H_kA_m is not None and self.effects.magnetic:
+            H = self.sim.scales.field_from_kA_m(H_kA_m)
+            lo, hi = self.sim.coupling.field_range
+            if not lo <= H <= hi:
+                raise ParameterError(f"field {H_kA_m:g} kA/m (H = {H:.4g}) is outside the surrogate's range [{lo:g}, {hi:g}]")
+            if H != self.H:
+                self.c["magnetic"]["field_updates"] += 1
+                if self.linear is not None:
+                    self.linear.set_field(H)
+                    self.c["large_deflection"]["linear_updates"] += 1
+                else:
+                    self.sim.coupling.set_field(H)
+                    self.c["large_deflection"]["nonlinear_updates"] += 1
+                    self._drain("magnetic")
+                self.H = H
+        if T_set_K is not None and self.thermal is not None:
+            self.T_set = T_set_K
+
+    def step(self):
+        """One control step: thermal update (if on), then the physics."""
+        if self.thermal is not None:
+            self.thermal.step(self.dt, self.T_set)
+            self.c["thermal"]["steps"] += 1
+            if self.thermal.needs_reprogram():
+                self._reprogram(self.thermal.retention)
+        self.sim.step(self.sub)
+        n = int(self.sim.data.ncon)
+        self.c["contact"]["contacts_generated"] += n
+        self.c["contact"]["max_contacts"] = max(self.c["contact"]["max_contacts"], n)
+
+    def counters(self) -> dict:
+        return {k: dict(v) for k, v in self.c.items()}
+
+    def normals(self) -> dict:
+        if self.reader is None:
+            return {}
+        return {F: fc.normal_N for F, fc in self.reader.read(self.sim.data).items()}
+
+    def straightness(self) -> float:
+        sim = self.sim
+        h, L = sim.design.finger.thickness_m, sim.design.finger.length_m
+        return max(float(np.hypot(*sim.tip_displacement_h(F)[:2])) * h / L for F in sim.fingers)
+
+
+# ---------------------------------------------------------------------------------------------- recording
+class _Recorder:
+    def __init__(self, path, every, rt: SceneRuntime):
+        from ..replay.sim import SimRecorder, mujoco_geoms
+
+        self.rec = SimRecorder(path, every=every, force_scale=0.02, app_id="gripper_twin_scene")
+        self.rec.log_geometry(mujoco_geoms(rt.sim.model))
+
+    def log(self, rt: SceneRuntime, phase: str):
+        if not self.rec.due():
+            self.rec.log_frame(float(rt.sim.data.time))
+            return
+        from ..replay.sim import mujoco_frame
+
+        sim = rt.sim
+        sc = {"field/kA_m": sim.scales.field_to_kA_m(rt.H)}
+        if rt.thermal is not None:
+            sc["thermal/T_K"] = rt.thermal.T
+            sc["thermal/retention"] = rt.thermal.retention
+        for F, v in rt.normals().items():
+            sc[f"grip/normal_{F}_N"] = v
+        for F in sim.fingers:
+            sc[f"tip/{F}_y_mm"] = 1e3 * float(sim.tip(F)[1])
+        fr = mujoco_frame(sim.model, sim.data, scalars=sc)
+        self.rec.log_frame(fr["time"], fr["bodies"], fr["contacts"], fr["forces"], fr["scalars"])
+
+    def close(self):
+        return self.rec.close()
+
+    def abort(self):
+        self.rec.abort()
+
+
+# ---------------------------------------------------------------------------------------------- run
+def _held(rt: SceneRuntime) -> bool:
+    """Both fingers touch the object and their contacts carry ≥ 90 % of its (current) weight."""
+    sim, m = rt.sim, rt.sim.model
+    fin = rt.reader.read(sim.data)
+    w = float(m.body_mass[sim.object_body] * (1.0 - m.body_gravcomp[sim.object_body]) * np.linalg.norm(m.opt.gravity))
+    support = float(sum(fc.force_on_object_N[2] for fc in fin.values()))
+    return bool(all(fc.n_contacts > 0 for fc in fin.values()) and (w == 0 or support >= 0.9 * w))
+
+
+def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log=None) -> SceneResult:
+    """Run a scene file (or a :class:`SceneSpec`). ``rerun``: .rrd output (default: the scene's
+    ``replay.rerun``; ``False``: none). ``effects``: overrides, e.g. ``{"thermal": False}``."""
+    import mujoco
+
+    spec = path if isinstance(path, SceneSpec) else load_scene(path)
+    if effects:
+        from dataclasses import replace
+
+        bad = set(effects) - set(EFFECTS)
+        if bad:
+            raise ParameterError(f"unknown effects {sorted(bad)}; allowed: {', '.join(EFFECTS)}")
+        spec = replace(spec, effects=replace(spec.effects, **effects))
+    say = log or (lambda *a: None)
+    rt = SceneRuntime(spec, surrogate)
+    sim, m, data = rt.sim, rt.sim.model, rt.sim.data
+    out = spec.replay.rerun if rerun is None else (rerun or None)
+    rec = _Recorder(out, spec.replay.every, rt) if out else None
+    eq_obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "object_hold")
+    table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    phases, peak = [], 0.0
+    rel_hold = None
+    w0 = time.perf_counter()
+    try:
+        for ph in spec.phases:
+            n = max(1, int(round(ph.duration_s / rt.dt)))
+            n_ramp = max(1, int(round((ph.duration_s if ph.ramp_s is None else ph.ramp_s) / rt.dt)))
+            H0 = sim.scales.field_to_kA_m(rt.H)
+            Ht = H0 if ph.field_kA_m is None else ph.field_kA_m
+            z_table = float(m.geom_pos[table, 2]) if table >= 0 else 0.0
+            gc0 = float(m.body_gravcomp[sim.object_body]) if sim.object_body >= 0 else 0.0
+            if ph.release and eq_obj >= 0:
+                data.eq_active[eq_obj] = 0
+            limited = False
+            for i in range(1, n + 1):
+                if not limited:
+                    H_prev = sim.scales.field_to_kA_m(rt.H)
+                    rt.apply(H_kA_m=H0 + (Ht - H0) * min(1.0, i / n_ramp), T_set_K=ph.T_set_K)
+                else:
+                    rt.apply(T_set_K=ph.T_set_K)
+                if ph.release and sim.object_body >= 0:
+                    m.body_gravcomp[sim.object_body] = gc0 * (1.0 - min(1.0, i / max(1, n // 2)))
+                if ph.table_shift_m is not None and table >= 0:
+                    u = i / n   # smoothstep: no velocity jumps
+                    m.geom_pos[table, 2] = z_table + ph.table_shift_m * (u * u * (3.0 - 2.0 * u))
+                rt.step()
+                if not np.all(np.isfinite(data.qpos)):
+                    raise ParameterError(f"scene {spec.name}: the simulation went unstable in phase {ph.name!r}")
+                if rt.reader is not None:
+                    nn = rt.normals()
+                    mx = max(nn.values()) if nn else 0.0
+                    peak = max(peak, mx)
+                    if ph.force_limit_N is not None and not limited and mx > ph.force_limit_N:
+                        limited = True
+                        rt.apply(H_kA_m=H_prev)
+                if rec is not None:
+                    rec.log(rt, ph.name)
+            normals = rt.normals()
+            st = {"name": ph.name, "t_s": float(data.time), "H_kA_m": sim.scales.field_to_kA_m(rt.H),
+                  "tip_y_mm": {F: 1e3 * float(sim.tip(F)[1]) for F in sim.fingers},
+                  "straightness": rt.straightness(), "normal_N": normals,
+                  "T_K": rt.thermal.T if rt.thermal else None,
+                  "retention": rt.thermal.retention if rt.thermal else sim.coupling.retention,
+                  "force_limited": limited}
+            if sim.object_body >= 0:
+                st["object_pos_m"] = sim.object_pos().tolist()
+                st["held_by_fingers"] = _held(rt) if rt.reader is not None else False
+                if ph.release:
+                    rel_hold = sim.object_pos() - data.mocap_pos[sim.base_mocap]
+            phases.append(st)
+            say(f"[{spec.name}] phase {ph.name} done at t = {data.time:.3f} s")
+    except BaseException:
+        if rec is not None:
+            rec.abort()
+        raise
+    wall = time.perf_counter() - w0
+    written = str(rec.close()) if rec is not None else None
+    grip = held = None
+    if rt.reader is not None:
+        fin = rt.reader.read(data)
+        grip = float(np.mean([fc.normal_N for fc in fin.values()]))
+        weight = float(m.body_subtreemass[sim.object_body] * np.linalg.norm(m.opt.gravity))
+        support = float(sum(fc.force_on_object_N[2] for fc in fin.values()))
+        rel = sim.object_pos() - data.mocap_pos[sim.base_mocap]
+        slip = 0.0 if rel_hold is None else float(np.linalg.norm(rel - rel_hold))
+        held = bool(all(fc.n_contacts > 0 for fc in fin.values()) and slip <= SLIP_TOL_M
+                    and (weight == 0 or support >= 0.9 * weight))
+    eff = {e: getattr(spec.effects, e) for e in EFFECTS}
+    c = rt.counters()
+    ran = [e for e in EFFECTS if eff[e]]
+    return SceneResult(name=spec.name, path=spec.path, description=spec.description, effects=eff, effects_ran=ran,
+                       counters=c, sim_time_s=float(data.time), wall_s=wall,
+                       wall_per_sim_s=wall / max(float(data.time), 1e-12), setup_s=rt.setup_s, phases=phases,
+                       grip_force_N=grip, peak_normal_N=peak if rt.reader is not None else None, held=held,
+                       straightness=rt.straightness(), programming=rt.programming, rerun=written)
