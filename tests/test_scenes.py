@@ -74,8 +74,12 @@ def test_scene_file_errors(tmp_path):
 
 @pytest.mark.parametrize("name", SCENES)
 def test_shipped_scenes_are_valid(name):
+    from gripper_twin.scenes import scene_design
+
     s = load_scene(ENVS / f"{name}.toml")
     assert s.name == name and s.description
+    d = scene_design(s)
+    assert d.gravity == s.effects.gravity and (d.object is None) == (s.object is None)
 
 
 # ---------------------------------------------------------------------------------------------- runs
@@ -188,3 +192,12 @@ def test_cli_scene_list_and_run(tmp_path, capsys):
     assert cli.main(["scene", "run", str(ENVS / "free_finger.toml"), "--json", str(js)]) == 0
     assert json.loads(js.read_text())["name"] == "free_finger"
     assert cli.main(["scene", "run", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_gravity_off_zero_gravity_same_field_path():
+    on = run_scene(ENVS / "free_finger.toml", rerun=False)
+    off = run_scene(ENVS / "free_finger.toml", rerun=False, effects={"gravity": False})
+    assert "gravity" not in off.effects_ran
+    assert off.counters["magnetic"] == on.counters["magnetic"]
+    # no sag: the programmed finger hangs a little differently without its weight
+    assert off.phases[-1]["tip_y_mm"]["A"] != on.phases[-1]["tip_y_mm"]["A"]

@@ -11,8 +11,9 @@ Counters (``SceneResult.counters``):
 * ``large_deflection``: field updates through the full (nonlinear) surrogate response, or through the linear
   response when it is off (those cost no surrogate evaluations).
 
-The hook for other code (e.g. a gym env's ``scene=`` kwarg) is :class:`SceneRuntime`:
-``rt = SceneRuntime(load_scene(path))`` gives ``rt.sim`` (a :class:`~gripper_twin.sim.simulator.GripperSim`
+The hook for other code (e.g. a gym env's ``scene=`` kwarg): :func:`scene_design` (``load_scene(path)`` →
+GripperDesign) for the model alone, or :class:`SceneRuntime` for the effects as well:
+``rt = SceneRuntime(load_scene(path), scene_transform=...)`` gives ``rt.sim`` (a :class:`~gripper_twin.sim.simulator.GripperSim`
 with the effects applied), ``rt.apply(H_kA_m=..., T_set_K=...)`` before each control step, ``rt.step()`` for
 one control step, and ``rt.counters()``.
 """
@@ -86,7 +87,8 @@ class SceneResult:
         return "\n".join(lines)
 
 
-def _design(spec: SceneSpec):
+def scene_design(spec: SceneSpec):
+    """The :class:`~gripper_twin.sim.design.GripperDesign` a scene describes (gravity from effects.gravity)."""
     from ..sim.design import FingerSpec, GripperDesign, ObjectSpec
 
     g = spec.gripper
@@ -103,21 +105,27 @@ def _design(spec: SceneSpec):
 class SceneRuntime:
     """A GripperSim with only the scene's effects switched on, and their counters."""
 
-    def __init__(self, spec: SceneSpec, surrogate=None):
+    def __init__(self, spec: SceneSpec, surrogate=None, scene_transform=None):
+        """``scene_transform``: optional ``f(Scene) -> Scene`` applied to the generated MuJoCo scene before it
+        is compiled (e.g. the env's lift carriage, ``gripper_twin.env.rig.with_lift_carriage``)."""
         from ..sim.coupling import SurrogateCoupling
+        from ..sim.mjcf import build_scene
         from ..sim.simulator import GripperSim
         from ..surrogate import Surrogate, load
 
         t0 = time.perf_counter()
         self.spec = spec
         eff = self.effects = spec.effects
-        design = _design(spec)
+        design = scene_design(spec)
         self.sur = surrogate if surrogate is not None else Surrogate(load(design.surrogate))
         self.niti = self.sur.table.spec.design.niti
         self.programming = {"method": spec.programming.method}
         if spec.programming.method == "fe":
             self._fe_programming(design)
-        sim = self.sim = GripperSim(design, self.sur)
+        mj_scene = build_scene(design, self.sur)
+        if scene_transform is not None:
+            mj_scene = scene_transform(mj_scene)
+        sim = self.sim = GripperSim(mj_scene, self.sur)
         n_table = sim.coupling.n_evaluations   # GripperSim's own (table) coupling, replaced below
         # direct evaluation: every field change evaluates the surrogate, so its cost is counted (and is 0
         # when the scene leaves the field out)
