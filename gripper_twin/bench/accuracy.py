@@ -542,9 +542,9 @@ def format_report(res: dict) -> str:
         L.append("shipped presets (gripper_twin/fe/presets.py) as measured:")
         for name, s in res["shipped_presets"].items():
             if "max_error" in s:
-                verdict = ("meets it (error and bound)" if s["meets_target_robustly"] else
+                verdict = ("meets it (error and bound)" if s.get("meets_target_robustly", s["meets_target"]) else
                            "meets it by its error, NOT by its bound" if s["meets_target"] else "MISSES it")
-                fr = ", ".join(n for n, f in (("front", s["on_front"]), ("robust front", s["on_robust_front"])) if f)
+                fr = ", ".join(n for n, f in (("front", s["on_front"]), ("robust front", s.get("on_robust_front"))) if f)
                 L.append(f"  {name:<8} {s['config']:<32} max error {s['max_error']:.3%}, bound {_pct(s.get('error_bound'))} "
                          f"vs target {s['target_error']:.1%}: {verdict}; {s['time_s']:.2f} s"
                          f"{'; on the ' + fr if fr else ''}")
@@ -570,7 +570,8 @@ def plot(res: dict, path) -> None:
     seen = set()
     for r in good:
         sw = r["sweeps"][0]
-        mk, col = styles.get(sw, ("x", "C7"))
+        sw = "shipped preset" if sw.startswith("shipped:") else "step split" if sw == "step-split" else sw
+        mk, col = styles.get(sw, ("x", "C7") if sw == "shipped preset" else ("1", "C8"))
         lab = sw if sw not in seen else None
         seen.add(sw)
         ax.scatter(r["time_s"], max(r["max_error"], floor), marker=mk, color=col, s=36, label=lab, zorder=3)
@@ -587,6 +588,10 @@ def plot(res: dict, path) -> None:
     for r in front:
         ax.annotate(r["key"], (r["time_s"], max(r["max_error"], floor)), fontsize=6.5, xytext=(4, 4),
                     textcoords="offset points")
+    for r in rfront:
+        if not r["pareto"]:
+            ax.annotate(r["key"], (r["time_s"], max(r["robust_error"], floor)), fontsize=6, color="purple",
+                        xytext=(4, 2), textcoords="offset points")
     tmin = min(r["time_s"] for r in good)
     for name, tol in PRESET_TARGETS.items():
         ax.axhline(tol, ls=":", color="gray", lw=1)
@@ -630,6 +635,8 @@ def add_args(p):
     p.add_argument("--extra-p2", action="append", metavar="MESH",
                    help="append a P2 mesh (level or nx,nN,nM) to the P2 sweep, e.g. to probe where SVK fails (repeatable)")
     p.add_argument("--extra-p1", action="append", metavar="MESH", help="append a P1 mesh to the P1 sweep (repeatable)")
+    p.add_argument("--from-json", default=None, metavar="JSON",
+                   help="do not run: print the report (and --plot) from a JSON written earlier by --json")
     p.add_argument("--no-isolate", action="store_true", help="run configurations in this process (memory figures then meaningless)")
 
 
@@ -653,6 +660,21 @@ def cmd_accuracy(args) -> int:
         from ..errors import ParameterError
 
         raise ParameterError("--linear-solver pardiso needs pypardiso (pip install pypardiso)")
+    if args.from_json:
+        import json
+        from pathlib import Path
+
+        src = Path(args.from_json)
+        if not src.is_file():
+            from ..errors import ParameterError
+
+            raise ParameterError(f"--from-json {args.from_json!r} does not exist")
+        res = json.loads(src.read_text())
+        print(format_report(res))
+        if args.plot:
+            plot(res, args.plot)
+            print(f"wrote {args.plot}")
+        return 0
     design = make_design(args.quick, args.linear_solver, HAVE_PARDISO)
     for attr, opt in (("p2_levels", args.extra_p2), ("p1_levels", args.extra_p1)):
         for m in opt or ():
