@@ -167,8 +167,8 @@ def code_version() -> dict:
         out["commit"] = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
                                        text=True, timeout=10).stdout.strip() or None
         st = subprocess.run(["git", "status", "--porcelain", "--", "gripper_twin/fe"], cwd=root, capture_output=True,
-                            text=True, timeout=10).stdout.strip()
-        out["fe_modified"] = [line[3:] for line in st.splitlines()]
+                            text=True, timeout=10).stdout
+        out["fe_modified"] = [line[3:] for line in st.splitlines() if line.strip()]
     except (OSError, subprocess.SubprocessError):
         pass
     return out
