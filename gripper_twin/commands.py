@@ -52,3 +52,4 @@ from .bench import _add_args as _bench_args  # noqa: F401,E402  (gripper-twin be
 from .replay import commands as _replay_commands  # noqa: F401,E402  (gripper-twin replay)
 from .design import command as _design_command  # noqa: F401,E402  (gripper-twin design)
 from .sim import commands as _sim_commands  # noqa: F401,E402  (gripper-twin grasp, gripper-twin sim)
+from .scenes import commands as _scene_commands  # noqa: F401,E402  (gripper-twin scene run|list)
