@@ -1,0 +1,51 @@
+"""Long episodes stay numerically stable: 10^5 physics steps with the field switched at every control step,
+for the default object and for extreme objects (heavy and large, light and small, slippery)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gripper_twin.sim.design import GripperDesign, ObjectSpec
+from gripper_twin.sim.simulator import GripperSim
+
+from sim_support import tiny_sur  # noqa: F401
+
+N_STEPS = 100_000       # physics steps per episode (dt = 1 ms: 100 s simulated)
+CONTROL_EVERY = 5       # physics steps per control step: the field changes at every one of them
+# Stated tolerance on contact interpenetration: half the finger thickness (2.5 mm). Measured worst cases under
+# this harshest switching (the fingers slam into the object at up to 15 rad/s): default box < 1 mm, 0.5 g
+# sphere 2.2 mm, slippery cylinder 1.7 mm (fingertip pad into the object). MuJoCo's soft contact is scaled by
+# the effective mass, so very light objects are the softest; the contact is already at its stiffest
+# mass-scaled setting (timeconst = 2·dt). A tighter bound would need mass-independent contact stiffness.
+PENETRATION_TOL_M = 2.5e-3
+
+OBJECTS = {
+    "default box": ObjectSpec(),
+    "heavy large box": ObjectSpec(shape="box", size_m=(0.03, 0.03, 0.03), mass_kg=0.1, friction=1.5),
+    "light small sphere": ObjectSpec(shape="sphere", size_m=(0.008,), mass_kg=0.0005, friction=0.2),
+    "slippery cylinder": ObjectSpec(shape="cylinder", size_m=(0.02, 0.01), mass_kg=0.02, friction=0.05),
+}
+
+
+@pytest.mark.parametrize("name", list(OBJECTS))
+def test_long_episode_with_field_switching_every_control_step(tiny_sur, name):  # noqa: F811
+    sim = GripperSim(GripperDesign(object=OBJECTS[name]), tiny_sur)
+    lo, hi = sim.coupling.field_range
+    rng = np.random.default_rng(0)
+    m, d = sim.model, sim.data
+    max_speed, min_dist = 0.0, np.inf
+    for k in range(N_STEPS // CONTROL_EVERY):
+        # switch among off, on, reversed and random levels: the harshest control an agent can send
+        sim.set_field(float(rng.choice([0.0, hi, lo, rng.uniform(lo, hi)])))
+        sim.step(CONTROL_EVERY)
+        if k % 200 == 0:
+            assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)), f"non-finite state at step {k}"
+            max_speed = max(max_speed, float(np.abs(d.qvel).max()))
+            if d.ncon:
+                min_dist = min(min_dist, float(d.contact.dist[: d.ncon].min()))
+    assert d.time == pytest.approx(N_STEPS * m.opt.timestep, rel=1e-9)  # never auto-reset by MuJoCo
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+    # no energy blow-up: joint/body speeds stay physical (a free-falling object reaches ~2 m/s on this rig;
+    # the fingers' first mode at full stroke ~ 240 rad/s × O(1) rad)
+    assert max_speed < 1e3, max_speed
+    assert min_dist > -PENETRATION_TOL_M, min_dist
