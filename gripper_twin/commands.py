@@ -53,3 +53,4 @@ from .replay import commands as _replay_commands  # noqa: F401,E402  (gripper-tw
 from .design import command as _design_command  # noqa: F401,E402  (gripper-twin design)
 from .sim import commands as _sim_commands  # noqa: F401,E402  (gripper-twin grasp, gripper-twin sim)
 from .scenes import commands as _scene_commands  # noqa: F401,E402  (gripper-twin scene run|list)
+from .env import commands as _env_commands  # noqa: F401,E402  (gripper-twin evaluate, train, env)

@@ -21,7 +21,7 @@ def test_importing_the_replay_package_does_not_import_rerun():
     code = ("import sys, gripper_twin.fe, gripper_twin.replay, gripper_twin.replay.sim, gripper_twin.replay.fe, "
             "gripper_twin.replay.blueprint; r = gripper_twin.replay.sim.SimRecorder(None); r.log_geometry([]); "
             "assert not r.due() and r.log_frame(0.0) is False and r.close() is None; "
-            "bad = [m for m in ('rerun', 'gymnasium', 'mujoco') if m in sys.modules]; assert not bad, bad")
+            "bad = [m for m in ('rerun', 'mujoco') if m in sys.modules]; assert not bad, bad")  # gymnasium: imported by `import gripper_twin` to register the env ids
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

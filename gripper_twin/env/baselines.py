@@ -1,0 +1,214 @@
+"""Baseline controllers for the grasp envs, the evaluation loop, and ``gripper-twin evaluate``.
+
+A *policy* here is any object with ``reset(env, seed)`` (called at the start of every episode, ``env`` the
+unwrapped env) and ``__call__(obs) -> action``. :func:`load_policy` also reads trained policies (``.npz``
+from the CEM trainer, ``.zip`` from Stable-Baselines3), see :mod:`gripper_twin.env.train`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+
+# observation indices (see GraspEnv's Observation Space table)
+OBS_NORMAL = slice(4, 6)
+OBS_OBJECT_Z = 8
+OBS_OBJECT_VZ = 11
+OBS_FIELD = 12
+OBS_TIME = 14
+OBS_LIMIT = 15
+
+
+class ScriptedController:
+    """Force-threshold grasp: raise the field until the normal force reaches ``fraction`` × the force limit,
+    regulate it there (integral action on the force error) through lift, hold and lowering, then release.
+
+    Release starts at the release phase or, during lowering, as soon as the object is back within
+    ``touchdown_m`` of its rest height, looking 1.5 steps ahead with its velocity (a loosely held object slips
+    during the lift, so it touches the table before the base is fully down; a closed grip pushed onto it then
+    squeezes it: the normal force jumps 3–5×).
+
+    Continuous env: no contact yet → the command rises at ``approach_rate`` (1/s); in contact,
+    u += ``gain``·(target − F)·dt with F the larger of the two normal forces (the crush test uses the larger one);
+    from the start of the release phase the command is ``release_command`` (a reversed field opens the fingers
+    beyond their programmed shape). Switch env: on while F < ``fraction`` − ``band``, off above
+    ``fraction`` + ``band`` (times the limit), unchanged in between; reversed at release.
+    """
+
+    def __init__(self, fraction: float = 0.5, approach_rate: float = 2.5, gain: float = 6.0, band: float = 0.15,
+                 release_command: float = -0.3, touchdown_m: float = 1e-3):
+        self.fraction, self.approach_rate, self.gain = float(fraction), float(approach_rate), float(gain)
+        self.band, self.release_command, self.touchdown_m = float(band), float(release_command), float(touchdown_m)
+        self.discrete = False
+
+    def reset(self, env, seed=None):
+        env = env.unwrapped
+        self.dt = env.dt
+        self.t_release = env.schedule.edges[3] / env.schedule.duration
+        self.t_lower = env.schedule.edges[2] / env.schedule.duration
+        self.discrete = not hasattr(env.action_space, "low")     # Discrete(3): GraspSwitch-v0
+        self.u = 0.0
+        self.on = False
+
+    def __call__(self, obs):
+        F = float(np.max(obs[OBS_NORMAL]))
+        limit = float(obs[OBS_LIMIT])
+        t = float(obs[OBS_TIME])
+        z_next = float(obs[OBS_OBJECT_Z]) + 1.5 * float(obs[OBS_OBJECT_VZ]) * self.dt   # height a step ahead
+        releasing = t >= self.t_release - 1e-6 or (t >= self.t_lower and z_next < self.touchdown_m)
+        if self.discrete:
+            if releasing:
+                return 2
+            if F < (self.fraction - self.band) * limit:
+                self.on = True
+            elif F > (self.fraction + self.band) * limit:
+                self.on = False
+            return 1 if self.on else 0
+        if releasing:
+            self.u = self.release_command
+        elif F < 0.02:
+            self.u += self.approach_rate * self.dt
+        else:
+            self.u += self.gain * (self.fraction * limit - F) * self.dt
+        self.u = float(np.clip(self.u, -1.0, 1.0))
+        return np.array([self.u], dtype=np.float32)
+
+
+class RandomController:
+    """Uniform random actions from the env's action space (seeded per episode)."""
+
+    def reset(self, env, seed=None):
+        self.space = env.unwrapped.action_space
+        self.space.seed(seed)
+
+    def __call__(self, obs):
+        return self.space.sample()
+
+
+@dataclass
+class EvalResult:
+    episodes: int
+    successes: int
+    returns: list = field(default_factory=list)
+    max_force_N: list = field(default_factory=list)
+    outcomes: dict = field(default_factory=dict)     # crushed / dropped / released / timeout counts
+    steps: int = 0
+    wall_s: float = 0.0
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / max(self.episodes, 1)
+
+    def summary(self) -> dict:
+        r = np.asarray(self.returns, dtype=float)
+        return {"episodes": self.episodes, "success_rate": self.success_rate,
+                "mean_return": float(r.mean()) if r.size else float("nan"),
+                "std_return": float(r.std()) if r.size else float("nan"),
+                "max_force_N": float(np.max(self.max_force_N)) if self.max_force_N else float("nan"),
+                "mean_max_force_N": float(np.mean(self.max_force_N)) if self.max_force_N else float("nan"),
+                "outcomes": dict(self.outcomes), "steps": self.steps, "wall_s": self.wall_s}
+
+
+def run_episode(env, policy, seed=None, options=None):
+    """One episode: (return, success, max normal force over the episode (N), outcome, steps)."""
+    obs, _ = env.reset(seed=seed, options=options)
+    policy.reset(env, seed)
+    ret, peak, steps = 0.0, 0.0, 0
+    while True:
+        obs, r, terminated, truncated, info = env.step(policy(obs))
+        ret += r
+        steps += 1
+        peak = max(peak, info["max_normal_N"])
+        if terminated or truncated:
+            outcome = ("crushed" if info["crushed"] else "dropped" if info["dropped"] else
+                       "unstable" if info["sim_unstable"] else "released" if info["released"] else "not released")
+            return ret, bool(info.get("is_success", False)), peak, outcome, steps
+
+
+def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, seed: int = 1_000_000,
+             randomize: bool = True, env=None, progress: bool = False, env_kwargs=None) -> EvalResult:
+    """Run ``episodes`` episodes with seeds ``seed``, ``seed + 1``, …; randomisation on by default. The default
+    seeds (from 10⁶) are held out: :mod:`.train` draws its training seeds from [0, 10⁶)."""
+    import gymnasium as gym
+
+    from . import register_envs
+
+    register_envs()
+    own = env is None
+    if own:
+        env = gym.make(env_id, randomize=randomize, **(env_kwargs or {}))
+    res = EvalResult(episodes=int(episodes), successes=0)
+    it = range(int(episodes))
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="evaluate", unit="ep", leave=False)
+    t0 = time.perf_counter()
+    try:
+        for i in it:
+            ret, ok, peak, outcome, steps = run_episode(env, policy, seed=seed + i)
+            res.returns.append(ret)
+            res.max_force_N.append(peak)
+            res.successes += ok
+            res.steps += steps
+            res.outcomes[outcome] = res.outcomes.get(outcome, 0) + 1
+    finally:
+        if own:
+            env.close()
+    res.wall_s = time.perf_counter() - t0
+    return res
+
+
+def load_policy(spec: str):
+    """``scripted``, ``random``, or a file written by ``gripper-twin train`` (.npz: CEM, .zip: SB3)."""
+    from pathlib import Path
+
+    if spec == "scripted":
+        return ScriptedController()
+    if spec == "random":
+        return RandomController()
+    p = Path(spec)
+    if not p.is_file():
+        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'random' or an existing policy file")
+    from .train import load_trained
+
+    return load_trained(p)
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def _evaluate_args(p):
+    p.add_argument("--policy", default="scripted", help="scripted | random | FILE (.npz from train --algo cem, .zip from PPO)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
+    p.add_argument("--seed", type=int, default=1_000_000,
+                   help="first episode seed (default 1000000: held out, training uses seeds below it)")
+    p.add_argument("--env", default="GripperTwin/Grasp-v0", choices=("GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"))
+    p.add_argument("--no-randomize", action="store_true", help="nominal object and calibration (default: randomised)")
+    p.add_argument("--json", default=None, help="write the summary as JSON")
+
+
+def cmd_evaluate(args):
+    from ..errors import check_range
+
+    check_range("--episodes", args.episodes, 1, 1e7)
+    policy = load_policy(args.policy)
+    res = evaluate(policy, args.env, args.episodes, args.seed, randomize=not args.no_randomize, progress=True)
+    s = res.summary()
+    print(f"gripper-twin evaluate: policy {args.policy}, {args.env}, {s['episodes']} episodes from seed {args.seed}, "
+          f"randomisation {'off' if args.no_randomize else 'on'}")
+    print(f"  success rate {s['success_rate'] * 100:.1f} % ({res.successes}/{res.episodes})")
+    print(f"  mean return  {s['mean_return']:.2f} (std {s['std_return']:.2f})")
+    print(f"  max force    {s['max_force_N']:.3f} N (mean of the episodes' maxima {s['mean_max_force_N']:.3f} N)")
+    print("  outcomes     " + ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items())))
+    print(f"  {s['steps']} env steps in {s['wall_s']:.1f} s ({s['steps'] / max(s['wall_s'], 1e-9):.0f} steps/s)")
+    if args.json:
+        from ..cli import _write_json
+
+        _write_json(args.json, {"policy": args.policy, "env": args.env, "seed": args.seed,
+                                "randomize": not args.no_randomize, **s})
+    return 0
+
+
+cmd_evaluate.add_args = _evaluate_args

@@ -1,0 +1,606 @@
+"""Gymnasium environments ``GripperTwin/Grasp-v0`` (continuous field) and ``GripperTwin/GraspSwitch-v0`` (discrete).
+
+The documentation is the class docstring of :class:`GraspEnv` (and :class:`GraspSwitchEnv` for the differences).
+The physical set-up (lift carriage, table, per-episode object parameters) is :mod:`gripper_twin.env.rig`.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import asdict, dataclass, fields, replace
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces, utils
+
+from ..errors import ParameterError, check_range
+
+PHASES = ("wait", "lift", "hold", "lower", "release")
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The base's fixed motion (s, m): wait, lift by ``lift_m`` (cosine profile), hold, lower back, release."""
+
+    wait_s: float = 0.4
+    lift_s: float = 0.3
+    hold_s: float = 0.5
+    lower_s: float = 0.3
+    release_s: float = 0.3
+    lift_m: float = 0.03
+
+    def __post_init__(self):
+        for f in fields(self):
+            if f.name != "lift_m":
+                check_range(f"schedule {f.name}", getattr(self, f.name), 0.0, 60.0, unit="s")
+        check_range("schedule lift_s", self.lift_s, 0.0, 60.0, lo_open=True, unit="s")
+        check_range("schedule lower_s", self.lower_s, 0.0, 60.0, lo_open=True, unit="s")
+        check_range("schedule lift_m", self.lift_m, 0.0, 0.08, lo_open=True, unit="m")
+
+    @property
+    def edges(self) -> tuple:
+        """Start times of lift, hold, lower, release, and the end."""
+        t1 = self.wait_s
+        t2 = t1 + self.lift_s
+        t3 = t2 + self.hold_s
+        t4 = t3 + self.lower_s
+        return t1, t2, t3, t4, t4 + self.release_s
+
+    @property
+    def duration(self) -> float:
+        return self.edges[-1]
+
+    def phase(self, t: float) -> str:
+        for name, edge in zip(PHASES, self.edges):
+            if t < edge:
+                return name
+        return PHASES[-1]
+
+    def height(self, t: float) -> float:
+        """Commanded base height above its start (m) at time t."""
+        t1, t2, t3, t4, _ = self.edges
+        if t <= t1 or t >= t4:
+            return 0.0
+        if t < t2:
+            s = (t - t1) / self.lift_s
+        elif t <= t3:
+            return self.lift_m
+        else:
+            s = 1.0 - (t - t3) / self.lower_s
+        return self.lift_m * 0.5 * (1.0 - math.cos(math.pi * s))
+
+
+@dataclass(frozen=True)
+class Randomization:
+    """Uniform ranges (lo, hi) of the per-episode parameters drawn at reset when randomisation is on."""
+
+    object_scale: tuple = (0.8, 1.0)     # × the nominal object's extents (the gap is resolved for scale 1)
+    mass_kg: tuple = (0.005, 0.050)
+    friction: tuple = (0.3, 1.0)
+    field_error: tuple = (-0.15, 0.15)   # relative calibration error: applied field = (1 + e) · commanded
+    force_limit_N: tuple = (0.5, 2.0)    # per-finger normal force that crushes the object
+
+    def __post_init__(self):
+        bounds = {"object_scale": (0.3, 1.0), "mass_kg": (1e-5, 1.0), "friction": (0.05, 3.0),
+                  "field_error": (-0.5, 0.5), "force_limit_N": (0.01, 10.0)}
+        for name, (lo, hi) in bounds.items():
+            v = getattr(self, name)
+            if not hasattr(v, "__len__") or len(v) != 2:
+                raise ParameterError(f"randomization {name} must be a (lo, hi) pair, got {v!r}")
+            a = check_range(f"randomization {name}[0]", v[0], lo, hi)
+            b = check_range(f"randomization {name}[1]", v[1], lo, hi)
+            if a > b:
+                raise ParameterError(f"randomization {name} = {v!r}: lo > hi")
+            object.__setattr__(self, name, (a, b))
+
+
+@dataclass(frozen=True)
+class EpisodeParams:
+    """The parameters of one episode (SI), drawn or fixed at reset; returned in ``info["params"]``."""
+
+    object_size_m: tuple
+    mass_kg: float
+    friction: float
+    field_error: float
+    force_limit_N: float
+    x_offset_m: float
+
+
+RESET_OPTIONS = ("randomize", "object_scale", "object_size_m", "mass_kg", "friction", "field_error", "force_limit_N",
+                 "x_offset_m")
+_OBS_BOUNDS = (  # index: (name, low, high, unit)
+    ("tip A x (relative to the base)", -0.1, 0.1, "m"),
+    ("tip A z (relative to the base)", -0.1, 0.1, "m"),
+    ("tip B x (relative to the base)", -0.1, 0.1, "m"),
+    ("tip B z (relative to the base)", -0.1, 0.1, "m"),
+    ("normal force finger A on the object", 0.0, 10.0, "N"),
+    ("normal force finger B on the object", 0.0, 10.0, "N"),
+    ("object x (relative to its nominal rest position)", -0.2, 0.2, "m"),
+    ("object y", -0.2, 0.2, "m"),
+    ("object z", -0.2, 0.2, "m"),
+    ("object velocity x", -5.0, 5.0, "m/s"),
+    ("object velocity y", -5.0, 5.0, "m/s"),
+    ("object velocity z", -5.0, 5.0, "m/s"),
+    ("applied field command (fraction of max_field_kA_m)", -1.0, 1.0, "1"),
+    ("base height above its start", -0.1, 0.1, "m"),
+    ("time / episode duration", 0.0, 1.0, "1"),
+    ("object force limit", 0.0, 10.0, "N"),
+)
+
+
+def _has_display() -> bool:
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class GraspEnv(gym.Env, utils.EzPickle):
+    r"""
+    ## Description
+    A two-finger soft gripper (the paper's NiTi/MAE bi-layer fingers, simulated in MuJoCo through the FE surrogate,
+    :mod:`gripper_twin.sim`) has to pick up an object, hold it while the gripper is lifted, and put it down again.
+    The fingers are programmed (bent toward each other) so that without field they stand open around the object,
+    which rests on a table between them; a magnetic field along the closing axis bends them further and closes the
+    grip. The agent's only control is that field. The gripper base follows a fixed schedule (``schedule``):
+
+    | phase   | default duration | base motion                                   | what the controller must do                |
+    |---------|------------------|-----------------------------------------------|--------------------------------------------|
+    | wait    | 0.4 s            | at rest                                       | close on the object                        |
+    | lift    | 0.3 s            | up by `lift_m` = 3 cm (cosine profile)        | hold it (friction carries the weight)      |
+    | hold    | 0.5 s            | up                                            | hold it                                    |
+    | lower   | 0.3 s            | back down to the start                        | hold it until it stands on the table again |
+    | release | 0.3 s            | at rest                                       | open the fingers                           |
+
+    Objects are fragile: each has a per-finger normal-force limit (``force_limit_N``); squeezing harder crushes it.
+    The weight, friction and size of the object and the calibration of the field are randomised per episode when
+    ``randomize=True`` (see Starting State), so a fixed field is not a solution: a controller has to use the force
+    feedback. One step is `dt` = `frame_skip` × the physics step = 20 × 1 ms = 20 ms (50 Hz control, an episode is
+    90 steps).
+
+    ## Action Space
+    `Box(-1, 1, (1,), float32)`: the field command as a fraction of the maximum field.
+
+    | Num | Action                                   | Min | Max | Unit                                          |
+    |-----|------------------------------------------|-----|-----|-----------------------------------------------|
+    | 0   | magnetic field along the closing axis    | -1  | 1   | fraction of `max_field_kA_m` (150 kA/m)       |
+
+    Positive fields close the fingers, negative ones open them beyond their programmed shape. The applied field is
+    H = (1 + e)·a·`max_field_kA_m` with e the episode's calibration error (unobserved), held constant over the
+    step and clipped to the surrogate's range (±178 kA/m for the shipped finger). Actions outside [-1, 1] are
+    clipped; an action containing NaN raises :class:`gripper_twin.errors.ParameterError`. With `field_rate`
+    set, the field driver is slew-rate limited: the applied command moves toward the action by at most
+    `field_rate`·dt per step (default: no limit, the field follows the action at once).
+
+    ## Observation Space
+    `Box(low, high, (16,), float32)`; values are clipped to the bounds (the termination tests use the unclipped
+    values). Positions are in the world frame (z up, x the closing axis; finger A at x < 0).
+
+    | Num | Observation                                         | Min  | Max | Unit |
+    |-----|-----------------------------------------------------|------|-----|------|
+    | 0   | tip A x: end-face midpoint of finger A, relative to the base | -0.1 | 0.1 | m |
+    | 1   | tip A z, relative to the base                       | -0.1 | 0.1 | m    |
+    | 2   | tip B x                                             | -0.1 | 0.1 | m    |
+    | 3   | tip B z                                             | -0.1 | 0.1 | m    |
+    | 4   | normal contact force of finger A on the object      | 0    | 10  | N    |
+    | 5   | normal contact force of finger B on the object      | 0    | 10  | N    |
+    | 6   | object x, relative to its nominal rest position     | -0.2 | 0.2 | m    |
+    | 7   | object y                                            | -0.2 | 0.2 | m    |
+    | 8   | object z (its height above the rest position)       | -0.2 | 0.2 | m    |
+    | 9   | object velocity x                                   | -5   | 5   | m/s  |
+    | 10  | object velocity y                                   | -5   | 5   | m/s  |
+    | 11  | object velocity z                                   | -5   | 5   | m/s  |
+    | 12  | applied field command (the last action, clipped and slew-limited) | -1 | 1 | fraction of `max_field_kA_m` |
+    | 13  | base height above its start                         | -0.1 | 0.1 | m    |
+    | 14  | time since reset / episode duration                 | 0    | 1   | 1    |
+    | 15  | the object's force limit                            | 0    | 10  | N    |
+
+    The field entry is the *commanded* field; the calibration error is not observed. Entries 13–14 tell the
+    controller the phase of the schedule, 15 how hard it may squeeze.
+
+    ## Rewards
+    Per step: r = `hold_reward`·[held] + `release_reward`·[released] + `release_bonus`·[released at the last step]
+    − `field_cost`·a² − `crush_penalty`·[crushed] − `drop_penalty`·[dropped], with
+
+    - *held*: the base is at least 5 mm above its start and the object has risen with it (it is less than 5 mm
+      lower relative to the base than at the start);
+    - *released*: in the release phase, both fingers' normal forces are below 0.01 N and the object stands on
+      the table (within 3 mm of its rest height, slower than 5 cm/s);
+    - *crushed*, *dropped*: see Episode End; a is the applied field command.
+
+    Defaults: `hold_reward` 1 (≈ 50 held steps in a perfect episode), `release_reward` 1 (15 release-phase
+    steps), `release_bonus` 5, `crush_penalty` 20, `drop_penalty` 10, `field_cost` 0.01; a perfect episode
+    scores ≈ 70. The release reward is paid per step so that opening early in the release phase pays more
+    than opening at the last moment. `info` has the terms (`reward_hold`, `reward_field`, `reward_release`,
+    `reward_crush`, `reward_drop`), `phase`, `normal_N` (per finger, end of step), `max_normal_N` (largest
+    over the step's `force_checks` samples), `held`, `crushed`, `dropped`, `released`, `sim_unstable`,
+    `field_kA_m` (applied), `params` (the episode's :class:`EpisodeParams` as a dict) and, at the end of an
+    episode, `is_success`: not crushed, not dropped, and released at the last step.
+
+    ## Starting State
+    Field 0, fingers on their programmed shape (open), base at its start, the object at rest on the table, centred
+    between the fingertips up to a uniform x offset in ±`reset_noise_scale` (0.5 mm). The episode's parameters
+    (:class:`EpisodeParams`) are the nominal ones — the design's object (20 mm box, 10 g, friction 0.8),
+    calibration error 0, `force_limit_N` 1.5 N — or, with `randomize=True`, drawn uniformly from `randomization`
+    (:class:`Randomization`): object scale 0.8–1.0 × nominal extents, mass 5–50 g, friction 0.3–1.0, field
+    calibration error ±15 %, force limit 0.5–2.0 N. Some draws are infeasible: a heavy, slippery object with a
+    low force limit needs more grip than it survives (and when the weight comes onto the fingers at lift-off
+    their normal force rises, by up to ≈ 2× for the heaviest objects). All draws come from `self.np_random`,
+    always in the same order, so `reset(seed=s)` is reproducible. `reset(options=...)` overrides any of them for one episode:
+    `{"randomize": bool, "object_scale": float, "object_size_m": (x, y, z), "mass_kg": float, "friction": float,
+    "field_error": float, "force_limit_N": float, "x_offset_m": float}`.
+
+    ## Episode End
+    ### Termination
+    1. *Crushed*: a finger's normal force on the object exceeds the force limit. It is sampled `force_checks`
+       (4) times per step, i.e. every 5 ms; a contact spike shorter than that can be missed.
+    2. *Dropped*: during lift, hold or lower the object has fallen more than `drop_tol_m` (1 cm) behind the base
+       (this includes never picking it up), or at any time it is more than 2 cm below its rest height.
+    3. The simulation went unstable (MuJoCo's bad-acceleration warning): `info["sim_unstable"]` is True.
+
+    ### Truncation
+    At the end of the schedule (90 steps by default). The env truncates by itself; no `TimeLimit` wrapper is
+    registered (changing `schedule` changes the length).
+
+    ### Vectorised use
+    `gymnasium.make_vec("GripperTwin/Grasp-v0", num_envs=n, vectorization_mode="sync" | "async")` works; the
+    vector env's autoreset mode is gymnasium's default, `AutoresetMode.NEXT_STEP`: the step after an episode's
+    last step resets that sub-env and returns its first observation (reward 0, terminated and truncated False),
+    and the action of that step is ignored.
+
+    ## Arguments
+    ```python
+    import gymnasium as gym
+    import gripper_twin.env  # registers the ids (``import gripper_twin`` does too once wired)
+    env = gym.make("GripperTwin/Grasp-v0", randomize=True, max_field_kA_m=150.0)
+    ```
+
+    | Parameter           | Type                 | Default   | Description                                                         |
+    |---------------------|----------------------|-----------|---------------------------------------------------------------------|
+    | `scene`             | str or None          | `None`    | the gripper and nominal object: a scene file (`envs/*.toml`, :mod:`gripper_twin.scenes`; its effects and phases are not used, the env's schedule replaces the phases) or a design JSON (:func:`gripper_twin.sim.load_design`); None = the paper's gripper with a 2 mm fingertip clearance |
+    | `max_field_kA_m`    | float                | `150.0`   | field of action 1.0 (kA/m)                                          |
+    | `frame_skip`        | int                  | `20`      | physics steps per env step (dt = frame_skip × 1 ms)                 |
+    | `schedule`          | Schedule or dict     | see above | the base's motion (:class:`Schedule`)                               |
+    | `randomize`         | bool                 | `False`   | draw the episode parameters at every reset                          |
+    | `randomization`     | Randomization or dict| see above | ranges of the draws (:class:`Randomization`)                        |
+    | `force_limit_N`     | float                | `1.5`     | nominal force limit (N per finger)                                  |
+    | `reset_noise_scale` | float                | `5e-4`    | half-width of the object's initial x offset (m)                     |
+    | `force_checks`      | int                  | `4`       | normal-force samples per step for the crush test                    |
+    | `drop_tol_m`        | float                | `0.01`    | slip relative to the base that counts as a drop (m)                 |
+    | `hold_reward`, `release_reward`, `release_bonus`, `crush_penalty`, `drop_penalty`, `field_cost` | float | 1, 1, 5, 20, 10, 0.01 | reward weights (see Rewards) |
+    | `field_rate`        | float or None        | `None`    | slew-rate limit of the field driver (fraction of the max field per s) |
+    | `render_mode`       | str or None          | `None`    | "rgb_array" (offscreen: MUJOCO_GL=egl or osmesa) or "human" (needs a display) |
+    | `width`, `height`   | int                  | 480, 480  | rgb_array image size                                                |
+    | `camera`            | str                  | `"front"` | MJCF camera ("front", "perspective")                                |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    # "human" is offered only where a display exists (check_env renders every declared mode)
+    metadata = {"render_modes": ["rgb_array"] + (["human"] if _has_display() else []), "render_fps": 50}
+
+    def __init__(self, scene=None, max_field_kA_m: float = 150.0, frame_skip: int = 20, schedule=None,
+                 randomize: bool = False, randomization=None, force_limit_N: float = 1.5,
+                 reset_noise_scale: float = 5e-4, force_checks: int = 4, drop_tol_m: float = 0.01,
+                 hold_reward: float = 1.0, release_reward: float = 1.0, release_bonus: float = 5.0,
+                 crush_penalty: float = 20.0, drop_penalty: float = 10.0, field_cost: float = 0.01,
+                 field_rate: float | None = None,
+                 render_mode: str | None = None, width: int = 480, height: int = 480, camera: str = "front",
+                 **kwargs):
+        utils.EzPickle.__init__(self, scene=scene, max_field_kA_m=max_field_kA_m, frame_skip=frame_skip,
+                                schedule=schedule, randomize=randomize, randomization=randomization,
+                                force_limit_N=force_limit_N, reset_noise_scale=reset_noise_scale,
+                                force_checks=force_checks, drop_tol_m=drop_tol_m, hold_reward=hold_reward,
+                                release_reward=release_reward, release_bonus=release_bonus,
+                                crush_penalty=crush_penalty, drop_penalty=drop_penalty, field_cost=field_cost,
+                                field_rate=field_rate, render_mode=render_mode, width=width, height=height,
+                                camera=camera, **kwargs)
+        from .rig import GraspRig
+
+        self._init_options(kwargs, max_field_kA_m, frame_skip, schedule, randomization, force_limit_N,
+                           reset_noise_scale, force_checks, drop_tol_m, render_mode, width, height)
+        self.randomize = bool(randomize)
+        self.field_rate = None if not field_rate else check_range("field_rate", field_rate, 0.0, 1e4, lo_open=True,
+                                                                   unit="1/s")
+        self.weights = dict(hold=float(hold_reward), release=float(release_reward), bonus=float(release_bonus),
+                            crush=float(crush_penalty), drop=float(drop_penalty), field=float(field_cost))
+        self.rig = GraspRig(_design_from_scene(scene))
+        self.sim = self.rig.sim
+        self.model, self.data = self.rig.model, self.rig.data
+        self.frame_skip = int(frame_skip)
+        self.dt = self.frame_skip * float(self.model.opt.timestep)
+        self.n_steps = max(1, int(round(self.schedule.duration / self.dt)))
+        self.metadata = {**type(self).metadata, "render_fps": int(np.round(1.0 / self.dt))}
+        # base height at the end of every physics step of an episode, and the force-check chunks of a step
+        ts = (np.arange(self.n_steps * self.frame_skip) + 1) * float(self.model.opt.timestep)
+        self._heights = np.array([self.schedule.height(t) for t in ts])
+        cuts = [(self.frame_skip * c) // self.force_checks for c in range(self.force_checks + 1)]
+        self._chunks = list(zip(cuts[:-1], cuts[1:]))
+        sc = self.sim.scales
+        self.H_max = sc.field_from_kA_m(self.max_field_kA_m)
+        self.H_range = self.sim.coupling.field_range
+        self.nominal_size = np.array(self.rig.design.object.size_m, dtype=float)
+        self.render_mode, self.camera, self.width, self.height = render_mode, camera, int(width), int(height)
+        lo = np.array([b[1] for b in _OBS_BOUNDS], dtype=np.float32)
+        hi = np.array([b[2] for b in _OBS_BOUNDS], dtype=np.float32)
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self.action_space = self._make_action_space()
+        self.observation_structure = {"tips": 4, "normal_N": 2, "object_pos": 3, "object_vel": 3, "field": 1,
+                                      "base_height": 1, "time": 1, "force_limit": 1}
+        self._renderer = self._viewer = None
+        self._k, self._u, self.params = 0, 0.0, None
+        self._frame_geoms = True
+
+    # ------------------------------------------------------------------ construction helpers
+    def _init_options(self, extra, max_field_kA_m, frame_skip, schedule, randomization, force_limit_N,
+                      reset_noise_scale, force_checks, drop_tol_m, render_mode, width, height):
+        if extra:
+            raise ParameterError(f"unknown GripperTwin env arguments {sorted(extra)}")
+        self.max_field_kA_m = check_range("max_field_kA_m", max_field_kA_m, 0.0, 1e4, lo_open=True, unit="kA/m")
+        if int(frame_skip) != frame_skip or not 1 <= frame_skip <= 1000:
+            raise ParameterError(f"frame_skip = {frame_skip!r} must be an integer in [1, 1000]")
+        self.schedule = _coerce(Schedule, schedule, "schedule")
+        self.randomization = _coerce(Randomization, randomization, "randomization")
+        self.force_limit_N = check_range("force_limit_N", force_limit_N, 0.0, 10.0, lo_open=True, unit="N")
+        self.reset_noise_scale = check_range("reset_noise_scale", reset_noise_scale, 0.0, 0.005, unit="m")
+        if int(force_checks) != force_checks or not 1 <= force_checks <= frame_skip:
+            raise ParameterError(f"force_checks = {force_checks!r} must be an integer in [1, frame_skip]")
+        self.force_checks = int(force_checks)
+        self.drop_tol_m = check_range("drop_tol_m", drop_tol_m, 0.0, 0.1, lo_open=True, unit="m")
+        if render_mode is not None and render_mode not in type(self).metadata["render_modes"] + ["human"]:
+            raise ParameterError(f"render_mode = {render_mode!r}; allowed: None, 'rgb_array', 'human'")
+        if render_mode == "human" and not _has_display():
+            raise ParameterError("render_mode='human' needs a display (DISPLAY is not set); use 'rgb_array'")
+        for n, v in (("width", width), ("height", height)):
+            if int(v) != v or not 16 <= v <= 4096:
+                raise ParameterError(f"{n} = {v!r} must be an integer in [16, 4096]")
+
+    def _make_action_space(self):
+        return spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.params = self._draw_params(options or {})
+        p = self.params
+        self.rig.set_object(p.object_size_m, p.mass_kg, p.friction)
+        self.rig.reset(p.x_offset_m)
+        self._k, self._u, self._held_steps, self._frame_geoms = 0, 0.0, 0, True
+        self._nf = self.rig.normal_forces()
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), {"params": asdict(p), "phase": "wait"}
+
+    def step(self, action):
+        max_nf = self._simulate(self._command(action))
+        obs = self._get_obs()
+        reward, terminated, truncated, info = self._outcome(self._u, max_nf)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
+    def _get_obs(self) -> np.ndarray:
+        pos, vel = self.rig.object_state()
+        tips = self.rig.tips_rel_base()
+        obs = np.array([tips[0, 0], tips[0, 2], tips[1, 0], tips[1, 2], self._nf[0], self._nf[1], *pos, *vel,
+                        self._u, self.rig.base_rise(), self._k / self.n_steps, self.params.force_limit_N],
+                       dtype=np.float32)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
+    # ------------------------------------------------------------------ pieces of step / reset
+    def _command(self, action) -> float:
+        """Field command in [-1, 1] from an action (clipped; NaN raises)."""
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.size != 1:
+            raise ParameterError(f"action must have 1 element (the field command), got shape {np.shape(action)}")
+        if np.isnan(a[0]):
+            raise ParameterError("action is NaN: the field command must be a number in [-1, 1]")
+        return float(np.clip(a[0], -1.0, 1.0))
+
+    def _simulate(self, u: float) -> float:
+        """Apply field u for one step (base moving on schedule); returns the largest sampled normal force."""
+        rig = self.rig
+        if self.field_rate is not None:   # slew-rate limited field driver
+            step = self.field_rate * self.dt
+            u = min(max(u, self._u - step), self._u + step)
+        self._u = u
+        H = min(max(u * self.H_max * (1.0 + self.params.field_error), self.H_range[0]), self.H_range[1])
+        self.sim.set_field(H)
+        max_nf, j0 = 0.0, self._k * self.frame_skip
+        for a, b in self._chunks:
+            h = self._heights[j0 + a:j0 + b]
+            rig.step(b - a, h if h.any() else None)
+            nf = rig.normal_forces()
+            max_nf = max(max_nf, float(nf.max()))
+        self._nf = nf
+        self._k += 1
+        return max_nf
+
+    def _outcome(self, u: float, max_nf: float):
+        """Reward, terminated, truncated, info after a step (see the class doc, Rewards and Episode End)."""
+        import mujoco
+
+        rig, w, t = self.rig, self.weights, self._k * self.dt
+        phase = self.schedule.phase(t - 0.5 * self.dt)
+        pos, vel = rig.object_state()
+        rise = rig.base_rise()
+        slip = rise - pos[2]
+        held = bool(rise > 0.005 and slip < 0.005)
+        crushed = bool(max_nf > self.params.force_limit_N)
+        dropped = bool((phase in ("lift", "hold", "lower") and slip > self.drop_tol_m) or pos[2] < -0.02)
+        unstable = bool(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)
+        terminated = crushed or dropped or unstable
+        truncated = (not terminated) and self._k >= self.n_steps
+        released = bool(phase == "release" and self._nf.max() < 0.01 and abs(pos[2]) < 0.003
+                        and np.linalg.norm(vel) < 0.05)
+        self._held_steps += held
+        terms = {"reward_hold": w["hold"] * held, "reward_field": -w["field"] * u * u,
+                 "reward_release": w["release"] * released + w["bonus"] * (released and truncated),
+                 "reward_crush": -w["crush"] * crushed,
+                 "reward_drop": -w["drop"] * dropped}
+        info = {**terms, "phase": phase, "normal_N": self._nf.copy(), "max_normal_N": max_nf, "held": held,
+                "crushed": crushed, "dropped": dropped, "released": released, "sim_unstable": unstable,
+                "field_kA_m": self.sim.scales.field_to_kA_m(self.sim.H), "params": asdict(self.params)}
+        if terminated or truncated:
+            info["is_success"] = bool(released and self._held_steps > 0)
+        return float(sum(terms.values())), terminated, truncated, info
+
+    def _draw_params(self, options: dict) -> EpisodeParams:
+        bad = set(options) - set(RESET_OPTIONS)
+        if bad:
+            raise ParameterError(f"unknown reset options {sorted(bad)}; allowed: {', '.join(RESET_OPTIONS)}")
+        r, rng = self.randomization, self.np_random
+        draws = {k: float(rng.uniform(*getattr(r, k))) for k in
+                 ("object_scale", "mass_kg", "friction", "field_error", "force_limit_N")}
+        x_off = float(rng.uniform(-self.reset_noise_scale, self.reset_noise_scale))
+        ob = self.rig.design.object
+        v = draws if options.get("randomize", self.randomize) else \
+            {"object_scale": 1.0, "mass_kg": ob.mass_kg, "friction": ob.friction, "field_error": 0.0,
+             "force_limit_N": self.force_limit_N}
+        v = {**v, **{k: options[k] for k in v if k in options}}
+        scale = check_range("object_scale", v["object_scale"], 0.3, 1.0)
+        size = options.get("object_size_m")
+        size = self.nominal_size * scale if size is None else np.asarray(size, dtype=float).reshape(-1)
+        if size.shape != self.nominal_size.shape or np.any(size > self.nominal_size * (1 + 1e-9)) or np.any(size <= 0):
+            raise ParameterError(f"object_size_m = {size.tolist()}: needs {self.nominal_size.size} values in "
+                                 f"(0, nominal {self.nominal_size.tolist()}] m (the gap is resolved for the nominal object)")
+        return EpisodeParams(object_size_m=tuple(float(s) for s in size),
+                             mass_kg=check_range("mass_kg", v["mass_kg"], 1e-5, 1.0, unit="kg"),
+                             friction=check_range("friction", v["friction"], 0.0, 10.0),
+                             field_error=check_range("field_error", v["field_error"], -0.9, 0.9),
+                             force_limit_N=check_range("force_limit_N", v["force_limit_N"], 0.0, 10.0, lo_open=True,
+                                                       unit="N"),
+                             x_offset_m=check_range("x_offset_m", options.get("x_offset_m", x_off), -0.005, 0.005,
+                                                    unit="m"))
+
+    @property
+    def mj_time_s(self) -> float:
+        """Wall time spent inside ``mj_step`` since construction (s); for the overhead benchmark."""
+        return self.rig.mj_time_s
+
+    # ------------------------------------------------------------------ rendering, replay, close
+    def render(self):
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                import mujoco
+
+                from ..sim.render import ensure_offscreen_gl
+
+                ensure_offscreen_gl()
+                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+            self._renderer.update_scene(self.data, camera=self.camera)
+            return self._renderer.render().copy()
+        if self.render_mode == "human":
+            if self._viewer is None:
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+            self._viewer.sync()
+        return None
+
+    def sim_frame(self) -> dict:
+        """The current state for :class:`gripper_twin.replay.sim.RecordEpisode` (geoms on the first frame)."""
+        from ..replay.sim import mujoco_frame
+
+        scalars = {"gripper/field_kA_m": self.sim.scales.field_to_kA_m(self.sim.H),
+                   **{f"gripper/normal_N/{F}": float(f) for F, f in zip(self.rig.fingers, self._nf)},
+                   "gripper/base_height_m": self.rig.base_rise()}
+        frame = mujoco_frame(self.model, self.data, scalars=scalars, geoms=self._frame_geoms)
+        self._frame_geoms = False
+        return frame
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+
+class GraspSwitchEnv(GraspEnv):
+    """``GripperTwin/GraspSwitch-v0``: :class:`GraspEnv` with a switched field.
+
+    ## Action Space
+    `Discrete(3)`:
+
+    | Num | Action                                                   | Field (kA/m)                          |
+    |-----|----------------------------------------------------------|---------------------------------------|
+    | 0   | off                                                      | 0                                     |
+    | 1   | on: closes the fingers                                   | +`switch_field` × `max_field_kA_m`    |
+    | 2   | reversed: opens them beyond the programmed shape         | −`switch_field` × `max_field_kA_m`    |
+
+    `switch_field` (default 0.6, i.e. 90 kA/m, the paper's grip field) is an extra argument. The field driver is
+    slew-rate limited, `field_rate` = 3 /s by default (0 → on in 0.2 s): switched on at once, the fingers slam
+    onto the object and the contact force peaks at 3–4.5 N, which crushes every object of the default
+    randomisation. Holding a force between the levels therefore means switching on and off. Observation entry 12
+    is the driver's output. An action that is not 0, 1 or 2 raises ParameterError.
+    Everything else (observations, rewards, episode end, arguments) is as in :class:`GraspEnv`.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    def __init__(self, switch_field: float = 0.6, field_rate: float | None = 3.0, **kwargs):
+        self.switch_field = check_range("switch_field", switch_field, 0.0, 1.0, lo_open=True)
+        super().__init__(field_rate=field_rate, **kwargs)
+        self._ezpickle_kwargs = {**self._ezpickle_kwargs, "switch_field": switch_field}
+
+    def _make_action_space(self):
+        return spaces.Discrete(3)
+
+    def _command(self, action) -> float:
+        a = np.asarray(action).reshape(-1)
+        if a.size != 1 or not np.isfinite(a.astype(float)[0]) or float(a[0]) not in (0.0, 1.0, 2.0):
+            raise ParameterError(f"action = {action!r}: GraspSwitch-v0 takes 0 (off), 1 (on) or 2 (reversed)")
+        return (0.0, self.switch_field, -self.switch_field)[int(a[0])]
+
+
+def _coerce(cls, value, name):
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return value
+    if isinstance(value, dict):
+        allowed = {f.name for f in fields(cls)}
+        bad = set(value) - allowed
+        if bad:
+            raise ParameterError(f"unknown {name} keys {sorted(bad)}; allowed: {sorted(allowed)}")
+        return replace(cls(), **value)
+    raise ParameterError(f"{name} must be a {cls.__name__} or a dict, got {type(value).__name__}")
+
+
+def default_design():
+    """The paper's gripper with a 2 mm fingertip clearance around the nominal object (20 mm box, 10 g)."""
+    from ..sim.design import GripperDesign
+
+    return GripperDesign(clearance_m=2e-3, table=True)
+
+
+def _design_from_scene(scene):
+    """The design for ``scene=`` (see the Arguments table)."""
+    from pathlib import Path
+
+    if scene is None:
+        return default_design()
+    p = Path(scene)
+    if not p.is_file():
+        raise ParameterError(f"scene {str(p)!r} does not exist")
+    suffix = p.suffix.lower()
+    if suffix == ".json":
+        from ..sim.design import load_design
+
+        d = load_design(p)
+    elif suffix == ".toml":
+        try:
+            from ..scenes import load_scene, scene_design
+        except ImportError as e:
+            raise ParameterError(f"scene {str(p)!r}: the scene module is not available ({e})") from None
+        d = scene_design(load_scene(p))
+    else:
+        raise ParameterError(f"scene {str(p)!r}: expected a scene file (.toml, gripper_twin.scenes) or a gripper "
+                             "design (.json)")
+    if d.object is None:
+        raise ParameterError(f"scene {str(p)!r} has no object to grasp")
+    return d.replace(table=True)

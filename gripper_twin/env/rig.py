@@ -1,0 +1,243 @@
+"""The grasp task's physical set-up on top of :class:`gripper_twin.sim.GripperSim`.
+
+What this adds to the simulator (through its public API; nothing in :mod:`gripper_twin.sim` is changed):
+
+* **A lift carriage** (:func:`with_lift_carriage`). In the generated scene the fingers hang from the mocap body
+  ``base``. A mocap body has no velocity in MuJoCo, so when it is moved the fingers are teleported and friction,
+  a velocity-level constraint, does not drag a pinched object along: measured, a 10 g box gripped with 2 × 1.2 N
+  stays where it is while the base rises 3 cm (the object "slips" 3 cm in one lift). The scene is therefore
+  rewritten so that the fingers hang from a dynamic body ``carriage`` (one vertical slide joint) that is welded
+  to the mocap ``base`` (``solref`` time constant 2·dt: a lag of ≈ 0.04 mm under its own weight). Moving
+  ``data.mocap_pos[sim.base_mocap]`` still moves the gripper, now with a physical velocity. The mocap must be
+  moved at every physics step (:meth:`GraspRig.step` with ``heights``): moved every 5 ms instead, the stiff weld
+  jerks the carriage and a pinched object slips 4–5 mm per 3 cm lift even with a 10× friction margin; moved
+  every step it follows the base to within 1e-4 m/s.
+* **The object on the table**: the ``object_hold`` weld (which holds the object weightless for
+  :func:`gripper_twin.sim.grasp`) starts inactive and the object's gravity compensation is 0.
+* **Per-episode object parameters** (:meth:`GraspRig.set_object`): size, mass, friction are written into the
+  model (geom size, bounding sphere and box, body mass and inertia, friction), and the table is moved so that
+  the object stands on it with its centre at the programmed fingertips' height. ``mj_resetData`` does not
+  reset model fields, so every reset writes all of them.
+* **Fast per-finger normal forces** (:meth:`GraspRig.normal_forces`): the sum of the contacts' normal forces
+  from ``efc_force`` (elliptic cones: the first row of a contact is its normal force), vectorised with the
+  geom → finger map of :class:`gripper_twin.sim.contact.ContactReader`. It equals ``ContactReader.read`` (a
+  test checks it) at a fraction of the cost, which matters for the env's overhead.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from ..errors import ParameterError
+
+_SURROGATES: dict = {}
+
+
+def surrogate_for(path=None):
+    """The surrogate of a table path (None = the shipped paper finger), loaded once per process."""
+    key = None if path is None else str(path)
+    if key not in _SURROGATES:
+        from ..surrogate import Surrogate, load
+
+        _SURROGATES[key] = Surrogate(load(path))
+    return _SURROGATES[key]
+
+
+def with_lift_carriage(scene, weld_timeconst: float | None = None):
+    """A copy of ``scene`` whose fingers hang from a welded, dynamic carriage (see the module doc)."""
+    root = ET.fromstring(scene.xml)
+    wb = root.find("worldbody")
+    base = wb.find("body[@name='base']") if wb is not None else None
+    if base is None or base.get("mocap") != "true":
+        raise ParameterError("the scene has no mocap body 'base': not a gripper_twin scene")
+    tc = 2.0 * scene.design.timestep if weld_timeconst is None else float(weld_timeconst)
+    car = ET.Element("body", {"name": "carriage", "pos": base.get("pos")})
+    ET.SubElement(car, "joint", {"name": "carriage_z", "type": "slide", "axis": "0 0 1"})
+    ET.SubElement(car, "inertial", {"pos": "0 0 0", "mass": "0.01", "diaginertia": "1e-6 1e-6 1e-6"})
+    for child in list(base):
+        if child.tag == "body":
+            base.remove(child)
+            car.append(child)
+    wb.insert(list(wb).index(base) + 1, car)
+    eq = root.find("equality")
+    if eq is None:
+        eq = ET.SubElement(root, "equality")
+    ET.SubElement(eq, "weld", {"name": "carriage_drive", "body1": "carriage", "body2": "base",
+                               "solref": f"{tc:.9g} 1", "solimp": "0.99 0.999 0.001 0.5 2"})
+    for w in eq.findall("weld"):
+        if w.get("name") == "object_hold":
+            w.set("active", "false")
+    ob = wb.find("body[@name='object']")
+    if ob is None:
+        raise ParameterError("the scene has no body 'object' to grasp")
+    ob.set("gravcomp", "0")
+    return dataclasses.replace(scene, xml=ET.tostring(root, encoding="unicode"), path=None)
+
+
+def box_inertia(mass: float, full_size) -> np.ndarray:
+    a, b, c = full_size
+    return mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+class GraspRig:
+    """GripperSim + carriage + table, with object parameters settable per episode.
+
+    ``design``: a :class:`~gripper_twin.sim.design.GripperDesign` with an object (its object is the nominal one;
+    the gap between the fingers is resolved for it). The table is always added.
+    """
+
+    def __init__(self, design, surrogate=None):
+        import mujoco
+
+        from ..sim import GripperSim, build_scene
+        from ..sim.contact import ContactReader
+
+        if design.object is None:
+            raise ParameterError("the grasp task needs a design with an object")
+        design = design.replace(table=True)
+        sur = surrogate if surrogate is not None else surrogate_for(design.surrogate)
+        self.scene = with_lift_carriage(build_scene(design, sur))
+        self.sim = GripperSim(self.scene, sur)
+        m = self.model = self.sim.model
+        self.data = self.sim.data
+        self.design = design
+        self.fingers = tuple(self.sim.fingers)
+        name2id = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
+        self.obj_body = self.sim.object_body
+        self.obj_geom = name2id(mujoco.mjtObj.mjOBJ_GEOM, "object")
+        self.table_geom = name2id(mujoco.mjtObj.mjOBJ_GEOM, "table")
+        self.carriage = name2id(mujoco.mjtObj.mjOBJ_BODY, "carriage")
+        j = name2id(mujoco.mjtObj.mjOBJ_JOINT, "object")
+        self.obj_qadr, self.obj_dadr = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+        self.mocap = self.sim.base_mocap
+        self.base0 = np.array(self.scene.base_pos, dtype=float)
+        self.object0 = np.array(self.scene.object_pos, dtype=float)     # centre of the nominal object
+        self.shape = design.object.shape
+        self.tip_sites = np.array([self.sim.site_tip[F] for F in self.fingers])
+        # geom -> finger index (−1: not a finger), object geoms, from the sim's own contact reader
+        reader = ContactReader(m, self.fingers)
+        self.geom_finger = np.full(m.ngeom, -1, dtype=np.int64)
+        for g, F in reader.geom_finger.items():
+            self.geom_finger[g] = self.fingers.index(F)
+        self.geom_is_object = np.zeros(m.ngeom, dtype=bool)
+        self.geom_is_object[list(reader.object_geoms)] = True
+        self.reader = reader
+        if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+            raise ParameterError("GraspRig.normal_forces needs elliptic friction cones (the generated scenes use them)")
+        self._nf = np.zeros(len(self.fingers))
+        self.mj_time_s = 0.0      # wall time spent inside mj_step (for the env's overhead measurement)
+
+    # ------------------------------------------------------------------ per-episode parameters
+    def set_object(self, size_m, mass_kg: float, friction: float) -> None:
+        """Write the object's size (full extents, as :class:`ObjectSpec`), mass and friction into the model and
+        put the table under it."""
+        m = self.model
+        g, b = self.obj_geom, self.obj_body
+        size = np.asarray(size_m, dtype=float)
+        if self.shape == "box":
+            half = size / 2
+            m.geom_size[g] = half
+            rbound = float(np.linalg.norm(half))
+            aabb = half
+            inertia = box_inertia(mass_kg, size)
+            half_z = half[2]
+        elif self.shape == "sphere":
+            r = size[0] / 2
+            m.geom_size[g, 0] = r
+            rbound, aabb = r, np.array([r, r, r])
+            inertia = np.full(3, 0.4 * mass_kg * r * r)
+            half_z = r
+        else:   # cylinder, axis along y (geom frame z)
+            r, hl = size[0] / 2, size[1] / 2
+            m.geom_size[g, :2] = (r, hl)
+            rbound, aabb = math.hypot(r, hl), np.array([r, r, hl])
+            ix = mass_kg * (3 * r * r + 4 * hl * hl) / 12
+            inertia = np.array([ix, ix, 0.5 * mass_kg * r * r])
+            half_z = r
+        m.geom_rbound[g] = rbound
+        if hasattr(m, "geom_aabb"):
+            m.geom_aabb[g, :3] = 0.0
+            m.geom_aabb[g, 3:] = aabb
+        m.body_mass[b] = mass_kg
+        m.body_inertia[b] = inertia
+        m.body_ipos[b] = 0.0
+        m.body_iquat[b] = m.geom_quat[g]
+        m.geom_friction[g, 0] = friction
+        self.half_z = float(half_z)
+        if self.table_geom >= 0:
+            top = self.object0[2] - half_z
+            m.geom_pos[self.table_geom, 2] = top - m.geom_size[self.table_geom, 2]
+
+    def reset(self, x_offset_m: float = 0.0) -> None:
+        """Field 0, fingers on their programmed shape, base at its start, the object on the table."""
+        import mujoco
+
+        self.sim.reset(field=0.0)
+        d = self.data
+        q = self.obj_qadr
+        d.qpos[q:q + 3] = self.object0 + np.array([x_offset_m, 0.0, 0.0])
+        d.qpos[q + 3:q + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qvel[self.obj_dadr:self.obj_dadr + 6] = 0.0
+        mujoco.mj_forward(self.model, d)
+
+    # ------------------------------------------------------------------ stepping
+    def set_base_height(self, dz: float) -> None:
+        self.data.mocap_pos[self.mocap, 2] = self.base0[2] + dz
+
+    def step(self, n: int, heights=None) -> None:
+        """``n`` physics steps. ``heights`` (n,): base heights above the start for each of them (the mocap is
+        moved before every step, so that the welded carriage moves smoothly); None: the base stays put."""
+        import time
+
+        import mujoco
+
+        m, d = self.model, self.data
+        if heights is None:
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, d, nstep=int(n))
+            self.mj_time_s += time.perf_counter() - t0
+            return
+        pos, k, z0 = d.mocap_pos, self.mocap, self.base0[2]
+        clock, spent = time.perf_counter, 0.0
+        for h in heights:
+            pos[k, 2] = z0 + h
+            t0 = clock()
+            mujoco.mj_step(m, d)
+            spent += clock() - t0
+        self.mj_time_s += spent
+
+    # ------------------------------------------------------------------ read-outs
+    def normal_forces(self) -> np.ndarray:
+        """Σ contact normal force (N) between each finger and the object, shape (n_fingers,)."""
+        d = self.data
+        nf = self._nf
+        nf[:] = 0.0
+        n = d.ncon
+        if n == 0:
+            return nf.copy()
+        con = d.contact
+        geom = con.geom[:n]
+        adr = con.efc_address[:n]
+        f1, f2 = self.geom_finger[geom[:, 0]], self.geom_finger[geom[:, 1]]
+        o1, o2 = self.geom_is_object[geom[:, 0]], self.geom_is_object[geom[:, 1]]
+        finger = np.where(o2 & (f1 >= 0), f1, np.where(o1 & (f2 >= 0), f2, -1))
+        keep = (finger >= 0) & (adr >= 0)
+        if keep.any():
+            np.add.at(nf, finger[keep], d.efc_force[adr[keep]])
+        return nf.copy()
+
+    def tips_rel_base(self) -> np.ndarray:
+        """(n_fingers, 3) fingertip (end-face midpoint) positions relative to the carriage, world axes (m)."""
+        return self.data.site_xpos[self.tip_sites] - self.data.xpos[self.carriage]
+
+    def base_rise(self) -> float:
+        """Height of the carriage (the gripper) above its start (m)."""
+        return float(self.data.xpos[self.carriage, 2] - self.base0[2])
+
+    def object_state(self):
+        """Object centre relative to its start (m) and its linear velocity (m/s), world frame."""
+        q, v = self.obj_qadr, self.obj_dadr
+        return self.data.qpos[q:q + 3] - self.object0, self.data.qvel[v:v + 3]

@@ -1,0 +1,380 @@
+"""Training on the grasp envs: a dependency-free cross-entropy method (numpy) and Stable-Baselines3 PPO (optional).
+
+* **CEM** (:func:`train_cem`): a diagonal Gaussian over the 40 parameters of :class:`TanhPolicy` (a linear
+  map of 7 normalised observation entries per schedule phase, then tanh); each iteration samples ``population`` parameter vectors,
+  scores each by its mean return over ``episodes`` episodes (the same seeds for all candidates of an iteration,
+  fresh seeds every iteration, drawn from [0, 10⁶); evaluation seeds start at 10⁶ by default and are held
+  out), and refits the Gaussian to the ``elite`` best. Candidates are scored in ``workers`` processes.
+* **PPO** (:func:`train_ppo`): Stable-Baselines3 (needs ``stable-baselines3`` and ``torch``; on the project's
+  machines ``pip install torch==2.13.0 stable-baselines3`` takes the local CPU build of torch).
+
+Both write ``policy.npz`` / ``policy.zip``, ``learning_curve.png`` and ``train_log.json`` to ``--out``;
+``gripper-twin evaluate --policy FILE`` reads either (:func:`load_trained`).
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+
+# fixed observation normalisation (offset, scale) per entry, from the documented physical ranges
+OBS_OFFSET = np.array([-0.012, -0.04, 0.012, -0.04, 0.5, 0.5, 0, 0, 0.01, 0, 0, 0, 0, 0.015, 0.5, 1.25])
+OBS_SCALE = np.array([0.003, 0.003, 0.003, 0.003, 0.5, 0.5, 0.002, 0.002, 0.01, 0.05, 0.05, 0.05, 0.5, 0.015, 0.3, 0.5])
+FEATURES = (4, 5, 8, 11, 12, 13, 15)   # normal forces A, B; object z, v_z; field; base height; force limit
+TRAIN_SEEDS = 1_000_000     # training episodes use seeds in [0, TRAIN_SEEDS); held-out evaluation starts here
+
+
+class TanhPolicy:
+    """a = clip(u + δ_max·tanh(W[p]·[x, 1]), −1, 1): one linear map per phase of the base's schedule, then tanh.
+
+    x: the normalised observation entries ``features`` (default :data:`FEATURES`: the two normal forces, object
+    height and vertical velocity, field, base height, force limit), ``(obs − OBS_OFFSET) / OBS_SCALE``; u: the
+    observation's field entry (obs[12]), so the
+    policy sets the *change* of the field command per step (holding a force is the zero output); p: the schedule
+    phase (wait, lift, hold, lower, release), read from the observation's time entry (obs[14]) with the phase
+    edges of the env's schedule (taken at :meth:`reset`, saved with the policy). A single linear map over all
+    phases would have to open the fingers at release against its own force-regulation term (which pushes the
+    field up as the force drops); the phase gating keeps the controllers of the phases apart, with
+    5 × (7 + 1) = 40 parameters by default (all 16 entries: 85 learn worse with CEM: they fit noise). ``discrete`` envs: tanh(·) is mapped to 0 (off) / 1 (on) / 2 (reversed) by the
+    thresholds ±1/3 and the field entry is ignored.
+    """
+
+    N_PHASE = 5
+
+    def __init__(self, features=None, delta_max: float = 0.1, params=None, discrete: bool = False,
+                 edges=(0.4 / 1.8, 0.7 / 1.8, 1.2 / 1.8, 1.5 / 1.8)):
+        self.features = np.array(FEATURES if features is None else features, dtype=np.int64)
+        self.n_obs, self.delta_max, self.discrete = int(self.features.size), float(delta_max), bool(discrete)
+        self.edges = np.asarray(edges, dtype=float)
+        self._off, self._scale = OBS_OFFSET[self.features], OBS_SCALE[self.features]
+        self.params = np.zeros(self.n_params) if params is None else np.asarray(params, dtype=float).ravel().copy()
+        if self.params.shape != (self.n_params,):
+            raise ParameterError(f"TanhPolicy needs {self.n_params} parameters, got {self.params.shape}")
+        self.W = self.params.reshape(self.N_PHASE, self.n_obs + 1)
+
+    @property
+    def n_params(self) -> int:
+        return self.N_PHASE * (self.n_obs + 1)
+
+    def reset(self, env=None, seed=None):
+        if env is not None:
+            sch = env.unwrapped.schedule
+            self.edges = np.array(sch.edges[:4]) / sch.duration
+
+    def phase(self, obs) -> int:
+        return int(np.searchsorted(self.edges, float(obs[14]) - 1e-9, side="right"))
+
+    def __call__(self, obs):
+        o = np.asarray(obs, dtype=float)
+        W = self.W[self.phase(o)]
+        y = np.tanh(W[:-1] @ ((o[self.features] - self._off) / self._scale) + W[-1])
+        if self.discrete:
+            return int(0 if abs(y) < 1 / 3 else (1 if y > 0 else 2))
+        return np.array([np.clip(o[12] + self.delta_max * y, -1.0, 1.0)], dtype=np.float32)
+
+    def save(self, path, meta=None) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, params=self.params, features=self.features, delta_max=self.delta_max, discrete=self.discrete,
+                 edges=self.edges, meta=json.dumps(meta or {}))
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "TanhPolicy":
+        try:
+            z = np.load(path, allow_pickle=False)
+            return cls(z["features"], float(z["delta_max"]), z["params"], bool(z["discrete"]), z["edges"])
+        except (OSError, KeyError, ValueError) as e:
+            raise ParameterError(f"{str(path)!r} is not a policy written by 'gripper-twin train --algo cem': {e}") from None
+
+
+class SB3Policy:
+    """A Stable-Baselines3 model as a policy (deterministic actions)."""
+
+    def __init__(self, model):
+        self.model = model
+
+    def reset(self, env=None, seed=None):
+        pass
+
+    def __call__(self, obs):
+        a, _ = self.model.predict(obs, deterministic=True)
+        return a
+
+
+def load_trained(path):
+    path = Path(path)
+    if path.suffix == ".npz":
+        return TanhPolicy.load(path)
+    if path.suffix == ".zip":
+        PPO = _sb3()[0]
+        return SB3Policy(PPO.load(str(path), device="cpu"))
+    raise ParameterError(f"policy file {str(path)!r}: expected .npz (CEM) or .zip (Stable-Baselines3)")
+
+
+# ---------------------------------------------------------------------------------------------- CEM
+_WORKER: dict = {}
+
+
+def _worker_init(env_id, env_kwargs):
+    import gymnasium as gym
+
+    from . import register_envs
+
+    register_envs()
+    _WORKER["env"] = gym.make(env_id, **env_kwargs)
+
+
+def _score(args):
+    """Mean return (and success count, steps) of one parameter vector over the given seeds."""
+    from .baselines import run_episode
+
+    params, spec, seeds = args
+    pol = TanhPolicy(params=params, **spec)
+    total, ok, steps = 0.0, 0, 0
+    for s in seeds:
+        ret, success, _, _, n = run_episode(_WORKER["env"], pol, seed=int(s))
+        total += ret
+        ok += success
+        steps += n
+    return total / len(seeds), ok, steps
+
+
+class _Pool:
+    """Scores candidates in ``workers`` processes (or in this process for workers = 1)."""
+
+    def __init__(self, workers, env_id, env_kwargs):
+        self.workers = int(workers)
+        if self.workers > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_worker_init,
+                                          initargs=(env_id, env_kwargs))
+        else:
+            _worker_init(env_id, env_kwargs)
+            self.ex = None
+
+    def map(self, tasks):
+        if self.ex is None:
+            return [_score(t) for t in tasks]
+        return list(self.ex.map(_score, tasks, chunksize=max(1, len(tasks) // (4 * self.workers))))
+
+    def close(self):
+        if self.ex is not None:
+            self.ex.shutdown()
+
+
+def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "GripperTwin/Grasp-v0",
+              randomize: bool = True, population: int = 24, elite: int = 5, episodes: int = 12,
+              sigma0: float = 0.5, extra_noise: float = 0.1, noise_iterations: int = 20, sigma_min: float = 0.02,
+              reseed_every: int = 1, delta_max: float = 0.1, smoothing: float = 0.0, workers: int | None = None,
+              max_wall_s: float | None = None,
+              progress: bool = True) -> dict:
+    """Cross-entropy method until ``steps`` env steps (or ``max_wall_s``) are used; returns the training log.
+
+    The refitted standard deviation gets extra noise ``extra_noise``·(1 − k/``noise_iterations``) at iteration k
+    (Szita & Lőrincz 2006), against the premature collapse of plain CEM. Every iteration also scores the
+    Gaussian's mean on the iteration's seeds (the history's ``policy_*`` entries); the last mean is saved as
+    ``policy.npz``."""
+    if elite < 2 or elite > population:
+        raise ParameterError(f"elite = {elite} must be in [2, population = {population}]")
+    discrete = env_id.endswith("GraspSwitch-v0")
+    spec = {"discrete": discrete, "delta_max": delta_max}
+    rng = np.random.default_rng(seed)
+    mean = np.zeros(TanhPolicy(**spec).n_params)
+    std = np.full_like(mean, sigma0)
+    workers = workers or min(os.cpu_count() or 1, 2)
+    env_kwargs = {"randomize": randomize}
+    pool = _Pool(workers, env_id, env_kwargs)
+    hist, used, t0, it = [], 0, time.perf_counter(), 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=int(steps), desc="cem", unit="step", leave=False)
+    try:
+        while used < steps and (max_wall_s is None or time.perf_counter() - t0 < max_wall_s):
+            if it == 0 or (reseed_every and it % reseed_every == 0):
+                seeds = rng.integers(0, TRAIN_SEEDS, size=episodes)
+            cand = mean + std * rng.standard_normal((population, mean.size))
+            res = pool.map([(c, spec, seeds) for c in cand] + [(mean, spec, seeds)])
+            scores = np.array([r[0] for r in res[:-1]])
+            mean_score, mean_ok = res[-1][0], res[-1][1]
+            n = sum(r[2] for r in res)
+            used += n
+            top = cand[np.argsort(scores)[-elite:]]
+            a = smoothing
+            mean = a * mean + (1 - a) * top.mean(axis=0)
+            var = a * std ** 2 + (1 - a) * top.var(axis=0)
+            std = np.maximum(np.sqrt(var) + extra_noise * max(0.0, 1.0 - it / noise_iterations), sigma_min)
+            it += 1
+            hist.append({"iteration": it, "env_steps": used, "wall_s": time.perf_counter() - t0,
+                         "population_mean_return": float(scores.mean()), "elite_mean_return": float(np.sort(scores)[-elite:].mean()),
+                         "best_return": float(scores.max()), "policy_mean_return": float(mean_score),
+                         "policy_success_rate": mean_ok / episodes, "sigma_mean": float(std.mean())})
+            if bar is not None:
+                bar.update(n)
+                bar.set_postfix(ret=f"{mean_score:.1f}", elite=f"{hist[-1]['elite_mean_return']:.1f}")
+    finally:
+        pool.close()
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    logd = {"algo": "cem", "env_id": env_id, "randomize": randomize, "seed": seed, "env_steps": used, "wall_s": wall,
+            "iterations": it, "population": population, "elite": elite, "episodes_per_candidate": episodes,
+            "n_params": int(mean.size), "workers": workers, "history": hist}
+    pol = TanhPolicy(params=mean, **spec)
+    if out is not None:
+        out = Path(out)
+        pol.save(out / "policy.npz", meta={k: v for k, v in logd.items() if k != "history"})
+        _write_log(out, logd)
+        plot_curve(hist, out / "learning_curve.png", f"CEM on {env_id} (randomise={randomize})")
+    logd["policy"] = pol
+    return logd
+
+
+# ---------------------------------------------------------------------------------------------- PPO
+def _sb3():
+    try:
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.callbacks import BaseCallback
+    except ImportError as e:
+        raise ParameterError(f"--algo ppo needs Stable-Baselines3 and torch ({e}); install them with "
+                             "'pip install torch==2.13.0 stable-baselines3' (the local CPU build of torch; not a "
+                             "plain 'pip install torch'), or use --algo cem (numpy only)") from None
+    return PPO, BaseCallback
+
+
+def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "GripperTwin/Grasp-v0",
+              randomize: bool = True, n_envs: int = 2, progress: bool = True, log=print) -> dict:
+    """Stable-Baselines3 PPO on ``n_envs`` sync sub-envs; episode returns logged for the learning curve."""
+    PPO, BaseCallback = _sb3()
+    import gymnasium as gym
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from . import register_envs
+
+    register_envs()
+    venv = make_vec_env(lambda: gym.make(env_id, randomize=randomize), n_envs=n_envs, seed=seed)
+    hist, t0 = [], time.perf_counter()
+
+    class _Curve(BaseCallback):
+        def _on_step(self):
+            for info in self.locals.get("infos", []):
+                ep = info.get("episode")
+                if ep is not None:
+                    hist.append({"env_steps": int(self.num_timesteps), "wall_s": time.perf_counter() - t0,
+                                 "episode_return": float(ep["r"]), "is_success": bool(info.get("is_success", False))})
+            return True
+
+    model = PPO("MlpPolicy", venv, seed=seed, verbose=0, device="cpu", n_steps=512,
+                batch_size=128, learning_rate=3e-4, gamma=0.99)
+    model.learn(total_timesteps=int(steps), callback=_Curve(), progress_bar=False)
+    wall = time.perf_counter() - t0
+    logd = {"algo": "ppo", "env_id": env_id, "randomize": randomize, "seed": seed, "env_steps": int(model.num_timesteps),
+            "wall_s": wall, "n_envs": n_envs, "history": hist}
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        model.save(str(out / "policy.zip"))
+        _write_log(out, logd)
+        curve = _smooth_episodes(hist)
+        plot_curve(curve, out / "learning_curve.png", f"PPO on {env_id} (randomise={randomize})")
+    venv.close()
+    logd["policy"] = SB3Policy(model)
+    return logd
+
+
+def _smooth_episodes(hist, window: int = 50) -> list:
+    r = np.array([h["episode_return"] for h in hist])
+    out = []
+    for i in range(0, len(hist), max(1, window // 5)):
+        lo = max(0, i - window + 1)
+        out.append({"env_steps": hist[i]["env_steps"], "policy_mean_return": float(r[lo:i + 1].mean())})
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- output
+def _write_log(out: Path, logd: dict) -> None:
+    from ..io import atomic_write_text
+
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "train_log.json", json.dumps({k: v for k, v in logd.items() if k != "policy"}, indent=2))
+
+
+def plot_curve(hist, path, title: str, reference: dict | None = None) -> Path:
+    """Return vs env steps (the policy's mean, and the CEM elite/population means when present)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    x = [h["env_steps"] for h in hist]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    for key, label in (("policy_mean_return", "policy (mean)"), ("elite_mean_return", "elite mean"),
+                       ("population_mean_return", "population mean")):
+        if hist and key in hist[0]:
+            ax.plot(x, [h[key] for h in hist], label=label)
+    for name, value in (reference or {}).items():
+        ax.axhline(value, ls="--", lw=0.8, color="gray")
+        ax.text(x[0] if x else 0, value, f" {name}", va="bottom", fontsize=8, color="gray")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("episode return")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def _train_args(p):
+    p.add_argument("--algo", default="cem", choices=("cem", "ppo"), help="cem (numpy, default) or ppo (Stable-Baselines3)")
+    p.add_argument("--steps", type=int, default=300_000, help="env steps budget (default 300000)")
+    p.add_argument("--out", default="out/train", help="output folder (policy, learning_curve.png, train_log.json)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env", default="GripperTwin/Grasp-v0", choices=("GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"))
+    p.add_argument("--no-randomize", action="store_true", help="train on the nominal object only")
+    p.add_argument("--workers", type=int, default=None, help="CEM: scoring processes (default min(cores, 2))")
+    p.add_argument("--population", type=int, default=24, help="CEM population (default 24)")
+    p.add_argument("--episodes", type=int, default=12, help="CEM episodes per candidate (default 12)")
+    p.add_argument("--max-wall-s", type=float, default=None, help="CEM: stop after this wall time")
+
+
+def cmd_train(args):
+    from ..errors import check_range
+
+    check_range("--steps", args.steps, 1, 1e10)
+    if args.algo == "ppo":
+        logd = train_ppo(args.steps, args.out, args.seed, args.env, randomize=not args.no_randomize)
+    else:
+        check_range("--population", args.population, 4, 10_000)
+        check_range("--episodes", args.episodes, 1, 1000)
+        logd = train_cem(args.steps, args.out, args.seed, args.env, randomize=not args.no_randomize,
+                         population=args.population, elite=max(2, args.population // 5), episodes=args.episodes,
+                         workers=args.workers, max_wall_s=args.max_wall_s)
+    f = "policy.zip" if args.algo == "ppo" else "policy.npz"
+    print(f"gripper-twin train: {args.algo} on {args.env}, {logd['env_steps']} env steps in {logd['wall_s']:.1f} s "
+          f"({logd['env_steps'] / max(logd['wall_s'], 1e-9):.0f} steps/s)")
+    if logd["history"] and "policy_mean_return" in logd["history"][-1]:
+        h = logd["history"][-1]
+        print(f"  last iteration: policy return {h['policy_mean_return']:.2f}, elite {h['elite_mean_return']:.2f}")
+    print(f"  wrote {Path(args.out) / f}, {Path(args.out) / 'learning_curve.png'}, {Path(args.out) / 'train_log.json'}")
+    print(f"  evaluate on held-out seeds: gripper-twin evaluate --policy {Path(args.out) / f} --env {args.env}")
+    return 0
+
+
+cmd_train.add_args = _train_args

@@ -1,0 +1,180 @@
+"""The gymnasium grasp envs: API conformance, seeding, termination, clipping, errors, vector envs, training."""
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gripper_twin.env  # noqa: F401  (registers the ids)
+from gripper_twin.env.baselines import RandomController, ScriptedController, evaluate, run_episode
+from gripper_twin.errors import ParameterError
+
+ID, SWITCH_ID = "GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make(ID)
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize("env_id", [ID, SWITCH_ID])
+def test_check_env_passes_without_warnings(env_id):
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        e = gym.make(env_id)
+        check_env(e.unwrapped, skip_render_check=True)
+        e.close()
+    assert [str(w.message) for w in caught] == []
+
+
+def test_metadata_render_fps_matches_dt(env):
+    u = env.unwrapped
+    assert u.metadata["render_fps"] == round(1 / u.dt) == 50
+    assert env.observation_space.shape == (16,) and env.observation_space.dtype == np.float32
+
+
+def _rollout(env, seed, n=30, options=None):
+    obs, info = env.reset(seed=seed, options=options)
+    pol = ScriptedController()
+    pol.reset(env)
+    traj = [obs]
+    for _ in range(n):
+        obs, r, term, trunc, _ = env.step(pol(obs))
+        traj.append(obs)
+        if term or trunc:
+            break
+    return info["params"], np.array(traj)
+
+
+def test_seeding_is_reproducible(env):
+    p1, t1 = _rollout(env, 7, options={"randomize": True})
+    p2, t2 = _rollout(env, 7, options={"randomize": True})
+    p3, _ = _rollout(env, 8, options={"randomize": True})
+    assert p1 == p2 and np.array_equal(t1, t2)
+    assert p1 != p3
+
+
+def test_reset_options_override_and_validate(env):
+    _, info = env.reset(seed=0, options={"randomize": True, "mass_kg": 0.02, "force_limit_N": 0.9})
+    assert info["params"]["mass_kg"] == 0.02 and info["params"]["force_limit_N"] == 0.9
+    with pytest.raises(ParameterError, match="unknown reset options"):
+        env.reset(options={"masss": 1.0})
+    with pytest.raises(ParameterError, match="object_size_m"):
+        env.reset(options={"object_size_m": (0.05, 0.02, 0.02)})   # larger than the gap was made for
+
+
+def test_force_limit_terminates_with_crush(env):
+    env.reset(seed=0, options={"force_limit_N": 0.2})
+    for _ in range(10):
+        obs, r, term, trunc, info = env.step(np.array([1.0], np.float32))
+        if term:
+            break
+    assert term and not trunc and info["crushed"] and info["max_normal_N"] > 0.2
+    assert r <= -20.0 + 1e-6 and info["is_success"] is False
+
+
+def test_never_closing_is_a_drop(env):
+    env.reset(seed=0)
+    for _ in range(env.unwrapped.n_steps):
+        obs, r, term, trunc, info = env.step(np.array([0.0], np.float32))
+        if term or trunc:
+            break
+    assert term and info["dropped"] and info["phase"] == "lift"
+
+
+def test_actions_are_clipped(env):
+    env.reset(seed=1)
+    o1, r1, *_ = env.step(np.array([0.3], np.float32))
+    o1b, *_ = env.step(np.array([1.0], np.float32))
+    env.reset(seed=1)
+    o2, r2, *_ = env.step(np.array([0.3], np.float32))
+    o2b, *_ = env.step(np.array([7.5], np.float32))
+    assert np.array_equal(o1, o2) and np.array_equal(o1b, o2b) and o2b[12] == 1.0
+
+
+def test_nan_action_raises(env):
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match="NaN"):
+        env.step(np.array([np.nan], np.float32))
+
+
+def test_switch_env_actions():
+    e = gym.make(SWITCH_ID)
+    e.reset(seed=0)
+    with pytest.raises(ParameterError, match="0 \\(off\\), 1 \\(on\\) or 2"):
+        e.step(3)
+    obs, *_ = e.step(1)
+    assert np.isclose(obs[12], 3.0 * e.unwrapped.dt)      # slew-rate limited driver: 3/s
+    e.close()
+
+
+def test_scripted_holds_and_releases_nominal_object(env):
+    ret, ok, peak, outcome, steps = run_episode(env, ScriptedController(), seed=0)
+    assert ok and outcome == "released" and steps == env.unwrapped.n_steps
+    assert peak < env.unwrapped.force_limit_N and ret > 60
+
+
+def test_fast_normal_forces_match_contact_reader(env):
+    u = env.unwrapped
+    env.reset(seed=0)
+    for _ in range(15):
+        env.step(np.array([0.5], np.float32))
+    fast = u.rig.normal_forces()
+    slow = u.rig.reader.read(u.data)
+    assert fast.max() > 0.1
+    assert np.allclose(fast, [slow[F].normal_N for F in u.rig.fingers], rtol=1e-12, atol=1e-12)
+
+
+def test_sim_frame_for_replays(env):
+    env.reset(seed=0)
+    f = env.unwrapped.sim_frame()
+    assert {"time", "bodies", "contacts", "forces", "scalars", "geoms"} <= set(f)
+    assert "object" in f["bodies"] and "carriage" in f["bodies"]
+    assert "geoms" not in env.unwrapped.sim_frame()
+
+
+def test_vector_env_sync_smoke():
+    venv = gym.make_vec(ID, num_envs=2, vectorization_mode="sync")
+    obs, info = venv.reset(seed=[1, 2])
+    assert obs.shape == (2, 16) and obs.dtype == np.float32
+    for _ in range(4):
+        obs, r, term, trunc, info = venv.step(np.full((2, 1), 0.2, np.float32))
+    assert r.shape == (2,) and obs.shape == (2, 16)
+    venv.close()
+
+
+def test_scene_argument():
+    with pytest.raises(ParameterError, match="does not exist"):
+        gym.make(ID, scene="no/such/scene.toml")
+
+
+def test_random_policy_fails(env):
+    res = evaluate(RandomController(), env=env, episodes=3, seed=0)
+    assert res.success_rate == 0.0
+
+
+def test_training_smoke(tmp_path):
+    from gripper_twin.env.train import TanhPolicy, load_trained, train_cem
+
+    logd = train_cem(steps=600, out=tmp_path, population=4, elite=2, episodes=1, workers=1, progress=False)
+    assert logd["env_steps"] >= 600 and logd["iterations"] >= 1
+    assert (tmp_path / "policy.npz").is_file() and (tmp_path / "learning_curve.png").is_file()
+    pol = load_trained(tmp_path / "policy.npz")
+    assert isinstance(pol, TanhPolicy) and np.allclose(pol.params, logd["policy"].params)
+    e = gym.make(ID)
+    run_episode(e, pol, seed=1)
+    e.close()
+
+
+def test_evaluate_cli(capsys):
+    import gripper_twin.env.commands  # noqa: F401  (registers evaluate/train/env)
+    from gripper_twin.cli import main
+
+    assert main(["evaluate", "--policy", "scripted", "--episodes", "2", "--no-randomize"]) == 0
+    out = capsys.readouterr().out
+    assert "success rate 100.0 %" in out and "max force" in out
+    assert main(["evaluate", "--policy", "no_such_file.npz", "--episodes", "1"]) == 2
