@@ -165,3 +165,28 @@ def test_shipped_default_table_verifies():
     sur = Surrogate(t)
     assert sur.ranges["H"][0] <= -0.2 and sur.ranges["H"][1] >= 0.2
     assert t.meta["accuracy"]["max_tip_error"] < 0.005
+
+
+def test_property_queries_over_the_valid_range(tiny):
+    """Hypothesis: for any in-range (H_program, retention, H) the interpolant is finite, the slice equals the
+    full query, and the stiffness is symmetric-positive in its diagonal (the table's are)."""
+    from hypothesis import given, settings, strategies as st
+
+    _, table = tiny
+    sur = Surrogate(table)
+    (p0, p1), (r0, r1), (h0, h1) = sur.ranges.values()
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.floats(p0, p1), st.floats(r0, r1), st.floats(h0, h1))
+    def check(hp, r, H):
+        q = sur.query(hp, r, H)
+        assert np.all(np.isfinite(q.tip)) and np.all(np.isfinite(q.stiffness)) and np.all(np.isfinite(q.centreline))
+        tip, K = sur.slice(hp, r).evaluate(H)
+        np.testing.assert_allclose(tip, q.tip, atol=1e-10)
+        np.testing.assert_allclose(K, q.stiffness, rtol=1e-9, atol=1e-9 * np.abs(q.stiffness).max())
+        assert np.all(np.diag(q.stiffness) > 0)
+        # the interpolant stays within the span of the tabulated tip deflections (Hermite overshoot is small)
+        span = np.ptp(table.tip[..., 1])
+        assert table.tip[..., 1].min() - 0.05 * span <= q.tip[1] <= table.tip[..., 1].max() + 0.05 * span
+
+    check()
