@@ -92,15 +92,9 @@ def _write_json(path, data):
 
 
 def _json_default(o):
-    import numpy as np
+    from .io import json_default
 
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, tuple):
-        return list(o)
-    raise TypeError(f"cannot serialise {type(o).__name__}")
+    return json_default(o)
 
 
 COMMANDS = {}

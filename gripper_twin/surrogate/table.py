@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..io import atomic_write_bytes, atomic_write_text
+from ..io import atomic_write_bytes, atomic_write_text, json_default as _json_default
 from .spec import SurrogateSpec
 
 ARRAYS = ("tip", "stiffness", "centreline", "centreline_x")
@@ -63,14 +63,6 @@ class SurrogateTable:
         atomic_write_bytes(path, buf.getvalue())
         atomic_write_text(path.with_suffix(".json"), json.dumps(meta, indent=2, default=_json_default))
         return path
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
 
 
 def rebuild_hint(path: Path, meta: dict | None = None) -> str:
