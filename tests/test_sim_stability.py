@@ -24,6 +24,11 @@ OBJECTS = {
     "heavy large box": ObjectSpec(shape="box", size_m=(0.03, 0.03, 0.03), mass_kg=0.1, friction=1.5),
     "light small sphere": ObjectSpec(shape="sphere", size_m=(0.008,), mass_kg=0.0005, friction=0.2),
     "slippery cylinder": ObjectSpec(shape="cylinder", size_m=(0.02, 0.01), mass_kg=0.02, friction=0.05),
+    # corners of the gymnasium env's domain randomisation (gripper_twin/env/grasp.py: extents 0.8–1.0 ×
+    # the nominal 20 mm box, mass 5–50 g, friction 0.3–1.0)
+    "randomisation: small light slippery": ObjectSpec(size_m=(0.016, 0.016, 0.016), mass_kg=0.005, friction=0.3),
+    "randomisation: small heavy slippery": ObjectSpec(size_m=(0.016, 0.016, 0.016), mass_kg=0.05, friction=0.3),
+    "randomisation: large heavy grippy": ObjectSpec(size_m=(0.02, 0.02, 0.02), mass_kg=0.05, friction=1.0),
 }
 
 
