@@ -1,7 +1,8 @@
 """Training on the grasp envs: a dependency-free cross-entropy method (numpy) and Stable-Baselines3 PPO (optional).
 
-* **CEM** (:func:`train_cem`): a diagonal Gaussian over the 40 parameters of :class:`TanhPolicy` (a linear
-  map of 7 normalised observation entries per schedule phase, then tanh); each iteration samples ``population`` parameter vectors,
+* **CEM** (:func:`train_cem`): a diagonal Gaussian over the 19 parameters of :class:`TanhPolicy` (a linear
+  map of 7 normalised observation entries, one for gripping and one for releasing, biases per schedule phase,
+  then tanh); each iteration samples ``population`` parameter vectors,
   scores each by its mean return over ``episodes`` episodes (the same seeds for all candidates of an iteration,
   fresh seeds every iteration, drawn from [0, 10⁶); evaluation seeds start at 10⁶ by default and are held
   out), and refits the Gaussian to the ``elite`` best. Candidates are scored in ``workers`` processes.
@@ -30,36 +31,44 @@ TRAIN_SEEDS = 1_000_000     # training episodes use seeds in [0, TRAIN_SEEDS); h
 
 
 class TanhPolicy:
-    """a = clip(u + δ_max·tanh(W[p]·[x, 1]), −1, 1): one linear map per phase of the base's schedule, then tanh.
+    """a = clip(u + δ_max·tanh(W[g(p)]·x + b[p]), −1, 1): a linear map of the observation per phase group, then tanh.
 
     x: the normalised observation entries ``features`` (default :data:`FEATURES`: the two normal forces, object
     height and vertical velocity, field, base height, force limit), ``(obs − OBS_OFFSET) / OBS_SCALE``; u: the
-    observation's field entry (obs[12]), so the
-    policy sets the *change* of the field command per step (holding a force is the zero output); p: the schedule
-    phase (wait, lift, hold, lower, release), read from the observation's time entry (obs[14]) with the phase
-    edges of the env's schedule (taken at :meth:`reset`, saved with the policy). A single linear map over all
-    phases would have to open the fingers at release against its own force-regulation term (which pushes the
-    field up as the force drops); the phase gating keeps the controllers of the phases apart, with
-    5 × (7 + 1) = 40 parameters by default (all 16 entries: 85 learn worse with CEM: they fit noise). ``discrete`` envs: tanh(·) is mapped to 0 (off) / 1 (on) / 2 (reversed) by the
+    observation's field entry (obs[12]), so the policy sets the *change* of the field command per step (holding a
+    force is the zero output); p: the schedule phase (wait, lift, hold, lower, release), read from the
+    observation's time entry (obs[14]) with the phase edges of the env's schedule (taken at :meth:`reset`, saved
+    with the policy); g(p): its group, ``groups`` = (0, 0, 0, 0, 1) by default: one "grip" map for wait, lift,
+    hold and lower (a force regulator) and one "release" map, with a bias per phase: 2 × 7 + 5 = 19 parameters.
+    A single map for all phases would have to open the fingers at release against its own force-regulation term
+    (which pushes the field up as the force drops); one map per phase (5 × 8 = 40 parameters) learns worse with
+    CEM in the same budget. ``discrete`` envs: tanh(·) is mapped to 0 (off) / 1 (on) / 2 (reversed) by the
     thresholds ±1/3 and the field entry is ignored.
     """
 
     N_PHASE = 5
 
     def __init__(self, features=None, delta_max: float = 0.1, params=None, discrete: bool = False,
-                 edges=(0.4 / 1.8, 0.7 / 1.8, 1.2 / 1.8, 1.5 / 1.8)):
+                 edges=(0.4 / 1.8, 0.7 / 1.8, 1.2 / 1.8, 1.5 / 1.8), groups=(0, 0, 0, 0, 1)):
         self.features = np.array(FEATURES if features is None else features, dtype=np.int64)
         self.n_obs, self.delta_max, self.discrete = int(self.features.size), float(delta_max), bool(discrete)
         self.edges = np.asarray(edges, dtype=float)
+        self.groups = np.array(groups, dtype=np.int64)
+        if self.groups.shape != (self.N_PHASE,) or self.groups.min() < 0:
+            raise ParameterError(f"groups must give a group index for each of the {self.N_PHASE} phases")
+        self.n_groups = int(self.groups.max()) + 1
         self._off, self._scale = OBS_OFFSET[self.features], OBS_SCALE[self.features]
+        self.n_x = self.n_obs + 2
         self.params = np.zeros(self.n_params) if params is None else np.asarray(params, dtype=float).ravel().copy()
         if self.params.shape != (self.n_params,):
             raise ParameterError(f"TanhPolicy needs {self.n_params} parameters, got {self.params.shape}")
-        self.W = self.params.reshape(self.N_PHASE, self.n_obs + 1)
+        k = self.n_groups * self.n_x
+        self.W = self.params[:k].reshape(self.n_groups, self.n_x)
+        self.b = self.params[k:]
 
     @property
     def n_params(self) -> int:
-        return self.N_PHASE * (self.n_obs + 1)
+        return self.n_groups * self.n_x + self.N_PHASE
 
     def reset(self, env=None, seed=None):
         if env is not None:
@@ -69,10 +78,16 @@ class TanhPolicy:
     def phase(self, obs) -> int:
         return int(np.searchsorted(self.edges, float(obs[14]) - 1e-9, side="right"))
 
+    def inputs(self, o: np.ndarray) -> np.ndarray:
+        """x: the normalised feature entries, then the force ratio max(F_A, F_B)/limit and a contact flag."""
+        F = max(o[4], o[5])
+        ratio = F / max(o[15], 1e-6)
+        return np.concatenate([(o[self.features] - self._off) / self._scale, [(ratio - 0.5) / 0.3, float(F > 0.02)]])
+
     def __call__(self, obs):
         o = np.asarray(obs, dtype=float)
-        W = self.W[self.phase(o)]
-        y = np.tanh(W[:-1] @ ((o[self.features] - self._off) / self._scale) + W[-1])
+        p = self.phase(o)
+        y = np.tanh(self.W[self.groups[p]] @ self.inputs(o) + self.b[p])
         if self.discrete:
             return int(0 if abs(y) < 1 / 3 else (1 if y > 0 else 2))
         return np.array([np.clip(o[12] + self.delta_max * y, -1.0, 1.0)], dtype=np.float32)
@@ -82,7 +97,7 @@ class TanhPolicy:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez(tmp, params=self.params, features=self.features, delta_max=self.delta_max, discrete=self.discrete,
-                 edges=self.edges, meta=json.dumps(meta or {}))
+                 edges=self.edges, groups=self.groups, meta=json.dumps(meta or {}))
         os.replace(tmp, path)
         return path
 
@@ -90,7 +105,7 @@ class TanhPolicy:
     def load(cls, path) -> "TanhPolicy":
         try:
             z = np.load(path, allow_pickle=False)
-            return cls(z["features"], float(z["delta_max"]), z["params"], bool(z["discrete"]), z["edges"])
+            return cls(z["features"], float(z["delta_max"]), z["params"], bool(z["discrete"]), z["edges"], z["groups"])
         except (OSError, KeyError, ValueError) as e:
             raise ParameterError(f"{str(path)!r} is not a policy written by 'gripper-twin train --algo cem': {e}") from None
 
@@ -176,7 +191,8 @@ class _Pool:
 def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "GripperTwin/Grasp-v0",
               randomize: bool = True, population: int = 24, elite: int = 5, episodes: int = 12,
               sigma0: float = 0.5, extra_noise: float = 0.1, noise_iterations: int = 20, sigma_min: float = 0.02,
-              reseed_every: int = 1, delta_max: float = 0.1, smoothing: float = 0.0, workers: int | None = None,
+              reseed_every: int = 1, delta_max: float = 0.1, smoothing: float = 0.0, groups=(0, 0, 0, 0, 1),
+              workers: int | None = None,
               max_wall_s: float | None = None,
               progress: bool = True) -> dict:
     """Cross-entropy method until ``steps`` env steps (or ``max_wall_s``) are used; returns the training log.
@@ -188,7 +204,7 @@ def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
     if elite < 2 or elite > population:
         raise ParameterError(f"elite = {elite} must be in [2, population = {population}]")
     discrete = env_id.endswith("GraspSwitch-v0")
-    spec = {"discrete": discrete, "delta_max": delta_max}
+    spec = {"discrete": discrete, "delta_max": delta_max, "groups": groups}
     rng = np.random.default_rng(seed)
     mean = np.zeros(TanhPolicy(**spec).n_params)
     std = np.full_like(mean, sigma0)
