@@ -74,7 +74,7 @@ def test_force_limit_terminates_with_crush(env):
         if term:
             break
     assert term and not trunc and info["crushed"] and info["max_normal_N"] > 0.2
-    assert r <= -20.0 + 1e-6 and info["is_success"] is False
+    assert r <= -50.0 + 1e-6 and info["is_success"] is False
 
 
 def test_never_closing_is_a_drop(env):
@@ -125,7 +125,7 @@ def test_fast_normal_forces_match_contact_reader(env):
         env.step(np.array([0.5], np.float32))
     fast = u.rig.normal_forces()
     slow = u.rig.reader.read(u.data)
-    assert fast.max() > 0.1
+    assert max(fast) > 0.1
     assert np.allclose(fast, [slow[F].normal_N for F in u.rig.fingers], rtol=1e-12, atol=1e-12)
 
 

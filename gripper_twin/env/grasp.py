@@ -8,9 +8,11 @@ from __future__ import annotations
 import math
 import os
 import sys
+import time
 from dataclasses import asdict, dataclass, fields, replace
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
@@ -209,9 +211,12 @@ class GraspEnv(gym.Env, utils.EzPickle):
     - *crushed*, *dropped*: see Episode End; a is the applied field command.
 
     Defaults: `hold_reward` 1 (≈ 50 held steps in a perfect episode), `release_reward` 1 (15 release-phase
-    steps), `release_bonus` 5, `crush_penalty` 20, `drop_penalty` 10, `field_cost` 0.01; a perfect episode
+    steps), `release_bonus` 5, `crush_penalty` 50, `drop_penalty` 30, `field_cost` 0.01; a perfect episode
     scores ≈ 70. The release reward is paid per step so that opening early in the release phase pays more
-    than opening at the last moment. `info` has the terms (`reward_hold`, `reward_field`, `reward_release`,
+    than opening at the last moment. The penalties exceed the hold reward an episode can collect, so that a
+    failure late in the episode (crushing the object on the table after carrying it) scores below zero, far
+    below a success: with a crush penalty of 20, trained policies learned to grip too hard and crush 20 % of
+    the objects at the end. `info` has the terms (`reward_hold`, `reward_field`, `reward_release`,
     `reward_crush`, `reward_drop`), `phase`, `normal_N` (per finger, end of step), `max_normal_N` (largest
     over the step's `force_checks` samples), `held`, `crushed`, `dropped`, `released`, `sim_unstable`,
     `field_kA_m` (applied), `params` (the episode's :class:`EpisodeParams` as a dict) and, at the end of an
@@ -267,7 +272,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
     | `reset_noise_scale` | float                | `5e-4`    | half-width of the object's initial x offset (m)                     |
     | `force_checks`      | int                  | `4`       | normal-force samples per step for the crush test                    |
     | `drop_tol_m`        | float                | `0.01`    | slip relative to the base that counts as a drop (m)                 |
-    | `hold_reward`, `release_reward`, `release_bonus`, `crush_penalty`, `drop_penalty`, `field_cost` | float | 1, 1, 5, 20, 10, 0.01 | reward weights (see Rewards) |
+    | `hold_reward`, `release_reward`, `release_bonus`, `crush_penalty`, `drop_penalty`, `field_cost` | float | 1, 1, 5, 50, 30, 0.01 | reward weights (see Rewards) |
     | `field_rate`        | float or None        | `None`    | slew-rate limit of the field driver (fraction of the max field per s) |
     | `render_mode`       | str or None          | `None`    | "rgb_array" (offscreen: MUJOCO_GL=egl or osmesa) or "human" (needs a display) |
     | `width`, `height`   | int                  | 480, 480  | rgb_array image size                                                |
@@ -284,7 +289,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                  randomize: bool = False, randomization=None, force_limit_N: float = 1.5,
                  reset_noise_scale: float = 5e-4, force_checks: int = 4, drop_tol_m: float = 0.01,
                  hold_reward: float = 1.0, release_reward: float = 1.0, release_bonus: float = 5.0,
-                 crush_penalty: float = 20.0, drop_penalty: float = 10.0, field_cost: float = 0.01,
+                 crush_penalty: float = 50.0, drop_penalty: float = 30.0, field_cost: float = 0.01,
                  field_rate: float | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera: str = "front",
                  **kwargs):
@@ -312,11 +317,18 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.dt = self.frame_skip * float(self.model.opt.timestep)
         self.n_steps = max(1, int(round(self.schedule.duration / self.dt)))
         self.metadata = {**type(self).metadata, "render_fps": int(np.round(1.0 / self.dt))}
-        # base height at the end of every physics step of an episode, and the force-check chunks of a step
-        ts = (np.arange(self.n_steps * self.frame_skip) + 1) * float(self.model.opt.timestep)
-        self._heights = np.array([self.schedule.height(t) for t in ts])
+        # per step and force-check chunk: the base's commanded velocity and its height at the chunk's end
         cuts = [(self.frame_skip * c) // self.force_checks for c in range(self.force_checks + 1)]
-        self._chunks = list(zip(cuts[:-1], cuts[1:]))
+        self._chunk_len = [int(n) for n in np.diff(cuts)]
+        h = float(self.model.opt.timestep)
+        t_end = np.array([[(k * self.frame_skip + b) * h for b in cuts[1:]] for k in range(self.n_steps)])
+        self._h_end = np.vectorize(self.schedule.height)(t_end)
+        h_start = np.concatenate([[0.0], self._h_end.ravel()[:-1]]).reshape(self._h_end.shape)
+        self._vel = (self._h_end - h_start) / (np.diff(cuts) * h)[None, :]
+        self._plan = [[(n, float(v)) for n, v in zip(self._chunk_len, row)] for row in self._vel]
+        self._plan_rest = [(n, 0.0) for n in self._chunk_len]
+        self._phase_of_step = [self.schedule.phase((k + 0.5) * self.dt) for k in range(self.n_steps)]
+        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         sc = self.sim.scales
         self.H_max = sc.field_from_kA_m(self.max_field_kA_m)
         self.H_range = self.sim.coupling.field_range
@@ -325,6 +337,8 @@ class GraspEnv(gym.Env, utils.EzPickle):
         lo = np.array([b[1] for b in _OBS_BOUNDS], dtype=np.float32)
         hi = np.array([b[2] for b in _OBS_BOUNDS], dtype=np.float32)
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._obs_lo, self._obs_hi = lo.astype(np.float64), hi.astype(np.float64)
+        self._state = np.zeros(len(_OBS_BOUNDS))
         self.action_space = self._make_action_space()
         self.observation_structure = {"tips": 4, "normal_N": 2, "object_pos": 3, "object_vel": 3, "field": 1,
                                       "base_height": 1, "time": 1, "force_limit": 1}
@@ -368,35 +382,46 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.rig.reset(p.x_offset_m)
         self._k, self._u, self._held_steps, self._frame_geoms = 0, 0.0, 0, True
         self._nf = self.rig.normal_forces()
+        self._fill_state()
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), {"params": asdict(p), "phase": "wait"}
 
     def step(self, action):
         max_nf = self._simulate(self._command(action))
-        obs = self._get_obs()
-        reward, terminated, truncated, info = self._outcome(self._u, max_nf)
+        self._fill_state()
+        reward, terminated, truncated, info = self._outcome(max_nf)
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, truncated, info
+        return self._get_obs(), reward, terminated, truncated, info
 
     def _get_obs(self) -> np.ndarray:
-        pos, vel = self.rig.object_state()
-        tips = self.rig.tips_rel_base()
-        obs = np.array([tips[0, 0], tips[0, 2], tips[1, 0], tips[1, 2], self._nf[0], self._nf[1], *pos, *vel,
-                        self._u, self.rig.base_rise(), self._k / self.n_steps, self.params.force_limit_N],
-                       dtype=np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return np.minimum(np.maximum(self._state, self._obs_lo), self._obs_hi).astype(np.float32)
 
     # ------------------------------------------------------------------ pieces of step / reset
+    def _fill_state(self) -> None:
+        """The observation vector, unclipped (float64), into ``self._state`` (index table: class doc)."""
+        d, rig, x = self.data, self.rig, self._state
+        c = d.xpos[rig.carriage]
+        x[0:4] = (d.site_xpos[rig.tip_sites][:, ::2] - c[::2]).ravel()
+        x[4], x[5] = self._nf
+        q, v = rig.obj_qadr, rig.obj_dadr
+        x[6:9] = d.qpos[q:q + 3] - rig.object0
+        x[9:12] = d.qvel[v:v + 3]
+        x[12] = self._u
+        x[13] = c[2] - rig.base0[2]
+        x[14] = self._k / self.n_steps
+        x[15] = self.params.force_limit_N
+
     def _command(self, action) -> float:
         """Field command in [-1, 1] from an action (clipped; NaN raises)."""
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        a = np.asarray(action, dtype=np.float64)
         if a.size != 1:
             raise ParameterError(f"action must have 1 element (the field command), got shape {np.shape(action)}")
-        if np.isnan(a[0]):
+        u = float(a.reshape(-1)[0])
+        if u != u:
             raise ParameterError("action is NaN: the field command must be a number in [-1, 1]")
-        return float(np.clip(a[0], -1.0, 1.0))
+        return -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
 
     def _simulate(self, u: float) -> float:
         """Apply field u for one step (base moving on schedule); returns the largest sampled normal force."""
@@ -407,43 +432,45 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self._u = u
         H = min(max(u * self.H_max * (1.0 + self.params.field_error), self.H_range[0]), self.H_range[1])
         self.sim.set_field(H)
-        max_nf, j0 = 0.0, self._k * self.frame_skip
-        for a, b in self._chunks:
-            h = self._heights[j0 + a:j0 + b]
-            rig.step(b - a, h if h.any() else None)
+        plan = self._plan[self._k] if self._k < self.n_steps else self._plan_rest
+        max_nf, d, lift, clock, spent = 0.0, self.data, rig.lift, time.perf_counter, 0.0
+        for n, v in plan:               # force-check chunks: steps, commanded base velocity (m/s)
+            d.ctrl[lift] = v
+            t0 = clock()
+            mujoco.mj_step(self.model, d, nstep=n)
+            spent += clock() - t0
             nf = rig.normal_forces()
-            max_nf = max(max_nf, float(nf.max()))
+            max_nf = max(max_nf, *nf)
+        rig.mj_time_s += spent
+        d.mocap_pos[rig.mocap, 2] = rig.base0[2] + self._h_end[min(self._k, self.n_steps - 1), -1]
         self._nf = nf
         self._k += 1
         return max_nf
 
-    def _outcome(self, u: float, max_nf: float):
+    def _outcome(self, max_nf: float):
         """Reward, terminated, truncated, info after a step (see the class doc, Rewards and Episode End)."""
-        import mujoco
-
-        rig, w, t = self.rig, self.weights, self._k * self.dt
-        phase = self.schedule.phase(t - 0.5 * self.dt)
-        pos, vel = rig.object_state()
-        rise = rig.base_rise()
-        slip = rise - pos[2]
+        x, w, u = self._state, self.weights, self._u
+        phase = self._phase_of_step[min(self._k, self.n_steps) - 1]
+        z, rise = x[8], x[13]
+        slip = rise - z
         held = bool(rise > 0.005 and slip < 0.005)
         crushed = bool(max_nf > self.params.force_limit_N)
-        dropped = bool((phase in ("lift", "hold", "lower") and slip > self.drop_tol_m) or pos[2] < -0.02)
-        unstable = bool(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)
+        dropped = bool((phase in ("lift", "hold", "lower") and slip > self.drop_tol_m) or z < -0.02)
+        unstable = bool(self.data.warning[self._badqacc].number > 0)
         terminated = crushed or dropped or unstable
         truncated = (not terminated) and self._k >= self.n_steps
-        released = bool(phase == "release" and self._nf.max() < 0.01 and abs(pos[2]) < 0.003
-                        and np.linalg.norm(vel) < 0.05)
+        released = bool(phase == "release" and max(self._nf) < 0.01 and abs(z) < 0.003
+                        and x[9] * x[9] + x[10] * x[10] + x[11] * x[11] < 0.0025)
         self._held_steps += held
         terms = {"reward_hold": w["hold"] * held, "reward_field": -w["field"] * u * u,
                  "reward_release": w["release"] * released + w["bonus"] * (released and truncated),
-                 "reward_crush": -w["crush"] * crushed,
-                 "reward_drop": -w["drop"] * dropped}
-        info = {**terms, "phase": phase, "normal_N": self._nf.copy(), "max_normal_N": max_nf, "held": held,
+                 "reward_crush": -w["crush"] * crushed, "reward_drop": -w["drop"] * dropped}
+        info = {**terms, "phase": phase, "normal_N": np.array(self._nf), "max_normal_N": max_nf, "held": held,
                 "crushed": crushed, "dropped": dropped, "released": released, "sim_unstable": unstable,
-                "field_kA_m": self.sim.scales.field_to_kA_m(self.sim.H), "params": asdict(self.params)}
+                "field_kA_m": self.sim.scales.field_to_kA_m(self.sim.H)}
         if terminated or truncated:
             info["is_success"] = bool(released and self._held_steps > 0)
+            info["params"] = asdict(self.params)
         return float(sum(terms.values())), terminated, truncated, info
 
     def _draw_params(self, options: dict) -> EpisodeParams:
@@ -483,8 +510,6 @@ class GraspEnv(gym.Env, utils.EzPickle):
     def render(self):
         if self.render_mode == "rgb_array":
             if self._renderer is None:
-                import mujoco
-
                 from ..sim.render import ensure_offscreen_gl
 
                 ensure_offscreen_gl()

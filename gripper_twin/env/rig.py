@@ -5,13 +5,16 @@ What this adds to the simulator (through its public API; nothing in :mod:`grippe
 * **A lift carriage** (:func:`with_lift_carriage`). In the generated scene the fingers hang from the mocap body
   ``base``. A mocap body has no velocity in MuJoCo, so when it is moved the fingers are teleported and friction,
   a velocity-level constraint, does not drag a pinched object along: measured, a 10 g box gripped with 2 × 1.2 N
-  stays where it is while the base rises 3 cm (the object "slips" 3 cm in one lift). The scene is therefore
-  rewritten so that the fingers hang from a dynamic body ``carriage`` (one vertical slide joint) that is welded
-  to the mocap ``base`` (``solref`` time constant 2·dt: a lag of ≈ 0.04 mm under its own weight). Moving
-  ``data.mocap_pos[sim.base_mocap]`` still moves the gripper, now with a physical velocity. The mocap must be
-  moved at every physics step (:meth:`GraspRig.step` with ``heights``): moved every 5 ms instead, the stiff weld
-  jerks the carriage and a pinched object slips 4–5 mm per 3 cm lift even with a 10× friction margin; moved
-  every step it follows the base to within 1e-4 m/s.
+  stays where it is while the base rises 3 cm. The scene is therefore rewritten so that the fingers (and the
+  base geom) hang from a dynamic body ``carriage`` on a vertical slide joint, driven by an actuator
+  ``carriage_lift``: ctrl = commanded velocity, its integral (the actuator's activation) = commanded height,
+  force = kp·(height − z) − kv·ż + weight (:attr:`GraspRig.LIFT_BANDWIDTH_HZ`). The env sets a constant
+  velocity per force-check chunk (5 ms), so the commanded height is piecewise linear and continuous inside
+  MuJoCo's own stepping (``mj_step(nstep)``, no Python per physics step). Two earlier variants were measured
+  and rejected: the carriage welded to the mocap with the mocap moved every 5 ms (the stiff weld jerks the
+  carriage and a pinched object slips 4–5 mm per 3 cm lift even with a 10× friction margin), and the mocap
+  moved at every physics step (no slip, but a Python loop over physics steps: +30 % env overhead). The mocap
+  ``base`` is kept at the commanded height (for code that reads it, e.g. :meth:`GripperSim.tip`).
 * **The object on the table**: the ``object_hold`` weld (which holds the object weightless for
   :func:`gripper_twin.sim.grasp`) starts inactive and the object's gravity compensation is 0.
 * **Per-episode object parameters** (:meth:`GraspRig.set_object`): size, mass, friction are written into the
@@ -27,13 +30,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 import xml.etree.ElementTree as ET
 
+import mujoco
 import numpy as np
 
 from ..errors import ParameterError
 
 _SURROGATES: dict = {}
+
 
 
 def surrogate_for(path=None):
@@ -46,28 +52,30 @@ def surrogate_for(path=None):
     return _SURROGATES[key]
 
 
-def with_lift_carriage(scene, weld_timeconst: float | None = None):
-    """A copy of ``scene`` whose fingers hang from a welded, dynamic carriage (see the module doc)."""
+def with_lift_carriage(scene):
+    """A copy of ``scene`` whose fingers (and the base geom) hang from a driven carriage (see the module doc)."""
     root = ET.fromstring(scene.xml)
     wb = root.find("worldbody")
     base = wb.find("body[@name='base']") if wb is not None else None
     if base is None or base.get("mocap") != "true":
         raise ParameterError("the scene has no mocap body 'base': not a gripper_twin scene")
-    tc = 2.0 * scene.design.timestep if weld_timeconst is None else float(weld_timeconst)
     car = ET.Element("body", {"name": "carriage", "pos": base.get("pos")})
     ET.SubElement(car, "joint", {"name": "carriage_z", "type": "slide", "axis": "0 0 1"})
     ET.SubElement(car, "inertial", {"pos": "0 0 0", "mass": "0.01", "diaginertia": "1e-6 1e-6 1e-6"})
     for child in list(base):
-        if child.tag == "body":
+        if child.tag in ("body", "geom"):
             base.remove(child)
             car.append(child)
     wb.insert(list(wb).index(base) + 1, car)
+    act = root.find("actuator")
+    if act is None:
+        act = ET.SubElement(root, "actuator")
+    # ctrl = commanded velocity (m/s), act = its integral = commanded height; force = kp·(act − q) − kv·q̇ + m·g
+    # (gains set after compilation, from the carriage's subtree mass: GraspRig)
+    ET.SubElement(act, "general", {"name": "carriage_lift", "joint": "carriage_z", "dyntype": "integrator",
+                                   "gaintype": "fixed", "gainprm": "1", "biastype": "affine", "biasprm": "0 -1 0"})
     eq = root.find("equality")
-    if eq is None:
-        eq = ET.SubElement(root, "equality")
-    ET.SubElement(eq, "weld", {"name": "carriage_drive", "body1": "carriage", "body2": "base",
-                               "solref": f"{tc:.9g} 1", "solimp": "0.99 0.999 0.001 0.5 2"})
-    for w in eq.findall("weld"):
+    for w in (eq.findall("weld") if eq is not None else []):
         if w.get("name") == "object_hold":
             w.set("active", "false")
     ob = wb.find("body[@name='object']")
@@ -85,13 +93,16 @@ def box_inertia(mass: float, full_size) -> np.ndarray:
 class GraspRig:
     """GripperSim + carriage + table, with object parameters settable per episode.
 
+    ``LIFT_BANDWIDTH_HZ``: the carriage's position loop (critically damped, ω = 2π·50 Hz, weight compensated):
+    it lags a 0.157 m/s peak lift speed by 1 mm.
+
     ``design``: a :class:`~gripper_twin.sim.design.GripperDesign` with an object (its object is the nominal one;
     the gap between the fingers is resolved for it). The table is always added.
     """
 
-    def __init__(self, design, surrogate=None):
-        import mujoco
+    LIFT_BANDWIDTH_HZ = 50.0
 
+    def __init__(self, design, surrogate=None):
         from ..sim import GripperSim, build_scene
         from ..sim.contact import ContactReader
 
@@ -113,6 +124,14 @@ class GraspRig:
         j = name2id(mujoco.mjtObj.mjOBJ_JOINT, "object")
         self.obj_qadr, self.obj_dadr = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
         self.mocap = self.sim.base_mocap
+        self.lift = name2id(mujoco.mjtObj.mjOBJ_ACTUATOR, "carriage_lift")
+        jz = name2id(mujoco.mjtObj.mjOBJ_JOINT, "carriage_z")
+        self.car_qadr, self.car_dadr = int(m.jnt_qposadr[jz]), int(m.jnt_dofadr[jz])
+        mass = float(m.body_subtreemass[self.carriage])
+        w = 2 * math.pi * self.LIFT_BANDWIDTH_HZ
+        kp, kv = mass * w * w, 2.0 * mass * w
+        m.actuator_gainprm[self.lift, 0] = kp
+        m.actuator_biasprm[self.lift, :3] = (mass * float(np.linalg.norm(m.opt.gravity)), -kp, -kv)
         self.base0 = np.array(self.scene.base_pos, dtype=float)
         self.object0 = np.array(self.scene.object_pos, dtype=float)     # centre of the nominal object
         self.shape = design.object.shape
@@ -125,9 +144,10 @@ class GraspRig:
         self.geom_is_object = np.zeros(m.ngeom, dtype=bool)
         self.geom_is_object[list(reader.object_geoms)] = True
         self.reader = reader
+        self._gf = {int(g): self.fingers.index(F) for g, F in reader.geom_finger.items()}
+        self._obj = set(int(g) for g in reader.object_geoms)
         if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
             raise ParameterError("GraspRig.normal_forces needs elliptic friction cones (the generated scenes use them)")
-        self._nf = np.zeros(len(self.fingers))
         self.mj_time_s = 0.0      # wall time spent inside mj_step (for the env's overhead measurement)
 
     # ------------------------------------------------------------------ per-episode parameters
@@ -173,8 +193,6 @@ class GraspRig:
 
     def reset(self, x_offset_m: float = 0.0) -> None:
         """Field 0, fingers on their programmed shape, base at its start, the object on the table."""
-        import mujoco
-
         self.sim.reset(field=0.0)
         d = self.data
         q = self.obj_qadr
@@ -184,50 +202,32 @@ class GraspRig:
         mujoco.mj_forward(self.model, d)
 
     # ------------------------------------------------------------------ stepping
-    def set_base_height(self, dz: float) -> None:
-        self.data.mocap_pos[self.mocap, 2] = self.base0[2] + dz
-
-    def step(self, n: int, heights=None) -> None:
-        """``n`` physics steps. ``heights`` (n,): base heights above the start for each of them (the mocap is
-        moved before every step, so that the welded carriage moves smoothly); None: the base stays put."""
-        import time
-
-        import mujoco
-
-        m, d = self.model, self.data
-        if heights is None:
-            t0 = time.perf_counter()
-            mujoco.mj_step(m, d, nstep=int(n))
-            self.mj_time_s += time.perf_counter() - t0
-            return
-        pos, k, z0 = d.mocap_pos, self.mocap, self.base0[2]
-        clock, spent = time.perf_counter, 0.0
-        for h in heights:
-            pos[k, 2] = z0 + h
-            t0 = clock()
-            mujoco.mj_step(m, d)
-            spent += clock() - t0
-        self.mj_time_s += spent
+    def step(self, n: int) -> None:
+        """``n`` physics steps (``mj_step`` wall time accumulated in :attr:`mj_time_s`)."""
+        t0 = time.perf_counter()
+        mujoco.mj_step(self.model, self.data, nstep=int(n))
+        self.mj_time_s += time.perf_counter() - t0
 
     # ------------------------------------------------------------------ read-outs
-    def normal_forces(self) -> np.ndarray:
-        """Σ contact normal force (N) between each finger and the object, shape (n_fingers,)."""
+    def normal_forces(self) -> list:
+        """Σ contact normal force (N) between each finger and the object, a list (one float per finger).
+
+        A plain loop over ``data.contact`` (≈ 3 µs for 8 contacts; numpy indexing of these short arrays costs
+        4–12 µs, ``ContactReader.read`` 25 µs)."""
         d = self.data
-        nf = self._nf
-        nf[:] = 0.0
-        n = d.ncon
-        if n == 0:
-            return nf.copy()
-        con = d.contact
-        geom = con.geom[:n]
-        adr = con.efc_address[:n]
-        f1, f2 = self.geom_finger[geom[:, 0]], self.geom_finger[geom[:, 1]]
-        o1, o2 = self.geom_is_object[geom[:, 0]], self.geom_is_object[geom[:, 1]]
-        finger = np.where(o2 & (f1 >= 0), f1, np.where(o1 & (f2 >= 0), f2, -1))
-        keep = (finger >= 0) & (adr >= 0)
-        if keep.any():
-            np.add.at(nf, finger[keep], d.efc_force[adr[keep]])
-        return nf.copy()
+        out = [0.0] * len(self.fingers)
+        if d.ncon:
+            con, ef, gf, obj = d.contact, d.efc_force, self._gf, self._obj
+            for (g1, g2), a in zip(con.geom.tolist(), con.efc_address.tolist()):
+                if g2 in obj:
+                    F = gf.get(g1)
+                elif g1 in obj:
+                    F = gf.get(g2)
+                else:
+                    continue
+                if F is not None and a >= 0:
+                    out[F] += ef[a]
+        return out
 
     def tips_rel_base(self) -> np.ndarray:
         """(n_fingers, 3) fingertip (end-face midpoint) positions relative to the carriage, world axes (m)."""

@@ -192,13 +192,15 @@ def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
               randomize: bool = True, population: int = 24, elite: int = 5, episodes: int = 12,
               sigma0: float = 0.5, extra_noise: float = 0.1, noise_iterations: int = 20, sigma_min: float = 0.02,
               reseed_every: int = 1, delta_max: float = 0.1, smoothing: float = 0.0, groups=(0, 0, 0, 0, 1),
-              workers: int | None = None,
-              max_wall_s: float | None = None,
-              progress: bool = True) -> dict:
+              episodes_growth: float = 1.0, growth_iterations: int = 20, workers: int | None = None,
+              max_wall_s: float | None = None, progress: bool = True) -> dict:
     """Cross-entropy method until ``steps`` env steps (or ``max_wall_s``) are used; returns the training log.
 
     The refitted standard deviation gets extra noise ``extra_noise``·(1 − k/``noise_iterations``) at iteration k
-    (Szita & Lőrincz 2006), against the premature collapse of plain CEM. Every iteration also scores the
+    (Szita & Lőrincz 2006), against the premature collapse of plain CEM. The episodes per candidate grow
+    linearly from ``episodes`` to ``episodes_growth``·``episodes`` over ``growth_iterations`` iterations: late
+    in training candidates differ by a few per cent of success, which 16 episodes cannot resolve (the return's
+    spread over objects is ≈ 28). Every iteration also scores the
     Gaussian's mean on the iteration's seeds (the history's ``policy_*`` entries); the last mean is saved as
     ``policy.npz``."""
     if elite < 2 or elite > population:
@@ -219,8 +221,9 @@ def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
         bar = tqdm(total=int(steps), desc="cem", unit="step", leave=False)
     try:
         while used < steps and (max_wall_s is None or time.perf_counter() - t0 < max_wall_s):
-            if it == 0 or (reseed_every and it % reseed_every == 0):
-                seeds = rng.integers(0, TRAIN_SEEDS, size=episodes)
+            n_ep = int(round(episodes * (1 + (episodes_growth - 1) * min(1.0, it / max(growth_iterations, 1)))))
+            if it == 0 or (reseed_every and it % reseed_every == 0) or n_ep != len(seeds):
+                seeds = rng.integers(0, TRAIN_SEEDS, size=n_ep)
             cand = mean + std * rng.standard_normal((population, mean.size))
             res = pool.map([(c, spec, seeds) for c in cand] + [(mean, spec, seeds)])
             scores = np.array([r[0] for r in res[:-1]])
@@ -236,7 +239,8 @@ def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
             hist.append({"iteration": it, "env_steps": used, "wall_s": time.perf_counter() - t0,
                          "population_mean_return": float(scores.mean()), "elite_mean_return": float(np.sort(scores)[-elite:].mean()),
                          "best_return": float(scores.max()), "policy_mean_return": float(mean_score),
-                         "policy_success_rate": mean_ok / episodes, "sigma_mean": float(std.mean())})
+                         "policy_success_rate": mean_ok / len(seeds), "episodes": len(seeds),
+                         "sigma_mean": float(std.mean())})
             if bar is not None:
                 bar.update(n)
                 bar.set_postfix(ret=f"{mean_score:.1f}", elite=f"{hist[-1]['elite_mean_return']:.1f}")
