@@ -6,7 +6,7 @@ into a CSR matrix whose pattern and scatter map are computed once per set of con
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -26,10 +26,40 @@ class ElementGroup:
     W: np.ndarray
     edofs: np.ndarray
     xq: np.ndarray
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_elements(self) -> int:
         return len(self.elements)
+
+    @property
+    def dNW_rows(self) -> np.ndarray:
+        """(ne, nb, nq·2): W·∂N_a/∂X_j with rows a and columns (q, j), for the residual Σ_q W P ∇N_a."""
+        if "dNW_rows" not in self._cache:
+            ne, nq, nb, _ = self.dN.shape
+            dNW = self.dN * self.W[:, :, None, None]
+            self._cache["dNW_rows"] = np.ascontiguousarray(dNW.transpose(0, 2, 1, 3).reshape(ne, nb, nq * 2))
+        return self._cache["dNW_rows"]
+
+    @property
+    def dNW_rows_abs(self) -> np.ndarray:
+        if "dNW_rows_abs" not in self._cache:
+            self._cache["dNW_rows_abs"] = np.abs(self.dNW_rows)
+        return self._cache["dNW_rows_abs"]
+
+    @property
+    def grad_products(self) -> np.ndarray:
+        """(ne, nq·3, nb·nb): the reference products ∂₀N_a ∂₀N_b, ∂₁N_a ∂₁N_b, ∂₀N_a ∂₁N_b + ∂₁N_a ∂₀N_b per point,
+        from which the geometric and the b-weighted parts of the tangent are contracted (:mod:`.forms`)."""
+        if "grad_products" not in self._cache:
+            ne, nq, nb, _ = self.dN.shape
+            n0, n1 = self.dN[..., 0], self.dN[..., 1]
+            p = np.empty((ne, nq, 3, nb, nb))
+            p[:, :, 0] = n0[..., :, None] * n0[..., None, :]
+            p[:, :, 1] = n1[..., :, None] * n1[..., None, :]
+            p[:, :, 2] = n0[..., :, None] * n1[..., None, :] + n1[..., :, None] * n0[..., None, :]
+            self._cache["grad_products"] = p.reshape(ne, nq * 3, nb * nb)
+        return self._cache["grad_products"]
 
 
 def make_group(basis: CellBasis, elements: np.ndarray) -> ElementGroup:

@@ -67,39 +67,51 @@ def stress_and_tangent(law, k: Kinematics):
 
 
 def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarMagnet | None = None,
-                             want_tangent: bool = True):
+                             want_tangent: bool = True, want_abs: bool = True):
     """((residual, |terms|) element vectors (ne, m), tangent matrices (ne, m, m) or None).
 
-    |terms| = Σ_q W |B|ᵀ|S| bounds the magnitude of what the residual sums, so eps·|terms| is its
-    round-off floor.
+    Residual f_a,i = Σ_q W (F S)_ij ∂N_a/∂X_j (the first Piola stress on the shape-function gradients, i.e.
+    Σ_q W Bᵀ S without forming B). |terms| = Σ_q W (|F||S|)_ij |∂N_a/∂X_j| bounds the size of what the residual
+    sums, so eps·|terms| is its round-off floor (None unless ``want_abs``). Tangent: material part
+    Σ_q W Bᵀ D B (:func:`hooke_material_tangent` for Hooke's law) plus the geometric part Σ_q W ∇N_a·S·∇N_b
+    on both components, plus the polar magnet's second derivatives.
     """
     S, _, D = stress_and_tangent(law, k)
-    B = kin.strain_matrix(k.F, g.dN)                      # (ne, nq, 3, m)
-    BW = B * g.W[:, :, None, None]
-    ne, nq, _, m = B.shape
-    BWf = BW.reshape(ne, nq * 3, m)
-    re = np.matmul(S.reshape(ne, 1, nq * 3), BWf)[:, 0, :]
-    # size of the summed terms, for the residual's round-off floor
-    re_abs = np.matmul(np.abs(S).reshape(ne, 1, nq * 3), np.abs(BWf))[:, 0, :]
+    ne, nq, nb, _ = g.dN.shape
+    m = 2 * nb
+    S2 = np.empty(S.shape[:2] + (2, 2))
+    S2[..., 0, 0], S2[..., 1, 1] = S[..., 0], S[..., 1]
+    S2[..., 0, 1] = S2[..., 1, 0] = S[..., 2]
+    P = np.matmul(k.F, S2)                                  # first Piola (ne, nq, 2, 2)
+    re = np.matmul(g.dNW_rows, P.transpose(0, 1, 3, 2).reshape(ne, nq * 2, 2)).reshape(ne, m)
+    re_abs = None
+    if want_abs:
+        Pabs = np.matmul(np.abs(k.F), np.abs(S2))
+        re_abs = np.matmul(g.dNW_rows_abs, Pabs.transpose(0, 1, 3, 2).reshape(ne, nq * 2, 2)).reshape(ne, m)
     if magnet is not None:
         Ga, Gb = kin.rotation_gradients(g.dN)
         Wa, Wb, Waa, Wab, Wbb = mae.polar_magnetic_energy_derivatives(k.F, magnet.Mr, magnet.Hx, magnet.Hy)
         re += np.einsum("eqm,eq->em", Ga, Wa * g.W) + np.einsum("eqm,eq->em", Gb, Wb * g.W)
     if not want_tangent:
         return (re, re_abs), None
-    DB = D @ B
-    ke = np.matmul(BW.reshape(ne, nq * 3, m).transpose(0, 2, 1), DB.reshape(ne, nq * 3, m))
-    # geometric stiffness: Σ_q W ∇N_a · S · ∇N_b, on both components
-    S2 = np.empty(S.shape[:2] + (2, 2))
-    S2[..., 0, 0], S2[..., 1, 1] = S[..., 0], S[..., 1]
-    S2[..., 0, 1] = S2[..., 1, 0] = S[..., 2]
-    nb = m // 2
-    SN = np.einsum("eqjl,eqbl->eqjb", S2, g.dN)            # (ne, nq, 2, nb)
-    dNW = g.dN * g.W[:, :, None, None]
-    kg = np.matmul(dNW.transpose(0, 2, 1, 3).reshape(ne, nb, nq * 2), SN.reshape(ne, nq * 2, nb))
+    # per-point coefficients of the reference gradient products (geometric part; Hooke's b-part added below)
+    coef = np.zeros((ne, 4, nq, 3))
+    coef[:, 3, :, 0] = g.W * S[..., 0]
+    coef[:, 3, :, 1] = g.W * S[..., 1]
+    coef[:, 3, :, 2] = g.W * S[..., 2]
+    if isinstance(law, Hooke):
+        ke = hooke_material_tangent(g, k.F, law.lam, law.G, coef)
+    else:
+        B = kin.strain_matrix(k.F, g.dN)                    # (ne, nq, 3, m)
+        DB = D @ B
+        DB *= g.W[:, :, None, None]
+        ke = np.matmul(B.reshape(ne, nq * 3, m).transpose(0, 2, 1), DB.reshape(ne, nq * 3, m))
+    R = np.matmul(coef.reshape(ne, 4, nq * 3), g.grad_products).reshape(ne, 4, nb, nb)
     ke4 = ke.reshape(ne, nb, 2, nb, 2)
-    ke4[:, :, 0, :, 0] += kg
-    ke4[:, :, 1, :, 1] += kg
+    ke4[:, :, 0, :, 0] += R[:, 0] + R[:, 3]
+    ke4[:, :, 1, :, 1] += R[:, 1] + R[:, 3]
+    ke4[:, :, 0, :, 1] += R[:, 2]
+    ke4[:, :, 1, :, 0] += R[:, 2]
     if magnet is not None:
         GaW = Ga * g.W[..., None]
         GbW = Gb * g.W[..., None]
@@ -108,6 +120,36 @@ def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarM
         cross = np.einsum("eqm,eqn->emn", GaW * Wab[..., None], Gb)
         ke += cross + cross.transpose(0, 2, 1)
     return (re, re_abs), ke
+
+
+def hooke_material_tangent(g: ElementGroup, F, lam, G, coef) -> np.ndarray:
+    """Σ_q W Bᵀ D B of S = λ tr(E) g + 2G E without forming B (ne, m, m).
+
+    With w_a = F ∇N_a and b = F Fᵀ, the strain variation of dof (a, i) is δE = sym(F_i· ⊗ ∇N_a), so
+        K[(a,i),(b,k)] = Σ_q W [λ w_ai w_bk + G (w_bi w_ak + b_ik ∇N_a·∇N_b)].
+    The b-part is returned through ``coef`` (rows 0, 1, 2: the (0,0), (1,1), (0,1) blocks as weights of the
+    reference products ∂₀N_a ∂₀N_b + ∂₁N_a ∂₁N_b, see :attr:`ElementGroup.grad_products`); the caller contracts it.
+    """
+    ne, nq, nb, _ = g.dN.shape
+    m = 2 * nb
+    lamW = np.broadcast_to(lam, (ne, nq)) * g.W
+    GW = np.broadcast_to(G, (ne, nq)) * g.W
+    w = np.matmul(g.dN, F.transpose(0, 1, 3, 2)).reshape(ne, nq, m)     # w[e, q, (a, i)] = (F ∇N_a)_i
+    wt = np.ascontiguousarray(w.transpose(0, 2, 1))                      # (ne, m, nq)
+    # Σ (λ + G) W w_ai w_bk in one product; the G part must be Σ G W w_bi w_ak, which differs only in the
+    # blocks i ≠ k: there it is X[a, b] = Σ G W w_a1 w_b0 (i = 0, k = 1) and its transpose (i = 1, k = 0)
+    ke = np.matmul(wt, w * (lamW + GW)[..., None])
+    X = np.matmul(wt[:, 1::2, :], w[:, :, 0::2] * GW[..., None])        # (ne, nb, nb)
+    Dx = X - X.transpose(0, 2, 1)
+    ke4 = ke.reshape(ne, nb, 2, nb, 2)
+    ke4[:, :, 0, :, 1] += Dx
+    ke4[:, :, 1, :, 0] -= Dx
+    b00 = F[..., 0, 0] ** 2 + F[..., 0, 1] ** 2
+    b11 = F[..., 1, 0] ** 2 + F[..., 1, 1] ** 2
+    b01 = F[..., 0, 0] * F[..., 1, 0] + F[..., 0, 1] * F[..., 1, 1]
+    for row, bik in enumerate((b00, b11, b01)):
+        coef[:, row, :, 0] = coef[:, row, :, 1] = GW * bik
+    return ke
 
 
 def magnetic_couple_vector(g: ElementGroup, ndof: int) -> np.ndarray:

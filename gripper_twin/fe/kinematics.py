@@ -23,12 +23,17 @@ def deformation_gradient(Hu):
 
 
 def green_lagrange(Hu):
-    """E = ½(Hu + Huᵀ + HuᵀHu), 2×2 in-plane (E_zz = 0 in plane strain).
+    """E = ½(Hu + Huᵀ + HuᵀHu), 2×2 in-plane (E_zz = 0 in plane strain), written out per component.
 
     Computed from the displacement gradient, not as ½(FᵀF − I): the latter loses ~1e-16 absolute in E,
     which times the NiTi modulus (~1e5) is a residual floor far above Newton's tolerance.
     """
-    return 0.5 * (Hu + np.swapaxes(Hu, -1, -2) + np.matmul(np.swapaxes(Hu, -1, -2), Hu))
+    h00, h01, h10, h11 = Hu[..., 0, 0], Hu[..., 0, 1], Hu[..., 1, 0], Hu[..., 1, 1]
+    E = np.empty_like(Hu)
+    E[..., 0, 0] = h00 + 0.5 * (h00 * h00 + h10 * h10)
+    E[..., 1, 1] = h11 + 0.5 * (h01 * h01 + h11 * h11)
+    E[..., 0, 1] = E[..., 1, 0] = 0.5 * (h01 + h10 + h00 * h01 + h10 * h11)
+    return E
 
 
 def det2(F):
@@ -48,7 +53,11 @@ def strain_matrix(F, dN):
     N1 = dN[..., :, 1, None]
     F0 = F[..., None, :, 0]                  # (ne, nq, 1, 2): F_i0
     F1 = F[..., None, :, 1]
-    B = np.stack([N0 * F0, N1 * F1, N1 * F0 + N0 * F1], axis=2)
+    B = np.empty((ne, nq, 3, nb, 2))
+    np.multiply(N0, F0, out=B[:, :, 0])
+    np.multiply(N1, F1, out=B[:, :, 1])
+    np.multiply(N1, F0, out=B[:, :, 2])
+    B[:, :, 2] += N0 * F1
     return B.reshape(ne, nq, 3, 2 * nb)
 
 
@@ -65,9 +74,11 @@ def rotation_gradients(dN):
 
 
 def principal_stretch_min(F):
-    """Smallest in-plane principal stretch sqrt(min eig(FᵀF))."""
-    C = np.einsum("...ki,...kj->...ij", F, F)
-    tr = C[..., 0, 0] + C[..., 1, 1]
-    det = C[..., 0, 0] * C[..., 1, 1] - C[..., 0, 1] ** 2
-    disc = np.sqrt(np.maximum(0.25 * tr * tr - det, 0.0))
-    return np.sqrt(np.maximum(0.5 * tr - disc, 0.0))
+    """Smallest in-plane principal stretch sqrt(min eig(FᵀF)) (written out per component)."""
+    f00, f01, f10, f11 = F[..., 0, 0], F[..., 0, 1], F[..., 1, 0], F[..., 1, 1]
+    c00 = f00 * f00 + f10 * f10
+    c11 = f01 * f01 + f11 * f11
+    c01 = f00 * f01 + f10 * f11
+    half_tr = 0.5 * (c00 + c11)
+    disc = np.sqrt(np.maximum(0.25 * (c00 - c11) ** 2 + c01 * c01, 0.0))
+    return np.sqrt(np.maximum(half_tr - disc, 0.0))

@@ -10,12 +10,33 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+import os
+
 try:  # optional accelerator
     import pypardiso  # type: ignore
 
     HAVE_PARDISO = True
 except Exception:  # pragma: no cover - depends on the machine
     HAVE_PARDISO = False
+
+
+def _remember_mkl(solver) -> None:  # pragma: no cover - optional
+    name = getattr(getattr(solver, "libmkl", None), "_name", None)
+    if name and os.path.isabs(name) and os.path.exists(name):
+        os.environ.setdefault("PYPARDISO_MKL_RT", name)
+
+
+if HAVE_PARDISO:  # pypardiso's import already made one solver (its scipy aliases): reuse its library path
+    _remember_mkl(getattr(getattr(pypardiso, "scipy_aliases", None), "pypardiso_solver", None))
+
+
+def _pardiso_solver(mtype: int):  # pragma: no cover - optional
+    """A new PyPardisoSolver. Each one looks for MKL's mkl_rt with ``find_library`` and a recursive glob
+    under sys.prefix (0.3 s measured here, per solver, i.e. per Cantilever and constraint set) unless
+    ``PYPARDISO_MKL_RT`` names it; the first solver's library path is put there for the rest of the process."""
+    s = pypardiso.PyPardisoSolver(mtype=mtype)
+    _remember_mkl(s)
+    return s
 
 
 class LinearSolveError(RuntimeError):
@@ -51,7 +72,7 @@ class PardisoSolver:  # pragma: no cover - optional
     name = "pardiso"
 
     def __init__(self):
-        self._solver = pypardiso.PyPardisoSolver(mtype=-2)
+        self._solver = _pardiso_solver(-2)
         self._pattern = None
 
     wants_upper = True

@@ -183,8 +183,12 @@ class Cantilever:
             f = f + (self.model.mae.Mr * load.Hy) * self.omega_vector
         return f
 
-    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None):
-        """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics."""
+    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
+        """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics.
+
+        ``diag["noise"]`` is the residual's round-off floor (0 unless ``want_noise``: it costs a second pass
+        over the quadrature points and a product with |K|, and Newton needs it only once the increment is
+        small)."""
         t0 = time.perf_counter()
         res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
         for g, law, magnet in laws:
@@ -198,16 +202,18 @@ class Cantilever:
                 diag["min_stretch_mae"] = float(principal_stretch_min(k.F).min())
             if dmin <= 0.0:
                 return None, None, diag
-            (re, re_abs), ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None)
+            (re, re_abs), ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None,
+                                                              want_abs=want_noise)
             res.append(re)
             res_abs.append(re_abs)
             mats.append(ke)
         r = assemble_vector(self.groups, res, self.ndof) - f_ext
-        # round-off floor of the residual: eps × the size of the summed terms (see forms)
-        diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
-            float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
+        diag["noise"] = 0.0
+        if want_noise:  # round-off floor of the residual: eps × the size of the summed terms (see forms)
+            diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
+                float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
         K = scatter.matrix(mats) if scatter is not None else None
-        if K is not None:
+        if K is not None and want_noise:
             # strains come from differences of displacements as large as |u|, so the residual cannot
             # resolve changes below ~eps·|K|·|u|; that is its floor for large deflections
             absK = abs(K)
@@ -235,12 +241,13 @@ class Cantilever:
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
-        history = []
+        history, du_history = [], []
         ref = None
         min_stretch = np.inf
         solver = self._linear_solver(c.key)
+        small_du = False
         for it in range(st.max_newton + 1):
-            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter)
+            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter, want_noise=small_du)
             if r is None:
                 raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
                                   min(min_stretch, diag["min_stretch_mae"]))
@@ -256,8 +263,7 @@ class Cantilever:
             # dominates at large deflections), or down by 1e4 from the step's first residual
             # a small increment is always required: a residual relative to a large first residual alone
             # can accept an iterate whose displacement is still off by ~1e-6 h (e.g. heating in one step)
-            if it > 0 and du_norm <= st.utol * (1.0 + np.abs(u).max()) and (
-                    nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
+            if small_du and (nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
                 break
             if it == st.max_newton:
                 raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
@@ -277,6 +283,15 @@ class Cantilever:
             u[free] += alpha * du
             du = alpha * du
             du_norm = float(np.abs(du).max())
+            du_history.append(du_norm)
+            # the increment test, on the last increment or (Hairer & Wanner's stopping rule) on the error left
+            # after it, θ/(1 − θ)·|du| with the contraction θ = |du_k|/|du_k−1| < 1: once Newton contracts
+            # quadratically this accepts the iterate one factorisation earlier
+            u_tol = st.utol * (1.0 + np.abs(u).max())
+            small_du = du_norm <= u_tol
+            if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
+                theta = du_norm / du_history[-2]
+                small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
             self.counters.newton += 1
         t0 = time.perf_counter()
         new_niti = a.niti
@@ -286,7 +301,7 @@ class Cantilever:
             E4_niti = to4(k.E)
             new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
         self.counters.timing["constitutive"] += time.perf_counter() - t0
-        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history,
+        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history, "du_history": du_history,
                 "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
                 "reaction": r, "negative_pivots": solver.negative_pivots()}
         return SolverState(u, new_niti, load), info
@@ -406,16 +421,14 @@ class Cantilever:
             consecutive = 0
             attempts: list[StepFailure] = []
             info = None
-            prev, ds_prev = None, 0.0
+            past = [(0.0, state.u)]     # converged (s, u) of this segment, newest last (for the predictor)
             while s < 1.0 - 1e-12:
                 boundary = (math.floor(s * n + 1e-9) + 1) / n
                 s_next = min(s + ds, boundary)
                 if boundary - s_next < 1e-9:  # do not stop a rounding error short of a step boundary
                     s_next = boundary
                 load = ramp(start.load, seg, s_next)
-                pred = None
-                if st.extrapolate and prev is not None and ds_prev > 0:
-                    pred = state.u + (s_next - s) / ds_prev * (state.u - prev)
+                pred = extrapolate(past, s_next) if st.extrapolate else None
                 try:
                     state_new, info = self.solve_step(state, load, cons, s_next, pred)
                 except StepFailure as f:
@@ -429,8 +442,8 @@ class Cantilever:
                     continue
                 consecutive = 0
                 attempts = []
-                prev, ds_prev = state.u, s_next - s
                 state = state_new
+                past = (past + [(s_next, state.u)])[-2:]
                 if on_step is not None:
                     on_step(state, info)
                 s = s_next
@@ -460,6 +473,18 @@ class Cantilever:
                              assemblies=self.counters.assemblies - c0.assemblies,
                              cuts=self.counters.cuts - c0.cuts, timing=dict(self.counters.timing),
                              mesh_spec=self.mesh_spec)
+
+
+def extrapolate(past, s_next):
+    """Predictor: the line through the last two converged (s, u) of the segment, at s_next (None at its start).
+
+    A quadratic through three was measured: 112 instead of 114 Newton iterations for the paper's program
+    (the cooling steps' iterations are not spent on the predictor's error) and a different refusal on the
+    fine SVK corner mesh, so it is not offered."""
+    if len(past) < 2:
+        return None
+    (s0, u0), (s1, u1) = past[-2], past[-1]
+    return u1 + (s_next - s1) / (s1 - s0) * (u1 - u0)
 
 
 def _refusal_message(model, seg, step, s_next, load, attempts) -> ConvergenceError:
