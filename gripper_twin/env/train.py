@@ -371,6 +371,8 @@ def _train_args(p):
     p.add_argument("--workers", type=int, default=None, help="CEM: scoring processes (default min(cores, 2))")
     p.add_argument("--population", type=int, default=24, help="CEM population (default 24)")
     p.add_argument("--episodes", type=int, default=12, help="CEM episodes per candidate (default 12)")
+    p.add_argument("--episodes-growth", type=float, default=1.0,
+                   help="CEM: episodes per candidate grow to this multiple of --episodes over 20 iterations (default 1)")
     p.add_argument("--max-wall-s", type=float, default=None, help="CEM: stop after this wall time")
 
 
@@ -383,9 +385,10 @@ def cmd_train(args):
     else:
         check_range("--population", args.population, 4, 10_000)
         check_range("--episodes", args.episodes, 1, 1000)
+        check_range("--episodes-growth", args.episodes_growth, 1.0, 100.0)
         logd = train_cem(args.steps, args.out, args.seed, args.env, randomize=not args.no_randomize,
                          population=args.population, elite=max(2, args.population // 5), episodes=args.episodes,
-                         workers=args.workers, max_wall_s=args.max_wall_s)
+                         episodes_growth=args.episodes_growth, workers=args.workers, max_wall_s=args.max_wall_s)
     f = "policy.zip" if args.algo == "ppo" else "policy.npz"
     print(f"gripper-twin train: {args.algo} on {args.env}, {logd['env_steps']} env steps in {logd['wall_s']:.1f} s "
           f"({logd['env_steps'] / max(logd['wall_s'], 1e-9):.0f} steps/s)")
