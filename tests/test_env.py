@@ -178,3 +178,17 @@ def test_evaluate_cli(capsys):
     out = capsys.readouterr().out
     assert "success rate 100.0 %" in out and "max force" in out
     assert main(["evaluate", "--policy", "no_such_file.npz", "--episodes", "1"]) == 2
+
+
+def test_shipped_trained_policy_on_held_out_seeds():
+    """models/grasp_cem (CEM, 2.0 M steps): on 40 held-out randomised episodes (seeds 1 000 000…) it succeeds
+    far more often than random (0 % over 300) and at least as often as the scripted controller, less a 3-episode
+    allowance for the sample (over 300 episodes: 86.0 % vs 80.3 %, README)."""
+    from gripper_twin.env.baselines import load_policy
+
+    e = gym.make(ID, randomize=True)
+    trained = evaluate(load_policy("trained"), env=e, episodes=40)
+    scripted = evaluate(ScriptedController(), env=e, episodes=40)
+    e.close()
+    assert trained.success_rate >= 0.6
+    assert trained.successes >= scripted.successes - 3

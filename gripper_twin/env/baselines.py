@@ -162,17 +162,25 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
     return res
 
 
+def trained_policy_path():
+    """The shipped CEM policy (models/grasp_cem, provenance in its README)."""
+    from ..surrogate.table import MODELS_DIR
+
+    return MODELS_DIR / "grasp_cem" / "policy.npz"
+
+
 def load_policy(spec: str):
-    """``scripted``, ``random``, or a file written by ``gripper-twin train`` (.npz: CEM, .zip: SB3)."""
+    """``scripted``, ``random``, ``trained`` (the shipped CEM policy, :func:`trained_policy_path`) or a file
+    written by ``gripper-twin train`` (.npz: CEM, .zip: SB3)."""
     from pathlib import Path
 
     if spec == "scripted":
         return ScriptedController()
     if spec == "random":
         return RandomController()
-    p = Path(spec)
+    p = trained_policy_path() if spec == "trained" else Path(spec)
     if not p.is_file():
-        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'random' or an existing policy file")
+        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'random', 'trained' or an existing policy file")
     from .train import load_trained
 
     return load_trained(p)
@@ -180,7 +188,8 @@ def load_policy(spec: str):
 
 # ---------------------------------------------------------------------------------------------- CLI
 def _evaluate_args(p):
-    p.add_argument("--policy", default="scripted", help="scripted | random | FILE (.npz from train --algo cem, .zip from PPO)")
+    p.add_argument("--policy", default="scripted", help="scripted | random | trained (the shipped CEM policy, models/grasp_cem) | FILE "
+                        "(.npz from train --algo cem, .zip from PPO)")
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
     p.add_argument("--seed", type=int, default=1_000_000,
                    help="first episode seed (default 1000000: held out, training uses seeds below it)")
