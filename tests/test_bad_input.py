@@ -61,6 +61,8 @@ API_CASES = [
     ("max_newton non-integer", lambda: SolverSettings(max_newton=3.5), ("max_newton", "[2, 1000]")),
     ("max_cuts negative", lambda: SolverSettings(max_cuts=-1), ("max_cuts", "[0, 40]")),
     ("max_growth = 0 (would loop forever)", lambda: SolverSettings(max_growth=0), ("max_growth", "[1, 64]")),
+    ("threads = 0", lambda: SolverSettings(threads=0), ("threads", "[1, 1024]")),
+    ("threads = 1.5", lambda: SolverSettings(threads=1.5), ("threads", "integer")),
     ("rtol = 0", lambda: SolverSettings(rtol=0.0), ("rtol", "(0, 0.01]")),
     ("steps = 0", lambda: Segment("a", steps=0), ("steps", "[1, 100000]")),
     ("steps non-integer", lambda: Segment("a", steps=2.5), ("steps", "[1, 100000]")),

@@ -139,3 +139,20 @@ def test_pardiso_library_is_located_once():
     linsolve.make_solver("pardiso")
     path = os.environ.get("PYPARDISO_MKL_RT")
     assert path and os.path.exists(path)
+
+
+def test_blas_threads_are_capped_inside_a_run_only():
+    """SolverSettings.threads caps the BLAS/MKL pools while Cantilever.run works and restores them after."""
+    from threadpoolctl import threadpool_info
+
+    from gripper_twin.fe import Program, Segment
+    from gripper_twin.fe.program import LoadState
+
+    before = {i["filepath"]: i["num_threads"] for i in threadpool_info()}
+    seen = []
+    c = Cantilever(Model(Geometry(length=4.0, h_N=0.2), solver=SolverSettings(mesh="coarse", threads=1)))
+    c.run(Program((Segment("f", 1, H=0.05),), LoadState()),
+          on_step=lambda s, i: seen.append([p["num_threads"] for p in threadpool_info()]))
+    assert seen and all(n == 1 for n in seen[0])
+    after = {i["filepath"]: i["num_threads"] for i in threadpool_info()}
+    assert all(after[f] == n for f, n in before.items())

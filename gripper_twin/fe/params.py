@@ -110,6 +110,7 @@ class SolverSettings:
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
     line_search: bool = False   # regula-falsi line search on the slope of the energy when Newton overshoots
     extrapolate: bool = True    # predictor: extrapolate the previous increment within a segment
+    threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
 
     def __post_init__(self):
         if self.order not in (1, 2):
@@ -125,6 +126,10 @@ class SolverSettings:
             check_range(name, v, lo, hi)
             if isinstance(v, bool) or int(v) != v:
                 raise ParameterError(f"{name} = {v!r} must be an integer in the allowed range [{lo}, {hi}]")
+        if self.threads is not None:
+            check_range("threads", self.threads, 1, 1024)
+            if isinstance(self.threads, bool) or int(self.threads) != self.threads:
+                raise ParameterError(f"threads = {self.threads!r} must be an integer in the allowed range [1, 1024] or None")
         check_range("max_growth", self.max_growth, 1, 64)  # 0 would stall the step size (endless loop)
         check_range("rtol", self.rtol, 0, 1e-2, lo_open=True)
         check_range("utol", self.utol, 0, 1e-2, lo_open=True)

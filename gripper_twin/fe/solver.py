@@ -17,7 +17,7 @@ from ..errors import ConvergenceError, ParameterError
 from . import forms, niti
 from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import principal_stretch_min, to4
-from .linsolve import LinearSolveError, make_solver
+from .linsolve import LinearSolveError, make_solver, thread_limit
 from .mesh import make_mesh, niti_elements
 from .params import Model
 from .program import LoadState, Program, Segment, ramp
@@ -403,6 +403,10 @@ class Cantilever:
     def run(self, program: Program, state: SolverState | None = None, progress=None,
             keep_states: bool = False, on_step=None) -> ProgramResult:
         """Run ``program`` from ``state`` (default: undeformed, austenite, program.initial load)."""
+        with thread_limit(self.model.solver.threads):
+            return self._run(program, state, progress, keep_states, on_step)
+
+    def _run(self, program, state, progress, keep_states, on_step) -> ProgramResult:
         t_start = time.perf_counter()
         c0 = Counters(self.counters.newton, self.counters.assemblies, self.counters.factorizations, self.counters.cuts)
         if state is None:
