@@ -9,7 +9,8 @@ import pytest
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.sim import FingerSpec, GripperDesign, ObjectSpec
-from gripper_twin.sim.chain import ChainLayout, CentrelineFit, compliance, kinematics, stiffness_tip_rotation
+from gripper_twin.sim.chain import (ChainLayout, CentrelineFit, compliance, kinematics, stiffness_calibrated,
+                                   stiffness_tip_rotation, tip_jacobian, tip_jacobian_batch)
 from gripper_twin.sim.mjcf import FINGER_AXES, MAGNETIZATION_SIGN, build_scene, load_scene
 from sim_support import tiny_sur  # noqa: F401  (fixture: tiny FE surrogate, built once)
 
@@ -111,6 +112,30 @@ def test_chain_fits_a_circular_arc_and_has_exact_rotational_compliance():
     # straight chain, midpoint hinges: C_yy = L³/(3EI)(1 − 1/(4N²)) with EI = L/C_θθ
     EI = L / 3.0
     assert C[1, 1] == pytest.approx(L ** 3 / (3 * EI) * (1 - 1 / (4 * N * N)), rel=1e-12)
+
+
+def test_calibrated_stiffness_recovers_an_end_load_profile():
+    """stiffness_calibrated: given the compliances of a chain whose springs are cpa·(α·d0 + β)/s, it returns
+    that chain (α, β, k); an unreachable C_yy/C_θθ is refused (ok False, k NaN)."""
+    lay = ChainLayout(8, 10.0, 0.05)
+    rng = np.random.default_rng(3)
+    q0 = np.full(8, 0.08)
+    qH = q0 + rng.uniform(0.01, 0.03, (2, 8))
+    J = tip_jacobian_batch(lay, np.vstack([q0, qH]))
+    for i, qq in enumerate((q0, *qH)):
+        assert np.allclose(J[i], tip_jacobian(lay, qq), atol=1e-14)
+    d0 = J[0, 1]
+    slope = (qH - q0) / 0.1
+    cpa, alpha, beta = 0.25, np.array([0.9, 1.1]), np.array([0.3, 0.6])
+    k_true = cpa * (alpha[:, None] * d0 + beta[:, None]) / slope
+    C = np.array([compliance(lay, qH[i], k_true[i]) for i in range(2)])
+    f = J[1:, 1] ** 2
+    k, ok, a, b = stiffness_calibrated(d0, slope, cpa, f, C[:, 1, 1], C[:, 2, 2], k_ref=k_true.mean())
+    assert ok.all()
+    assert np.allclose(a, alpha, rtol=1e-9) and np.allclose(b, beta, rtol=1e-8) and np.allclose(k, k_true, rtol=1e-9)
+    C_yy_bad = C[:, 2, 2] * f.max() * 2.0                 # C_yy/C_θθ beyond any weighted mean of the d_j²
+    k, ok, a, b = stiffness_calibrated(d0, slope, cpa, f, C_yy_bad, C[:, 2, 2], k_ref=k_true.mean())
+    assert not ok.any() and np.isnan(k).all()
 
 
 def test_coupling_costs_nothing_without_field_changes(tiny_sur):

@@ -15,6 +15,7 @@ are the segments' absolute angles φ_j; the joint angles (rest angles of the spr
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,6 +142,175 @@ def stiffness_field_response(layout: ChainLayout, phi: np.ndarray, dq_dH: np.nda
     bad = ~np.isfinite(k) | (k < lo) | (k > hi)
     k = np.where(np.isfinite(k), np.clip(k, lo, hi), k_ref)
     return k, int(bad.sum())
+
+
+def tip_jacobian_batch(layout: ChainLayout, q: np.ndarray) -> np.ndarray:
+    """(..., 3, N) :func:`tip_jacobian` for a batch of joint-angle vectors q (..., N)."""
+    q = np.asarray(q, dtype=float)
+    phi = np.cumsum(q, axis=-1)
+    lens = layout.seg_len
+    steps = lens[:, None] * np.stack([np.cos(phi), np.sin(phi)], -1)              # (..., N, 2)
+    h0 = np.array([layout.hinge_s[0], layout.y_axis])
+    hinges = h0 + np.concatenate([np.zeros(steps[..., :1, :].shape), np.cumsum(steps[..., :-1, :], axis=-2)], -2)
+    off = 0.5 - layout.y_axis
+    tip = hinges[..., -1, :] + steps[..., -1, :] + off * np.stack([-np.sin(phi[..., -1]), np.cos(phi[..., -1])], -1)
+    d = tip[..., None, :] - hinges
+    return np.stack([-d[..., 1], d[..., 0], np.ones(q.shape)], -2)
+
+
+def calibrate_profile_exp(layout: ChainLayout, q: np.ndarray, k: np.ndarray, C_yy: np.ndarray, C_tt: np.ndarray,
+                      b_max: float = 3.0, a_max: float = math.log(10.0), iterations: int = 64):
+    """k_j·exp(a + b·s_j/L) with (a, b) per row such that the chain's C_yy and C_θθ equal the given ones.
+
+    q, k: (n, N) rest angles and stiffness profile; C_yy, C_tt: (n,) target tip compliances (the FE's, C =
+    inv(K_FE)). The chain's compliances at its rest shape are C_θθ = Σ 1/k_j and C_yy = Σ d_j²/k_j, with d_j
+    the axial lever arm from hinge j to the tip site (:func:`tip_jacobian`). With w_j = e^{−b x_j}/k_j,
+    x_j = s_j/L, their ratio C_yy/C_θθ = Σ w_j d_j² / Σ w_j depends on b alone and increases with it
+    (d/db = mean(x) − mean_{d²}(x) > 0 while d_j² decreases along the finger), so b is found by bisection
+    on [−b_max, b_max] and then a = ln(Σ w_j / C_θθ) in closed form. Rows whose target ratio lies outside
+    what |b| ≤ b_max reaches, or whose |a| > a_max, are returned unchanged.
+
+    Returns (k_new (n, N), ok (n,) bool, a (n,), b (n,)); a = b = 0 where not ok. Vectorised over the rows.
+    """
+    k = np.atleast_2d(np.asarray(k, dtype=float))
+    f = tip_jacobian_batch(layout, np.atleast_2d(q))[..., 1, :] ** 2       # d_j² (n, N)
+    x = layout.hinge_s / layout.length
+    w0 = 1.0 / k
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        target = np.log(np.asarray(C_yy, dtype=float) / np.asarray(C_tt, dtype=float))
+
+        def g(b):
+            e = w0 * np.exp(-b[:, None] * x)
+            return np.log(np.sum(e * f, -1) / np.sum(e, -1)) - target
+
+        lo = np.full(k.shape[0], -float(b_max))
+        hi = np.full(k.shape[0], float(b_max))
+        ok = np.isfinite(target) & (g(lo) <= 0.0) & (g(hi) >= 0.0)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            up = g(mid) > 0.0
+            hi = np.where(up, mid, hi)
+            lo = np.where(up, lo, mid)
+        b = 0.5 * (lo + hi)
+        a = np.log(np.sum(w0 * np.exp(-b[:, None] * x), -1) / np.asarray(C_tt, dtype=float))
+    ok &= np.isfinite(a) & (np.abs(a) <= a_max)
+    a = np.where(ok, a, 0.0)
+    b = np.where(ok, b, 0.0)
+    return k * np.exp(a[:, None] + b[:, None] * x), ok, a, b
+
+
+def stiffness_calibrated(d0: np.ndarray, slope: np.ndarray, couple_per_area: float, f: np.ndarray, C_yy: np.ndarray,
+                         C_tt: np.ndarray, k_ref: np.ndarray, bounds=(0.1, 10.0), max_iterations: int = 100):
+    """The ``"calibrated"`` profile: k_j = M̄r(1 − h_N)·(α·d0_j + β)/s_j, with (α, β) per row from the FE compliance.
+
+    Rows are fields H. ``slope`` (n, N): s_j = (q_j(H) − q_j(0))/H, the secant slope of the rest angles from
+    the programmed (field-off) pose q(0) (dq_j/dH where H ≈ 0); ``d0`` (N,): the axial lever arms d_j from each
+    hinge to the tip site at that pose (row y of :func:`tip_jacobian` at q(0)); ``f`` (n, N): the squared lever
+    arms at the field's own rest shape, so that C_yy = Σ f_j/k_j and C_θθ = Σ 1/k_j (chain at its rest shape);
+    ``C_yy``, ``C_tt`` (n,): the targets (the FE's, C = inv(K_FE)).
+
+    Meaning: with the tip held at the programmed pose, a field H loads spring j with k_j·(q_j(H) − q_j(0)) =
+    H·M̄r(1 − h_N)·(α·d0_j + β), the generalised force at that pose of a tip force α·M̄r(1 − h_N)·H (y) plus a tip
+    moment β·M̄r(1 − h_N)·H. For α = 1, β = (½ − y_a)·sin φ_N this is exactly the paper's uniform body couple on
+    the rigid segments (Σ_{m≥j} l_m cos φ_m = d0_j + (½ − y_a) sin φ_N), so the held finger is not deformed and its
+    reaction is that end load: the magnetic load path stays statically equivalent to an end load for every (α, β).
+    (α, β) are then chosen so that the chain's C_yy and C_θθ equal the FE's: with t = β/α the ratio C_yy/C_θθ =
+    Σ f_j w_j / Σ w_j, w_j = s_j/(d0_j + t), depends on t alone and increases with it while f_j grows with d0_j
+    (the weights move from the tip joints to the clamp joints); it is solved on t ∈ (−min d0, −min d0 + 10³·max|d0|]
+    by a bracketed Newton iteration in ξ = ln(t + min d0) (bisection whenever a Newton step leaves the bracket),
+    and α follows in closed form. A row fails (returned with ok = False and k = NaN) if some s_j ≤ 0 (the rest
+    angle does not move with the field's sign), if the target ratio is out of reach, or if a k_j leaves
+    ``bounds``·k_ref.
+
+    Returns (k (n, N), ok (n,), alpha (n,), beta (n,)).
+    """
+    s = np.atleast_2d(np.asarray(slope, dtype=float))
+    f = np.atleast_2d(np.asarray(f, dtype=float))
+    d0 = np.asarray(d0, dtype=float)
+    C_yy = np.asarray(C_yy, dtype=float).reshape(-1)
+    C_tt = np.asarray(C_tt, dtype=float).reshape(-1)
+    n = s.shape[0]
+    t_min = -float(d0.min())
+    scale = max(float(np.abs(d0).max()), 1e-12)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        target = C_yy / C_tt
+
+        def g(xi):
+            """(ratio − target, d/dξ) at t = t_min + scale·e^ξ."""
+            u = scale * np.exp(xi)
+            inv = 1.0 / (d0 + (t_min + u)[:, None])
+            w = s * inv
+            sw, sfw = w.sum(-1), (f * w).sum(-1)
+            dsw, dsfw = -(w * inv).sum(-1), -(f * w * inv).sum(-1)
+            return sfw / sw - target, (dsfw * sw - sfw * dsw) / (sw * sw) * u
+
+        ok = np.all(s > 0.0, -1) & np.isfinite(target) & (target > 0.0)
+        if n == 1:      # one field (evaluation="direct"): the same iteration on Python floats, ≈ 10× faster
+            t_1, ok_1 = _solve_end_load_ratio(d0.tolist(), s[0].tolist(), f[0].tolist(), float(target[0]), t_min,
+                                              scale, max_iterations) if ok[0] else (0.0, False)
+            t, ok = np.array([t_1]), np.array([ok_1])
+        else:
+            lo = np.full(n, _XI_LO)
+            hi = np.full(n, _XI_HI)
+            ok &= (g(lo)[0] <= 0.0) & (g(hi)[0] >= 0.0)
+            xi = np.where(ok, _XI_START, 0.0)
+            for _ in range(max_iterations):
+                r, dr = g(xi)
+                up = r > 0.0
+                hi = np.where(up, xi, hi)
+                lo = np.where(up, lo, xi)
+                step = xi - r / dr
+                inside = np.isfinite(step) & (step > lo) & (step < hi)
+                new = np.where(inside, step, 0.5 * (lo + hi))
+                done = ~ok | (np.abs(r) <= 1e-14 * target) | (np.abs(new - xi) < 1e-12) | (hi - lo < 1e-12)
+                xi = np.where(done, xi, new)
+                if done.all():
+                    break
+            t = t_min + scale * np.exp(xi)
+        w = s / (d0 + t[:, None])                         # compliance · α · M̄r(1 − h_N)
+        alpha = np.sum(w, -1) / (couple_per_area * C_tt)
+        k = couple_per_area * alpha[:, None] * (d0 + t[:, None]) / s
+        k_ref = np.broadcast_to(np.asarray(k_ref, dtype=float), k.shape)
+        ok &= np.all(np.isfinite(k) & (k >= bounds[0] * k_ref) & (k <= bounds[1] * k_ref), -1)
+    k = np.where(ok[:, None], k, np.nan)
+    return k, ok, np.where(ok, alpha, np.nan), np.where(ok, alpha * t, np.nan)
+
+
+_XI_LO, _XI_HI = math.log(1e-9), math.log(1e3)   # bracket of ξ = ln((t + min d0)/max|d0|)
+_XI_START = math.log(0.3)                          # t ≈ 0.3 max|d0| above its lower limit
+
+
+def _solve_end_load_ratio(d0, s, f, target, t_min, scale, max_iterations):
+    """Scalar version of the bracketed Newton iteration of :func:`stiffness_calibrated`: (t, ok)."""
+    def g(xi):
+        u = scale * math.exp(xi)
+        t = t_min + u
+        sw = sfw = dsw = dsfw = 0.0
+        for dj, sj, fj in zip(d0, s, f):
+            inv = 1.0 / (dj + t)
+            w = sj * inv
+            sw += w
+            sfw += fj * w
+            dsw -= w * inv
+            dsfw -= fj * w * inv
+        return sfw / sw - target, (dsfw * sw - sfw * dsw) / (sw * sw) * u
+
+    lo, hi = _XI_LO, _XI_HI
+    if not (g(lo)[0] <= 0.0 <= g(hi)[0]):
+        return 0.0, False
+    xi = _XI_START
+    for _ in range(max_iterations):
+        r, dr = g(xi)
+        if r > 0.0:
+            hi = xi
+        else:
+            lo = xi
+        step = xi - r / dr if dr != 0.0 else math.nan
+        new = step if lo < step < hi else 0.5 * (lo + hi)
+        if abs(r) <= 1e-14 * target or abs(new - xi) < 1e-12 or hi - lo < 1e-12:
+            break
+        xi = new
+    return t_min + scale * math.exp(xi), True
 
 
 def pin_rotational_compliance(k: np.ndarray, C_tt: float, min_share: float = 0.2) -> np.ndarray:

@@ -13,10 +13,11 @@ def _design_args(p):
     p.add_argument("--table", default=None, help="surrogate table (file or folder; default: the shipped paper finger)")
     p.add_argument("--H-program", type=float, default=None, help="programming field, dimensionless (default 0.1 = 89 kA/m)")
     p.add_argument("--retention", type=float, default=None, help="retained phase strain after heating (default 1)")
-    p.add_argument("--segments", type=int, default=None, help="hinge segments per finger (default 10)")
+    p.add_argument("--segments", type=int, default=None, help="hinge segments per finger (default 8)")
     p.add_argument("--timestep", type=float, default=None, help="physics time step in s (default 0.001)")
-    p.add_argument("--stiffness", default=None, choices=("field-response", "hybrid", "tip-rotation"),
-                   help="joint stiffness rule (default field-response; tip-rotation: uniform k = N/C_θθ)")
+    p.add_argument("--stiffness", default=None,
+                   choices=("calibrated", "field-response", "calibrated-exp", "hybrid", "tip-rotation"),
+                   help="joint stiffness rule (default calibrated: C_yy, C_θθ = FE; tip-rotation: uniform k = N/C_θθ)")
     p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default 10)")
 
 

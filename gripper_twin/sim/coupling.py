@@ -6,24 +6,68 @@ MuJoCo has no magnetic forces. The field acts through the FE surrogate of the pr
 * rest angles ``model.qpos_spring``: the chain fitted to the FE centreline at H (:mod:`gripper_twin.sim.chain`),
   so that a free finger settles on the FE shape;
 * joint stiffnesses ``model.jnt_stiffness``: k_SI = k̄·G_MAE·h²·width (k̄ per unit width, dimensionless), with k̄
-  from one of three rules (``GripperDesign.stiffness``):
+  from one of five rules (``GripperDesign.stiffness``):
 
-  - ``"tip-rotation"``: uniform k̄ = N / C_θθ, C = inv(FE tip stiffness). A hinge chain's rotation under a tip
-    moment is Σ 1/k_j exactly, so the chain has the FE's tip-moment compliance; its force compliances C_xx, C_yy
-    then follow from the chain geometry (reported by ``gripper-twin sim validate``).
-  - ``"field-response"`` (default): the profile for which the springs' response to a field change equals the
-    magnetic couple's: k̄_j = dτ_j/dH ÷ dq_j/dH, with dτ_j/dH = M̄r·(1 − h_N)·Σ_{m≥j} l_m cos φ_m (the generalised
-    force of the paper's uniform body couple on the rigid segments) and dq_j/dH from the surrogate (central
-    differences of the C¹ slice). Values outside [0.1, 10]·(N / C_θθ) are clipped and counted.
-  - ``"hybrid"``: that profile, with the tip joint re-set so that Σ 1/k̄_j = C_θθ exactly.
+  - ``"calibrated"`` (default, :func:`~gripper_twin.sim.chain.stiffness_calibrated`):
+    k̄_j(H) = M̄r(1 − h_N)·(α·d0_j + β)/s_j, with s_j = (q_j(H) − q_j(0))/H the secant slope of the rest angles
+    from the programmed, field-off pose q(0) (dq_j/dH at H ≈ 0) and d0_j the axial lever arm from hinge j to the
+    tip site at that pose. Physics: with the tip held at the programmed pose, a field H then loads the springs
+    with k_j·(q_j(H) − q_j(0)) = H·M̄r(1 − h_N)·(α·d0_j + β), the generalised force of an end force
+    α·M̄r(1 − h_N)·H plus an end moment β·M̄r(1 − h_N)·H. For α = 1, β = (½ − y_a)·sin φ_N(0) that is the
+    paper's uniform body couple on the rigid segments (its joint torques are Σ_{m≥j} l_m cos φ_m·M̄r(1 − h_N)·H
+    = (d0_j + (½ − y_a) sin φ_N)·M̄r(1 − h_N)·H), so a held finger is not deformed internally and its reaction
+    is that end load, for any (α, β). The two factors are solved per field (bracketed Newton in β/α, α in closed
+    form) so that the chain's analytic tip compliance at the field's rest shape (``chain.compliance``) has the
+    FE's C_yy and C_θθ (C = inv(K_FE)) exactly. Rows where that fails (a rest angle not moving with the field's
+    sign, a target out of reach, k̄ outside [0.1, 10]·N/C_θθ) fall back to ``"field-response"``, with a
+    ``RuntimeWarning`` and the count in :attr:`n_calibration_failed`.
+  - ``"field-response"`` (the default until the C_yy miss below): the profile for which the springs' response
+    to a field change equals the magnetic couple's: k̄_j = dτ_j/dH ÷ dq_j/dH, with dτ_j/dH = M̄r·(1 − h_N)·
+    Σ_{m≥j} l_m cos φ_m (the generalised force of the paper's uniform body couple on the rigid segments) and
+    dq_j/dH from the surrogate (central differences of the C¹ slice). Values outside [0.1, 10]·(N / C_θθ) are
+    clipped and counted.
+  - ``"calibrated-exp"``: that profile × exp(a + b·s_j/L), (a, b) solved per field for the FE's C_yy and C_θθ
+    (:func:`~gripper_twin.sim.chain.calibrate_profile_exp`).
+  - ``"hybrid"``: the field-response profile, with the tip joint re-set so that Σ 1/k̄_j = C_θθ exactly.
+  - ``"tip-rotation"``: uniform k̄ = N / C_θθ. A hinge chain's rotation under a tip moment is Σ 1/k_j exactly,
+    so the chain has the FE's tip-moment compliance; C_xx, C_yy then follow from the chain geometry.
 
-  Why not the uniform rule: measured on the paper's finger (``gripper-twin sim validate``, N = 8), it gives
-  C_yy errors of −9 … +28 % and a blocked force 14–115 % too high, because the FE finger's bending stiffness
-  is not uniform (the soft MAE contributes through shear lag: much near the clamp, little near the free end).
-  The field-response profile gives C_yy within −2.5 … −6.5 % and the blocked force within 9 % for N = 6 … 16,
-  but its C_θθ depends on N (≈ −28 % + 3.7 %·N: the FE's field response contains a local rotation of the free
-  end which the tip joint absorbs); at the default N = 8 it is within 5 %. ``"hybrid"`` makes C_θθ exact
-  for any N, at the price of a blocked force that grows with N (+10 % at N = 8, +14 % at N = 10, small fields).
+  Measured (``gripper-twin sim validate [--stiffness R] [--segments N]``, paper finger, dt = 1 ms, fields
+  −178 … +178 kA/m; blocked force 22 … 178 kA/m; targets 2 % / 5 % / 10 %):
+
+  ==============  ==  ============  =============  ==============  =================
+  rule            N   C_yy          C_θθ           blocked force   blocked direction
+  ==============  ==  ============  =============  ==============  =================
+  calibrated      6   ≤ 0.01 %      ≤ 0.01 %       −1.3 … +5.5 %   +2.7 … +3.5°
+  calibrated      8   ≤ 0.01 %      ≤ 0.01 %       −2.3 … +3.4 %   +2.7 … +3.5°
+  calibrated      12  ≤ 0.01 %      ≤ 0.01 %       −4.0 … +0.8 %   +2.7 … +3.5°
+  field-response  6   −6.5 … −3.3   −12.7 … −2.9   −6.0 … +8.5 %   −26.4 … +3.0°
+  field-response  8   −5.8 … −2.8   −4.8 … +4.5    −5.6 … +8.4 %   −29.0 … +2.9°
+  field-response  12  −5.1 … −2.5   +10.7 … +19.5  −4.8 … +8.4 %   −31.5 … +2.8°
+  calibrated-exp  6   ≤ 0.01 %      ≤ 0.01 %       −11.3 … +11.0   −38.3 … +8.2°
+  calibrated-exp  8   ≤ 0.01 %      ≤ 0.01 %       −10.4 … +5.7    −61.5 … −24.2°
+  calibrated-exp  12  ≤ 0.01 %      ≤ 0.01 %       +26.5 … +62.2   −84.8 … −72.8°
+  ==============  ==  ============  =============  ==============  =================
+
+  (free tip: 0.67 / 0.96 / 0.45 % of L at N = 8 / 6 / 12 for every rule: the settled free shape is the rest
+  shape.) Why the end-load form and not a correction of the field-response profile: in a hinge chain the held
+  (blocked) reaction is W = C(q0)⁻¹·J0·(q(H) − q(0)) with a nearly singular C (the chain is almost rigid along
+  its chord), so any change of k̄ that is not of the end-load form deforms the held finger internally and turns
+  its reaction; ``"calibrated-exp"`` gets the compliance exactly and the blocked force up to 10–62 % off and
+  turned by up to 38–85°.
+  Within the end-load form the blocked force is α·M̄r(1 − h_N)·H, a prediction: α = 0.896 … 0.953 for H in
+  (0, 0.2] at N = 8, while the FE's held reaction is 0.914 … 0.916 of the rigid-section couple M̄r(1 − h_N)·H at
+  every field; its direction stays within 3.5° of the FE's. (For H < 0, α = 0.95 … 1.15; the validation has no
+  FE blocked force there.) Not calibrated, and reported by the validation: C_xx
+  (−1.4 … +2.3 %), C_xy (−3.9 … −1.0 % of √(C_xx C_yy)) and C_yθ (+5.8 … +29.7 %, where the FE's own compliance
+  is asymmetric by up to 19 %). The uniform rule gives C_yy errors of −9 … +28 % and a blocked force 14–115 %
+  too high: the FE finger's bending stiffness is not uniform (the soft MAE contributes through shear lag).
+  Cost: the rule is evaluated once per programmed state into the field table (801 fields, one vectorised
+  bracketed Newton solve; programming ≈ 4 ms and 2409 surrogate evaluations, against ≈ 24 ms and 5607 for
+  ``"field-response"``, whose per-field loop and finite differences are now only computed where needed); a
+  field change is the same interpolation as before (``gripper-twin sim bench``, adjacent runs on the shared
+  machine: 10.8 vs 11.3 μs per update, 11.2 vs 11.3 μs per physics step for calibrated vs field-response).
+  With ``evaluation="direct"`` (the scenes) a field change costs ≈ 0.3 ms with either rule.
 
 * damping ``model.dof_damping``: stiffness-proportional, d_j = β·k_j with β = 2ζ/ω₁, so the first bending mode
   has damping ratio ζ (``GripperDesign.damping_ratio``, default 1: critical). The paper gives no damping (the
@@ -49,11 +93,13 @@ from __future__ import annotations
 import bisect
 import math
 import time
+import warnings
 
 import numpy as np
 
 from ..errors import ParameterError
-from .chain import CentrelineFit, pin_rotational_compliance, stiffness_field_response
+from .chain import (CentrelineFit, calibrate_profile_exp, pin_rotational_compliance, stiffness_calibrated,
+                    stiffness_field_response, tip_jacobian_batch)
 from .mjcf import FIELD_AXIS, FINGER_AXES, MAGNETIZATION_SIGN, Scene
 
 
@@ -98,6 +144,9 @@ class SurrogateCoupling:
         self.n_updates = 0
         self.n_evaluations = 0
         self.n_clipped = 0
+        self.n_calibration_failed = 0
+        self.calibration = None
+        self._q0 = None
         self.update_time_s = 0.0
         self.H: float | None = None
         self.state: dict = {}
@@ -121,6 +170,7 @@ class SurrogateCoupling:
         self._omega_ref = None
         self.state = {}
         self._table = None
+        self._q0 = None
         if self.evaluation == "table":
             x = self.slice.x
             t = np.linspace(0.0, 1.0, self.TABLE_REFINE + 1)[:-1]
@@ -140,22 +190,72 @@ class SurrogateCoupling:
         H = np.asarray(H, dtype=float)
         tip, cl, K = sl.tip(H), sl.centreline(H), sl.stiffness(H)
         q = self.fit.rest_angles(cl, tip)
-        C_tt = np.linalg.inv(K)[:, 2, 2]
+        C = np.linalg.inv(K)
+        C_tt = C[:, 2, 2]
         k_u = (self.layout.N / C_tt)[:, None] * np.ones((1, self.layout.N))
         if self.mode == "tip-rotation":
             return q, k_u
         e = self.FD_STEP
+        if self.mode != "calibrated":
+            k = self._field_response(H, q, C_tt, k_u, np.ones(H.size, dtype=bool))
+            if self.mode == "calibrated-exp":
+                k_c, ok, a, b = calibrate_profile_exp(self.layout, q, k, C[:, 1, 1], C_tt)
+                self._count_failures(H, ok, "no factor exp(a + b s/L) of the field-response profile")
+                k = np.where(ok[:, None], k_c, k)
+                self.calibration = {"H": H, "a": a, "b": b, "ok": ok}
+            return q, k
+        # "calibrated": the secant slope from the programmed pose (dq/dH near H = 0)
+        q0, d0 = self._programmed_pose()
+        small = np.abs(H) < e
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = (q - q0) / np.where(small, 1.0, H)[:, None]
+        if small.any():
+            slope[small] = self._dq_dH(H[small])
+        f = tip_jacobian_batch(self.layout, q)[:, 1, :] ** 2
+        k, ok, alpha, beta = stiffness_calibrated(d0, slope, self.couple_per_area, f, C[:, 1, 1], C_tt, k_u)
+        if not ok.all():
+            self._count_failures(H, ok, "no (α, β) of the end-load-compatible profile")
+            k[~ok] = self._field_response(H, q, C_tt, k_u, ~ok)[~ok]
+        self.calibration = {"H": H, "alpha": alpha, "beta": beta, "ok": ok}
+        return q, k
+
+    def _dq_dH(self, H: np.ndarray) -> np.ndarray:
+        """(n, N) central differences of the rest angles (step FD_STEP, one-sided at the slice's ends)."""
+        sl, e = self.slice, self.FD_STEP
         Ha, Hb = np.maximum(H - e, sl.lo), np.minimum(H + e, sl.hi)
         both = np.concatenate([Ha, Hb])
         qab = self.fit.rest_angles(sl.centreline(both), sl.tip(both))
-        dq = (qab[H.size:] - qab[:H.size]) / (Hb - Ha)[:, None]
-        k = np.empty_like(q)
-        for i in range(H.size):
-            k[i], nclip = stiffness_field_response(self.layout, np.cumsum(q[i]), dq[i], self.couple_per_area, k_u[i])
+        return (qab[H.size:] - qab[:H.size]) / (Hb - Ha)[:, None]
+
+    def _field_response(self, H, q, C_tt, k_u, rows) -> np.ndarray:
+        """The "field-response" (or "hybrid") profile on ``rows`` (bool mask); other rows NaN."""
+        k = np.full_like(q, np.nan)
+        idx = np.flatnonzero(rows)
+        dq = self._dq_dH(H[idx])
+        for m, i in enumerate(idx):
+            k[i], nclip = stiffness_field_response(self.layout, np.cumsum(q[i]), dq[m], self.couple_per_area, k_u[i])
             self.n_clipped += nclip
             if self.mode == "hybrid":
                 k[i] = pin_rotational_compliance(k[i], C_tt[i])
-        return q, k
+        return k
+
+    def _programmed_pose(self):
+        """Rest angles q(0) of the programmed, field-off finger and its lever arms d0 (row y of the tip Jacobian)."""
+        if self._q0 is None:
+            sl = self.slice
+            H0 = np.array([min(max(0.0, sl.lo), sl.hi)])
+            q0 = self.fit.rest_angles(sl.centreline(H0), sl.tip(H0))[0]
+            self._q0 = (q0, tip_jacobian_batch(self.layout, q0)[1])
+        return self._q0
+
+    def _count_failures(self, H, ok, what: str):
+        nbad = int(H.size - ok.sum())
+        if nbad:
+            self.n_calibration_failed += nbad
+            bad = H[~ok]
+            warnings.warn(f"stiffness {self.mode!r}: {what} matches the FE's C_yy and C_θθ at {nbad} of {H.size} "
+                          f"fields (H in [{bad.min():.4g}, {bad.max():.4g}]); the uncorrected field-response profile "
+                          "is used there", RuntimeWarning, stacklevel=4)
 
     def chain_parameters(self, H: float):
         """(rest angles q (N,), dimensionless stiffness k̄ (N,)) of one finger at its own field H."""
@@ -227,6 +327,7 @@ class SurrogateCoupling:
     def stats(self) -> dict:
         return {"updates": self.n_updates, "surrogate_evaluations": self.n_evaluations, "evaluation": self.evaluation,
                 "update_time_s": self.update_time_s, "clipped_stiffness_values": self.n_clipped,
+                "calibration_failed_fields": self.n_calibration_failed,
                 "stiffness_mode": self.mode}
 
 

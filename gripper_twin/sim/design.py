@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from ..errors import ParameterError, check_range
 
 SHAPES = ("box", "sphere", "cylinder")
-STIFFNESS_MODES = ("field-response", "hybrid", "tip-rotation")
+STIFFNESS_MODES = ("calibrated", "field-response", "calibrated-exp", "hybrid", "tip-rotation")
 
 
 @dataclass(frozen=True)
@@ -109,14 +109,18 @@ class GripperDesign:
     """Everything that defines a generated scene.
 
     segments      hinge-chain segments per finger (N = 8, chosen by measurement, ``gripper-twin sim bench --sweep``:
-                  free-tip error 1.8 / 0.96 / 0.67 / 0.53 / 0.36 % of L for N = 4 / 6 / 8 / 10 / 16, blocked force
-                  within 9 % for N = 6 … 16, C_θθ within 5 % at N = 8 only (see ``stiffness``), speed falling with N)
+                  free-tip error 1.8 / 0.96 / 0.67 / 0.53 / 0.36 % of L for N = 4 / 6 / 8 / 10 / 16, speed falling
+                  with N; with the default stiffness rule C_yy and C_θθ equal the FE's for any N and the blocked
+                  force is within 5.5 % of the FE for N = 6 / 8 / 12, ``gripper-twin sim validate --segments N``)
     gap_m         inner-face distance at the clamp; None = chosen so that, programmed and without field, each
                   fingertip clears the object by ``clearance_m``
     H_program, retention   the programmed state (dimensionless, surrogate inputs)
-    stiffness     "field-response" (default: joint stiffness profile implied by the FE's response to the
-                  field), "hybrid" (that profile with the tip joint re-set so that Σ 1/k = C_θθ exactly) or
-                  "tip-rotation" (uniform k = N / C_θθ); see :mod:`gripper_twin.sim.coupling` for the measurements
+    stiffness     "calibrated" (default: the springs carry the field's load at the programmed pose as an end
+                  force plus an end moment, whose two factors are set per field so that the chain's C_yy and C_θθ
+                  equal the FE's), "field-response" (the profile implied by the FE's response to the field; the
+                  default before, C_yy −5.8 % at 178 kA/m), "calibrated-exp" (that profile × exp(a + b s/L), fitted
+                  to C_yy and C_θθ: blocked force off by 10–62 %), "hybrid" (field-response with the tip joint re-set
+                  so that Σ 1/k = C_θθ) or "tip-rotation" (uniform k = N / C_θθ); see :mod:`gripper_twin.sim.coupling`
     damping_ratio of the first bending mode (stiffness-proportional joint damping)
     timestep      physics step (s)
     integrator    "discrete" (default): MuJoCo 4's integrator that solves the constraints in the metric
@@ -137,7 +141,7 @@ class GripperDesign:
     gravity: bool = True
     timestep: float = 1.0e-3
     integrator: str = "discrete"
-    stiffness: str = "field-response"
+    stiffness: str = "calibrated"
     damping_ratio: float = 1.0
     base_height_m: float = 0.15
     contact_solref: tuple = (0.0, 1.0)          # (timeconst, dampratio); timeconst 0 = 2·timestep (the safe minimum)

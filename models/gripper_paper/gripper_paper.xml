@@ -9,7 +9,7 @@
   <!-- meanmass 1: contact-force arrows are drawn 0.02 m per N (MuJoCo scales them by 1/meanmass) -->
   <statistic meanmass="1" meansize="0.005"/>
   <custom>
-    <text name="gripper_twin/scene" data='{"base_pos": [0.0, 0.0, 0.15], "design": {"H_program": 0.1, "base_height_m": 0.15, "clearance_m": 0.0005, "contact_solimp": [0.99, 0.9999, 0.0005, 0.5, 2.0], "contact_solref": [0.0, 1.0], "damping_ratio": 1.0, "finger": {"G_MAE_Pa": 1000000.0, "density_mae": 3000.0, "density_niti": 6450.0, "h_N": 0.1, "length_m": 0.05, "thickness_m": 0.005, "width_m": 0.01}, "fingers": "AB", "gap_m": null, "gravity": true, "integrator": "discrete", "object": {"friction": 0.8, "mass_kg": 0.01, "position_m": null, "shape": "box", "size_m": [0.02, 0.02, 0.02]}, "retention": 1.0, "segments": 8, "stiffness": "field-response", "surrogate": null, "table": false, "timestep": 0.001}, "field_axis": [1.0, 0.0, 0.0], "finger_origin": {"A": [-0.036127809450904505, 0.0, 0.15], "B": [0.036127809450904505, 0.0, 0.15]}, "gap_m": 0.062255618901809015, "layout": {"N": 8, "length": 10.0, "y_axis": 0.05057859438726723}, "magnetization_sign": {"A": 1.0, "B": -1.0}, "object_pos": [0.0, 0.0, 0.10912860912087971], "surrogate_path": null}'/>
+    <text name="gripper_twin/scene" data='{"base_pos": [0.0, 0.0, 0.15], "design": {"H_program": 0.1, "base_height_m": 0.15, "clearance_m": 0.0005, "contact_solimp": [0.99, 0.9999, 0.0005, 0.5, 2.0], "contact_solref": [0.0, 1.0], "damping_ratio": 1.0, "finger": {"G_MAE_Pa": 1000000.0, "density_mae": 3000.0, "density_niti": 6450.0, "h_N": 0.1, "length_m": 0.05, "thickness_m": 0.005, "width_m": 0.01}, "fingers": "AB", "gap_m": null, "gravity": true, "integrator": "discrete", "object": {"friction": 0.8, "mass_kg": 0.01, "position_m": null, "shape": "box", "size_m": [0.02, 0.02, 0.02]}, "retention": 1.0, "segments": 8, "stiffness": "calibrated", "surrogate": null, "table": false, "timestep": 0.001}, "field_axis": [1.0, 0.0, 0.0], "finger_origin": {"A": [-0.036127809450904505, 0.0, 0.15], "B": [0.036127809450904505, 0.0, 0.15]}, "gap_m": 0.062255618901809015, "layout": {"N": 8, "length": 10.0, "y_axis": 0.05057859438726723}, "magnetization_sign": {"A": 1.0, "B": -1.0}, "object_pos": [0.0, 0.0, 0.10912860912087971], "surrogate_path": null}'/>
     <numeric name="gripper_twin/A/magnetization_sign" data="1"/>
     <numeric name="gripper_twin/B/magnetization_sign" data="-1"/>
   </custom>
@@ -54,35 +54,35 @@
         <geom name="A_stub_niti" class="niti" size="0.0015625 0.00025 0.005" pos="0.0015625 0.00025 0"/>
         <geom name="A_stub_mae" class="mae" size="0.0015625 0.00225 0.005" pos="0.0015625 0.00275 0"/>
         <body name="A_seg1" pos="0.003125 0.000252892972 0">
-          <joint name="A_j1" class="finger_hinge" springref="0.160768647" stiffness="0.761294103" damping="0.00636453546"/>
+          <joint name="A_j1" class="finger_hinge" springref="0.160768647" stiffness="0.734095836" damping="0.00624059055"/>
           <geom name="A_seg1_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
           <geom name="A_seg1_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
           <body name="A_seg2" pos="0.00625 0 0">
-            <joint name="A_j2" class="finger_hinge" springref="0.145791343" stiffness="0.731684665" damping="0.00611699602"/>
+            <joint name="A_j2" class="finger_hinge" springref="0.145791343" stiffness="0.706899718" damping="0.0060093948"/>
             <geom name="A_seg2_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
             <geom name="A_seg2_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
             <body name="A_seg3" pos="0.00625 0 0">
-              <joint name="A_j3" class="finger_hinge" springref="0.118555109" stiffness="0.73392542" damping="0.00613572908"/>
+              <joint name="A_j3" class="finger_hinge" springref="0.118555109" stiffness="0.71093448" damping="0.00604369454"/>
               <geom name="A_seg3_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
               <geom name="A_seg3_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
               <body name="A_seg4" pos="0.00625 0 0">
-                <joint name="A_j4" class="finger_hinge" springref="0.0946893514" stiffness="0.734663604" damping="0.00614190041"/>
+                <joint name="A_j4" class="finger_hinge" springref="0.0946893514" stiffness="0.714347683" damping="0.00607271038"/>
                 <geom name="A_seg4_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                 <geom name="A_seg4_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                 <body name="A_seg5" pos="0.00625 0 0">
-                  <joint name="A_j5" class="finger_hinge" springref="0.0725400806" stiffness="0.736459605" damping="0.00615691526"/>
+                  <joint name="A_j5" class="finger_hinge" springref="0.0725400806" stiffness="0.720309081" damping="0.00612338856"/>
                   <geom name="A_seg5_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                   <geom name="A_seg5_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                   <body name="A_seg6" pos="0.00625 0 0">
-                    <joint name="A_j6" class="finger_hinge" springref="0.0517140984" stiffness="0.739330937" damping="0.00618092003"/>
+                    <joint name="A_j6" class="finger_hinge" springref="0.0517140984" stiffness="0.730650353" damping="0.0062113003"/>
                     <geom name="A_seg6_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                     <geom name="A_seg6_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                     <body name="A_seg7" pos="0.00625 0 0">
-                      <joint name="A_j7" class="finger_hinge" springref="0.0314937257" stiffness="0.769742866" damping="0.00643516842"/>
+                      <joint name="A_j7" class="finger_hinge" springref="0.0314937257" stiffness="0.778801969" damping="0.00662063993"/>
                       <geom name="A_seg7_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                       <geom name="A_seg7_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                       <body name="A_seg8" pos="0.00625 0 0">
-                        <joint name="A_j8" class="finger_hinge" springref="0.00535671465" stiffness="0.260936659" damping="0.00218147049"/>
+                        <joint name="A_j8" class="finger_hinge" springref="0.00535671465" stiffness="0.294341493" damping="0.00250221381"/>
                         <geom name="A_seg8_niti" class="niti" size="0.0015625 0.00025 0.005" pos="0.0015625 -2.89297194e-06 0"/>
                         <geom name="A_seg8_mae" class="mae" size="0.0015625 0.00225 0.005" pos="0.0015625 0.00249710703 0" contype="0" conaffinity="0"/>
                         <site name="A_tip" pos="0.003125 0.00224710703 0" size="0.0005" rgba="0 0.6 1 1"/>
@@ -101,35 +101,35 @@
         <geom name="B_stub_niti" class="niti" size="0.0015625 0.00025 0.005" pos="0.0015625 0.00025 0"/>
         <geom name="B_stub_mae" class="mae" size="0.0015625 0.00225 0.005" pos="0.0015625 0.00275 0"/>
         <body name="B_seg1" pos="0.003125 0.000252892972 0">
-          <joint name="B_j1" class="finger_hinge" springref="0.160768647" stiffness="0.761294103" damping="0.00636453546"/>
+          <joint name="B_j1" class="finger_hinge" springref="0.160768647" stiffness="0.734095836" damping="0.00624059055"/>
           <geom name="B_seg1_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
           <geom name="B_seg1_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
           <body name="B_seg2" pos="0.00625 0 0">
-            <joint name="B_j2" class="finger_hinge" springref="0.145791343" stiffness="0.731684665" damping="0.00611699602"/>
+            <joint name="B_j2" class="finger_hinge" springref="0.145791343" stiffness="0.706899718" damping="0.0060093948"/>
             <geom name="B_seg2_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
             <geom name="B_seg2_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
             <body name="B_seg3" pos="0.00625 0 0">
-              <joint name="B_j3" class="finger_hinge" springref="0.118555109" stiffness="0.73392542" damping="0.00613572908"/>
+              <joint name="B_j3" class="finger_hinge" springref="0.118555109" stiffness="0.71093448" damping="0.00604369454"/>
               <geom name="B_seg3_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
               <geom name="B_seg3_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
               <body name="B_seg4" pos="0.00625 0 0">
-                <joint name="B_j4" class="finger_hinge" springref="0.0946893514" stiffness="0.734663604" damping="0.00614190041"/>
+                <joint name="B_j4" class="finger_hinge" springref="0.0946893514" stiffness="0.714347683" damping="0.00607271038"/>
                 <geom name="B_seg4_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                 <geom name="B_seg4_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                 <body name="B_seg5" pos="0.00625 0 0">
-                  <joint name="B_j5" class="finger_hinge" springref="0.0725400806" stiffness="0.736459605" damping="0.00615691526"/>
+                  <joint name="B_j5" class="finger_hinge" springref="0.0725400806" stiffness="0.720309081" damping="0.00612338856"/>
                   <geom name="B_seg5_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                   <geom name="B_seg5_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                   <body name="B_seg6" pos="0.00625 0 0">
-                    <joint name="B_j6" class="finger_hinge" springref="0.0517140984" stiffness="0.739330937" damping="0.00618092003"/>
+                    <joint name="B_j6" class="finger_hinge" springref="0.0517140984" stiffness="0.730650353" damping="0.0062113003"/>
                     <geom name="B_seg6_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                     <geom name="B_seg6_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                     <body name="B_seg7" pos="0.00625 0 0">
-                      <joint name="B_j7" class="finger_hinge" springref="0.0314937257" stiffness="0.769742866" damping="0.00643516842"/>
+                      <joint name="B_j7" class="finger_hinge" springref="0.0314937257" stiffness="0.778801969" damping="0.00662063993"/>
                       <geom name="B_seg7_niti" class="niti" size="0.003125 0.00025 0.005" pos="0.003125 -2.89297194e-06 0"/>
                       <geom name="B_seg7_mae" class="mae" size="0.003125 0.00225 0.005" pos="0.003125 0.00249710703 0"/>
                       <body name="B_seg8" pos="0.00625 0 0">
-                        <joint name="B_j8" class="finger_hinge" springref="0.00535671465" stiffness="0.260936659" damping="0.00218147049"/>
+                        <joint name="B_j8" class="finger_hinge" springref="0.00535671465" stiffness="0.294341493" damping="0.00250221381"/>
                         <geom name="B_seg8_niti" class="niti" size="0.0015625 0.00025 0.005" pos="0.0015625 -2.89297194e-06 0"/>
                         <geom name="B_seg8_mae" class="mae" size="0.0015625 0.00225 0.005" pos="0.0015625 0.00249710703 0" contype="0" conaffinity="0"/>
                         <site name="B_tip" pos="0.003125 0.00224710703 0" size="0.0005" rgba="0 0.6 1 1"/>
