@@ -104,25 +104,20 @@ class PardisoSolver:  # pragma: no cover - optional
         return int(self._solver.iparm[22])
 
 
-_CONTROLLER = None
-
-
 def thread_limit(threads: int | None):
     """Context that caps the BLAS/MKL thread pools (OpenBLAS of numpy and SciPy, MKL of PARDISO) at
     ``threads`` (None: leave them). The FE loop alternates numpy work (small batched products) with MKL's
     factorisation; with both pools at their default (one thread per core) their idle threads spin against
     each other: on 2 cores that doubled the factorisation time (measured at 19 762 dofs: 0.124 → 0.067 s per
-    Newton iteration with one thread each, ``gripper-twin bench scaling``)."""
-    global _CONTROLLER
+    Newton iteration with one thread each). The libraries are looked up at every call (≈ 0.4 ms), so that
+    one loaded since (SciPy's own OpenBLAS, say) is capped too."""
     if threads is None:
         return contextlib.nullcontext()
     try:
-        from threadpoolctl import ThreadpoolController
+        from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
         return contextlib.nullcontext()
-    if _CONTROLLER is None:
-        _CONTROLLER = ThreadpoolController()
-    return _CONTROLLER.limit(limits=int(threads))
+    return threadpool_limits(limits=int(threads))
 
 
 def make_solver(name: str = "auto"):
