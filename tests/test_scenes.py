@@ -176,11 +176,11 @@ def test_fragile_object_force_limit():
     r = run_scene(ENVS / "fragile_object.toml", rerun=False)
     assert r.phases[0]["force_limited"] and r.held
     assert max(r.phases[0]["normal_N"].values()) <= 1.1 * 0.3     # the ramp stops in time (measured 0.307 N)
-    assert max(r.phases[-1]["normal_N"].values()) <= 1.1 * 0.3    # held after the release (measured 0.320 N)
-    # Releasing the placement weld lets the sphere settle into the fingertips. With the default "calibrated"
-    # stiffness (FE tip compliance) that raises the force, with a transient peak of 0.340 N (+13 %); with the
-    # old "field-response" rule it lowered it (0.271 N held, peak 0.311 N during the ramp). The scene holds the
-    # field after the stop and does not react to the release, so only a crush guard is asserted here.
+    # Releasing the placement weld lets the sphere settle into the fingertips, a step change faster than the
+    # fingers (measured: 0.306 → 0.340 N within 5 ms). The carried-over force guard then lowers the field
+    # (34 → 27 kA/m) and the object stays held below the limit (measured 0.215 N).
+    assert r.phases[1]["force_limited"] and r.phases[1]["H_kA_m"] < r.phases[0]["H_kA_m"]
+    assert max(r.phases[-1]["normal_N"].values()) <= 0.3
     assert r.peak_normal_N <= 1.2 * 0.3
 
 

@@ -296,6 +296,10 @@ def _held(rt: SceneRuntime) -> bool:
     return bool(all(fc.n_contacts > 0 for fc in fin.values()) and (w == 0 or support >= 0.9 * w))
 
 
+# force guard after a force-limited ramp: act above 95 % of the limit, aim at 90 %, one correction per 5 steps
+GUARD_TRIGGER, GUARD_TARGET, GUARD_COOLDOWN = 0.95, 0.90, 5
+
+
 def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log=None) -> SceneResult:
     """Run a scene file (or a :class:`SceneSpec`). ``rerun``: .rrd output (default: the scene's
     ``replay.rerun``; ``False``: none). ``effects``: overrides, e.g. ``{"thermal": False}``."""
@@ -318,6 +322,7 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
     table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
     phases, peak = [], 0.0
     rel_hold = None
+    guard, cooldown = None, 0     # force limit carried over from a phase that stopped on it (see below)
     w0 = time.perf_counter()
     try:
         for ph in spec.phases:
@@ -330,6 +335,8 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
             if ph.release and eq_obj >= 0:
                 data.eq_active[eq_obj] = 0
             limited = False
+            if ph.field_kA_m is not None or ph.force_limit_N is not None:
+                guard = None      # a phase that sets the field or its own limit ends the carried-over guard
             for i in range(1, n + 1):
                 if not limited:
                     H_prev = sim.scales.field_to_kA_m(rt.H)
@@ -351,8 +358,18 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
                     if ph.force_limit_N is not None and not limited and mx > ph.force_limit_N:
                         limited = True
                         rt.apply(H_kA_m=H_prev)
+                    elif guard is not None and mx > GUARD_TRIGGER * guard and cooldown <= 0:
+                        # the object shifted under a held field (e.g. released into the fingertips): lower the
+                        # field in proportion (the grip force is ~ linear in it) toward GUARD_TARGET × the limit,
+                        # then let the fingers respond for GUARD_COOLDOWN steps
+                        H_now = sim.scales.field_to_kA_m(rt.H)
+                        rt.apply(H_kA_m=H_now * GUARD_TARGET * guard / mx)
+                        cooldown, limited = GUARD_COOLDOWN, True      # limited: the phase no longer drives the field
+                    cooldown -= 1
                 if rec is not None:
                     rec.log(rt, ph.name)
+            if limited and ph.force_limit_N is not None:
+                guard = ph.force_limit_N   # the limit keeps protecting the object in the following phases
             normals = rt.normals()
             st = {"name": ph.name, "t_s": float(data.time), "H_kA_m": sim.scales.field_to_kA_m(rt.H),
                   "tip_y_mm": {F: 1e3 * float(sim.tip(F)[1]) for F in sim.fingers},

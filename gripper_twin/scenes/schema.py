@@ -84,7 +84,9 @@ class Phase:
     T_set_K: float | None = None         # thermal set point (only with thermal on)
     release: bool = False                # release the object's hold weld and bring its weight in over the phase
     table_shift_m: float | None = None   # move the table (gripper.table) by this much along z over the phase (smoothstep)
-    force_limit_N: float | None = None   # stop raising the field once a finger's normal force exceeds this
+    force_limit_N: float | None = None   # stop raising the field once a finger's normal force exceeds this;
+    # once it has stopped the ramp it keeps guarding in the following phases (until one sets a field or a
+    # limit of its own): a force above it lowers the field in proportion
 
 
 @dataclass(frozen=True)
