@@ -127,6 +127,8 @@ def test_fast_normal_forces_match_contact_reader(env):
     slow = u.rig.reader.read(u.data)
     assert max(fast) > 0.1
     assert np.allclose(fast, [slow[F].normal_N for F in u.rig.fingers], rtol=1e-12, atol=1e-12)
+    # the contact sensors (normal_forces) and the loop over data.contact read the same efc_force
+    assert np.allclose(fast, u.rig.normal_forces_loop(), rtol=1e-12, atol=1e-12)
 
 
 def test_sim_frame_for_replays(env):

@@ -174,6 +174,15 @@ def test_coupling_table_matches_direct_evaluation_and_both_fingers_see_plus_H(ti
     # damping ratio of the first mode: β = 2ζ/ω₁ with ζ = 1
     beta = m1.dof_damping[ct.dadr["A"]] / m1.jnt_stiffness[ct.jid["A"]]
     assert np.allclose(beta, beta[0]) and beta[0] * ct.omega1 == pytest.approx(2.0, rel=1e-9)
+    # set_field's row interpolation writes what chain_parameters gives (rest angles, SI stiffness), and the
+    # direct path (no table) writes the same to rounding
+    for H in (-0.1337, 0.0, 0.0731, 0.2):
+        ct.set_field(H)
+        cd.set_field(H)
+        q, k = ct.chain_parameters(H)
+        np.testing.assert_allclose(m1.qpos_spring[ct.qadr["A"]], q, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(m1.jnt_stiffness[ct.jid["A"]], k * ct.k_scale, rtol=1e-12)
+        np.testing.assert_allclose(m1.qpos_spring[ct.qadr["A"]], m2.qpos_spring[cd.qadr["A"]], atol=2e-6)
 
 
 def test_field_closes_both_fingers_and_reversed_magnetization_opens_B(tiny_sur):

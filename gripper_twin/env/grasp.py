@@ -313,6 +313,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.rig = GraspRig(_design_from_scene(scene))
         self.sim = self.rig.sim
         self.model, self.data = self.rig.model, self.rig.data
+        d = self.data   # views of mjData's buffers (they do not move), read at every step
+        self._ctrl, self._xpos, self._site_xpos = d.ctrl, d.xpos, d.site_xpos
+        self._qpos, self._qvel, self._mocap_pos = d.qpos, d.qvel, d.mocap_pos
         self.frame_skip = int(frame_skip)
         self.dt = self.frame_skip * float(self.model.opt.timestep)
         self.n_steps = max(1, int(round(self.schedule.duration / self.dt)))
@@ -401,13 +404,13 @@ class GraspEnv(gym.Env, utils.EzPickle):
     # ------------------------------------------------------------------ pieces of step / reset
     def _fill_state(self) -> None:
         """The observation vector, unclipped (float64), into ``self._state`` (index table: class doc)."""
-        d, rig, x = self.data, self.rig, self._state
-        c = d.xpos[rig.carriage]
-        x[0:4] = (d.site_xpos[rig.tip_sites][:, ::2] - c[::2]).ravel()
+        rig, x = self.rig, self._state
+        c = self._xpos[rig.carriage]
+        x[0:4] = (self._site_xpos[rig.tip_sites][:, ::2] - c[::2]).ravel()
         x[4], x[5] = self._nf
         q, v = rig.obj_qadr, rig.obj_dadr
-        x[6:9] = d.qpos[q:q + 3] - rig.object0
-        x[9:12] = d.qvel[v:v + 3]
+        x[6:9] = self._qpos[q:q + 3] - rig.object0
+        x[9:12] = self._qvel[v:v + 3]
         x[12] = self._u
         x[13] = c[2] - rig.base0[2]
         x[14] = self._k / self.n_steps
@@ -433,16 +436,17 @@ class GraspEnv(gym.Env, utils.EzPickle):
         H = min(max(u * self.H_max * (1.0 + self.params.field_error), self.H_range[0]), self.H_range[1])
         self.sim.set_field(H)
         plan = self._plan[self._k] if self._k < self.n_steps else self._plan_rest
-        max_nf, d, lift, clock, spent = 0.0, self.data, rig.lift, time.perf_counter, 0.0
+        max_nf, m, d, ctrl, lift, clock, spent = 0.0, self.model, self.data, self._ctrl, rig.lift, time.perf_counter, 0.0
+        step, forces = mujoco.mj_step, rig.normal_forces
         for n, v in plan:               # force-check chunks: steps, commanded base velocity (m/s)
-            d.ctrl[lift] = v
+            ctrl[lift] = v
             t0 = clock()
-            mujoco.mj_step(self.model, d, nstep=n)
+            step(m, d, nstep=n)
             spent += clock() - t0
-            nf = rig.normal_forces()
+            nf = forces()
             max_nf = max(max_nf, *nf)
         rig.mj_time_s += spent
-        d.mocap_pos[rig.mocap, 2] = rig.base0[2] + self._h_end[min(self._k, self.n_steps - 1), -1]
+        self._mocap_pos[rig.mocap, 2] = rig.base0[2] + self._h_end[min(self._k, self.n_steps - 1), -1]
         self._nf = nf
         self._k += 1
         return max_nf

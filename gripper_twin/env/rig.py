@@ -42,6 +42,9 @@ _SURROGATES: dict = {}
 
 
 
+GRIP_SENSOR_SLOTS = 16   # contacts a grip sensor reports (more found: GraspRig.normal_forces falls back to a loop)
+
+
 def surrogate_for(path=None):
     """The surrogate of a table path (None = the shipped paper finger), loaded once per process."""
     key = None if path is None else str(path)
@@ -82,6 +85,16 @@ def with_lift_carriage(scene):
     if ob is None:
         raise ParameterError("the scene has no body 'object' to grasp")
     ob.set("gravcomp", "0")
+    # per finger, a contact sensor on (finger subtree, object): MuJoCo fills it inside mj_step (GraspRig.normal_forces)
+    sens = root.find("sensor")
+    if sens is None:
+        sens = ET.SubElement(root, "sensor")
+    for b in car.iter("body"):
+        name = b.get("name", "")
+        if name.endswith("_root"):
+            ET.SubElement(sens, "contact", {"name": f"grip_{name[:-5]}", "subtree1": name, "body2": "object",
+                                            "data": "found force", "reduce": "maxforce",
+                                            "num": str(GRIP_SENSOR_SLOTS)})
     return dataclasses.replace(scene, xml=ET.tostring(root, encoding="unicode"), path=None)
 
 
@@ -146,6 +159,13 @@ class GraspRig:
         self.reader = reader
         self._gf = {int(g): self.fingers.index(F) for g, F in reader.geom_finger.items()}
         self._obj = set(int(g) for g in reader.object_geoms)
+        self._grip = []
+        for F in self.fingers:
+            sid = name2id(mujoco.mjtObj.mjOBJ_SENSOR, f"grip_{F}")
+            if sid < 0 or int(m.sensor_dim[sid]) != 4 * GRIP_SENSOR_SLOTS:
+                raise ParameterError(f"the scene has no grip sensor for finger {F}: not built by with_lift_carriage")
+            self._grip.append((int(m.sensor_adr[sid]), GRIP_SENSOR_SLOTS))
+        self._sensordata = self.data.sensordata      # a view: mjData's buffer does not move
         if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
             raise ParameterError("GraspRig.normal_forces needs elliptic friction cones (the generated scenes use them)")
         self.mj_time_s = 0.0      # wall time spent inside mj_step (for the env's overhead measurement)
@@ -212,8 +232,22 @@ class GraspRig:
     def normal_forces(self) -> list:
         """Σ contact normal force (N) between each finger and the object, a list (one float per finger).
 
-        A plain loop over ``data.contact`` (≈ 3 µs for 8 contacts; numpy indexing of these short arrays costs
-        4–12 µs, ``ContactReader.read`` 25 µs)."""
+        Read from the fingers' contact sensors (``grip_A``, ``grip_B``: data "found force", the first force
+        component of a contact is its normal force in the contact frame), which MuJoCo computes inside
+        ``mj_step`` from the same ``efc_force`` the loop of :meth:`normal_forces_loop` sums. In the env's step,
+        right after ``mj_step``, the loop took 7–12 µs per call (its memory is cold), the sensor read ≈ 2 µs.
+        With more contacts than the sensor's slots it falls back to the loop."""
+        sd = self._sensordata
+        out = []
+        for adr, slots in self._grip:
+            found = int(sd[adr])
+            if found > slots:
+                return self.normal_forces_loop()
+            out.append(float(sd[adr + 1:adr + 1 + 4 * found:4].sum()) if found else 0.0)
+        return out
+
+    def normal_forces_loop(self) -> list:
+        """:meth:`normal_forces` by a plain loop over ``data.contact`` (≈ 3 µs for 8 contacts when warm)."""
         d = self.data
         out = [0.0] * len(self.fingers)
         if d.ncon:

@@ -177,6 +177,9 @@ class SurrogateCoupling:
             Hg = np.concatenate([(x[:-1, None] + np.diff(x)[:, None] * t[None, :]).ravel(), x[-1:]])
             q, k = self._params_batch(Hg)
             self._table = (Hg, Hg.tolist(), q, k)
+            # rows [q, k_SI] and Σk per table field, for set_field's interpolation (one lerp per update)
+            self._rows = np.concatenate([q, k * self.k_scale], axis=1)
+            self._ksum = k.sum(axis=1).tolist()
         self.n_evaluations = self.slice.n_evaluations - self._ev0
 
     @property
@@ -276,28 +279,61 @@ class SurrogateCoupling:
         if not force and self.H is not None and H == self.H:
             return False
         t0 = time.perf_counter()
-        done = {}
-        for F in self.fingers:
-            Hf = self.h_sign[F] * H
-            if Hf not in done:
-                done[Hf] = self.chain_parameters(Hf)
-            q, k = done[Hf]
-            kSI = k * self.k_scale
-            self.model.qpos_spring[self.qadr[F]] = q
-            self.model.jnt_stiffness[self.jid[F]] = kSI
-            self.state[F] = (Hf, q, kSI)
-        beta = self._beta(done)
-        for F in self.fingers:
-            self.model.dof_damping[self.dadr[F]] = beta * self.state[F][2]
+        m = self.model
+        qs, ks, dd = m.qpos_spring, m.jnt_stiffness, m.dof_damping
+        if self._table is not None:
+            self._set_from_table(H, qs, ks, dd)
+        else:
+            done = {}
+            for F in self.fingers:
+                Hf = self.h_sign[F] * H
+                if Hf not in done:
+                    done[Hf] = self.chain_parameters(Hf)
+                q, k = done[Hf]
+                kSI = k * self.k_scale
+                qs[self.qadr[F]] = q
+                ks[self.jid[F]] = kSI
+                self.state[F] = (Hf, q, kSI)
+            beta = self._beta(done)
+            for F in self.fingers:
+                dd[self.dadr[F]] = beta * self.state[F][2]
         self.H = H
         self.n_updates += 1
         self.n_evaluations = self.slice.n_evaluations - self._ev0
         self.update_time_s += time.perf_counter() - t0
         return True
 
+    def _set_from_table(self, H: float, qs, ks, dd) -> None:
+        """set_field's table path: one interpolated row [q, k_SI] per distinct finger field (the same result as
+        chain_parameters + _beta; the row layout saves the per-array work, measured 27 → 12 μs in the env)."""
+        Hg, Hl, _, _ = self._table
+        N = self.layout.N
+        rows, ksum = self._rows, self._ksum
+        done = {}
+        for F in self.fingers:
+            Hf = self.h_sign[F] * H
+            if Hf not in done:
+                if not Hg[0] <= Hf <= Hg[-1]:
+                    raise ParameterError(f"H = {Hf:.6g} is outside the surrogate's range [{Hg[0]:g}, {Hg[-1]:g}]")
+                i = min(max(bisect.bisect_right(Hl, Hf) - 1, 0), len(Hl) - 2)
+                t = (Hf - Hl[i]) / (Hl[i + 1] - Hl[i])
+                r0 = rows[i]
+                done[Hf] = (r0 + t * (rows[i + 1] - r0), ksum[i] + t * (ksum[i + 1] - ksum[i]))
+            row = done[Hf][0]
+            qs[self.qadr[F]] = row[:N]
+            ks[self.jid[F]] = row[N:]
+            self.state[F] = (Hf, row[:N], row[N:])
+        kmean = sum(v[1] for v in done.values()) / (len(done) * N) * self.k_scale
+        beta = self._beta_from_kmean(kmean)
+        for F in self.fingers:
+            dd[self.dadr[F]] = beta * self.state[F][2]
+
     def _beta(self, done) -> float:
         """β = 2ζ/ω₁ (stiffness-proportional damping, damping ratio ζ of the first bending mode)."""
         kmean = sum(float(v[1].sum()) for v in done.values()) / (len(done) * self.layout.N) * self.k_scale
+        return self._beta_from_kmean(kmean)
+
+    def _beta_from_kmean(self, kmean: float) -> float:
         if self._omega_ref is None:
             self._omega_ref = (self.first_mode_omega(), kmean)
         w0, k0 = self._omega_ref
