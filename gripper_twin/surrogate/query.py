@@ -56,6 +56,39 @@ def hermite_weights(x: np.ndarray, D: np.ndarray, q: np.ndarray):
     return i, W
 
 
+def _hermite_basis(x: np.ndarray, q: np.ndarray):
+    """(cells (N,), [h00, h·h10, h01, h·h11] (N, 4)): the cubic Hermite basis at queries q in their cells."""
+    i = np.clip(np.searchsorted(x, q, side="right") - 1, 0, x.size - 2)
+    h = x[i + 1] - x[i]
+    t = (q - x[i]) / h
+    t2 = t * t
+    t3 = t2 * t
+    b = np.empty((q.size, 4))
+    b[:, 0] = 2 * t3 - 3 * t2 + 1
+    b[:, 1] = (t3 - 2 * t2 + t) * h
+    b[:, 2] = -2 * t3 + 3 * t2
+    b[:, 3] = (t3 - t2) * h
+    return i, b
+
+
+def _local_hermite(x: np.ndarray, D: np.ndarray):
+    """Per cell i, the 4 × w map from the Hermite basis coefficients to the weights of the w ≤ 4 nodes
+    first[i] … first[i] + w − 1 (values at i, i+1; slopes D[i], D[i+1]: 3-point stencils inside that window).
+    The same weights as :func:`hermite_weights`, without its (N, n) dense rows."""
+    n = x.size
+    w = min(4, n)
+    first = np.clip(np.arange(n - 1) - 1, 0, n - w)
+    W4 = np.zeros((n - 1, 4, w))
+    for i in range(n - 1):
+        cols = first[i] + np.arange(w)
+        W4[i, 0, i - first[i]] = 1.0
+        W4[i, 1] = D[i, cols]
+        W4[i, 2, i + 1 - first[i]] = 1.0
+        W4[i, 3] = D[i + 1, cols]
+        assert np.allclose(np.delete(D[i], cols), 0) and np.allclose(np.delete(D[i + 1], cols), 0)
+    return W4, first
+
+
 def _check_range(name, q, grid, clamp):
     lo, hi = grid[0], grid[-1]
     if not np.all(np.isfinite(q)):
@@ -89,6 +122,7 @@ class Surrogate:
         self.grids = [np.asarray(g, dtype=float) for g in (s.H_program, s.retention, s.H)]
         self.names = ("H_program", "retention", "H")
         self.D = [node_slopes_operator(g) for g in self.grids]
+        self._local = [_local_hermite(g, D) for g, D in zip(self.grids, self.D)]
         n = [g.size for g in self.grids]
         self._flat = {
             "tip": self.table.tip.reshape(n + [-1]),
@@ -109,25 +143,25 @@ class Surrogate:
         N = qs[0].size
         self.n_evaluations += N
         # local 4-node windows per axis (the Hermite weights with 3-point slopes have that support)
-        starts, locals_ = [], []
-        for g, D, q in zip(self.grids, self.D, qs):
-            cell, W = hermite_weights(g, D, q)
-            w = min(4, g.size)
-            st = np.clip(cell - 1, 0, g.size - w)
-            cols = st[:, None] + np.arange(w)
-            starts.append(cols)
-            locals_.append(np.take_along_axis(W, cols, axis=1))
+        starts, locals_, widths = [], [], []
+        for g, (W4, first), q in zip(self.grids, self._local, qs):
+            cell, basis = _hermite_basis(g, q)
+            locals_.append(np.matmul(basis[:, None, :], W4[cell])[:, 0, :])     # (N, w) node weights
+            starts.append(first[cell])
+            widths.append(W4.shape[2])
         wp, wr, wh = locals_
-        w3 = (wp[:, :, None, None] * wr[:, None, :, None] * wh[:, None, None, :]).reshape(N, -1)
-        ip = starts[0][:, :, None, None]
-        ir = starts[1][:, None, :, None]
-        ih = starts[2][:, None, None, :]
+        w3 = (wp[:, :, None, None] * wr[:, None, :, None] * wh[:, None, None, :]).reshape(N, 1, -1)
+        nP, nR, nH = (g.size for g in self.grids)
+        # flat table index of each query's window corner + the window's fixed offsets
+        off = ((np.arange(widths[0])[:, None, None] * nR + np.arange(widths[1])[None, :, None]) * nH
+               + np.arange(widths[2])[None, None, :]).ravel()
+        flat = ((starts[0] * nR + starts[1]) * nH + starts[2])[:, None] + off
         out = {}
         for name in OUTPUTS:
             if name in outputs:
                 T = self._flat[name]                       # (nP, nR, nH, k)
-                block = T[ip, ir, ih].reshape(N, -1, T.shape[-1])   # (N, 64, k)
-                v = np.einsum("nsk,ns->nk", block, w3)
+                block = np.take(T.reshape(-1, T.shape[-1]), flat, axis=0)   # (N, 64, k): one gather
+                v = np.matmul(w3, block)[:, 0, :]
                 tail = getattr(self.table, name).shape[3:]
                 out[name] = v.reshape(shape + tail)
         return Response(out.get("tip"), out.get("stiffness"), out.get("centreline"), self.table.centreline_x)
