@@ -39,7 +39,8 @@ import time
 from dataclasses import asdict, dataclass, field, replace
 
 STAGES = ("cooled", "field_off")
-PRESET_TARGETS = {"draft": 0.05, "default": 0.01, "fine": 0.002}
+PRESET_TARGETS = {"draft": 0.05, "default": 0.01, "fine": 0.005}   # as gripper_twin.fe.presets (0.2 % would be
+# below the reference's own mesh uncertainty, 0.3 %, and not verifiable)
 
 
 @dataclass(frozen=True)
