@@ -194,3 +194,21 @@ def test_shipped_trained_policy_on_held_out_seeds():
     e.close()
     assert trained.success_rate >= 0.6
     assert trained.successes >= scripted.successes - 3
+
+
+def test_ppo_training_smoke(tmp_path):
+    """The optional Stable-Baselines3 path (pip install -e '.[rl]'): a few PPO updates, a saved policy that
+    loads and acts, and the learning-curve plot. Skipped where the extra is not installed (CI)."""
+    pytest.importorskip("stable_baselines3")
+    from gripper_twin.env.train import SB3Policy, load_trained, train_ppo
+
+    logd = train_ppo(steps=1024, out=tmp_path, n_envs=1, progress=False, log=lambda *a: None, log_std_init=-1.0)
+    assert logd["env_steps"] >= 1024
+    assert (tmp_path / "policy.zip").is_file() and (tmp_path / "learning_curve.png").is_file()
+    pol = load_trained(tmp_path / "policy.zip")
+    assert isinstance(pol, SB3Policy)
+    e = gym.make(ID)
+    obs, _ = e.reset(seed=3)
+    a = pol(obs)
+    assert e.action_space.contains(np.asarray(a, dtype=np.float32).reshape(e.action_space.shape))
+    e.close()

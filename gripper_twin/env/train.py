@@ -275,8 +275,16 @@ def _sb3():
 
 
 def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "GripperTwin/Grasp-v0",
-              randomize: bool = True, n_envs: int = 2, progress: bool = True, log=print) -> dict:
-    """Stable-Baselines3 PPO on ``n_envs`` sync sub-envs; episode returns logged for the learning curve."""
+              randomize: bool = True, n_envs: int = 2, progress: bool = True, log=print,
+              log_std_init: float = 0.0) -> dict:
+    """Stable-Baselines3 PPO on ``n_envs`` sync sub-envs; episode returns logged for the learning curve.
+
+    ``log_std_init``: initial log standard deviation of the Gaussian policy (SB3's default 0: σ = 1, i.e.
+    random fields over the whole range, which crush nearly every object).
+
+    Measured (README): 300 k steps at σ₀ = 1 and 400 k at σ₀ = e⁻¹ both end on the policy that never closes
+    (every episode a drop, return −30, 0 % success): the drop penalty is smaller than the crush penalty that
+    exploration keeps meeting, and a hold is rarely found by chance. The CEM policy's structure avoids that."""
     PPO, BaseCallback = _sb3()
     import gymnasium as gym
     from stable_baselines3.common.env_util import make_vec_env
@@ -297,7 +305,7 @@ def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
             return True
 
     model = PPO("MlpPolicy", venv, seed=seed, verbose=0, device="cpu", n_steps=512,
-                batch_size=128, learning_rate=3e-4, gamma=0.99)
+                batch_size=128, learning_rate=3e-4, gamma=0.99, policy_kwargs={"log_std_init": float(log_std_init)})
     model.learn(total_timesteps=int(steps), callback=_Curve(), progress_bar=False)
     wall = time.perf_counter() - t0
     logd = {"algo": "ppo", "env_id": env_id, "randomize": randomize, "seed": seed, "env_steps": int(model.num_timesteps),
