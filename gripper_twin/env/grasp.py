@@ -19,6 +19,7 @@ from gymnasium import spaces, utils
 from ..errors import ParameterError, check_range
 
 PHASES = ("wait", "lift", "hold", "lower", "release")
+GRIP_BAND_N = 0.05      # lower edge of the optional grip shaping band (N; see GraspEnv, Rewards)
 
 
 @dataclass(frozen=True)
@@ -202,13 +203,16 @@ class GraspEnv(gym.Env, utils.EzPickle):
 
     ## Rewards
     Per step: r = `hold_reward`·[held] + `release_reward`·[released] + `release_bonus`·[released at the last step]
-    − `field_cost`·a² − `crush_penalty`·[crushed] − `drop_penalty`·[dropped], with
+    − `field_cost`·a² − `crush_penalty`·[crushed] − `drop_penalty`·[dropped] (+ `grip_reward`·[gripping], an
+    optional shaping term, 0 by default), with
 
     - *held*: the base is at least 5 mm above its start and the object has risen with it (it is less than 5 mm
       lower relative to the base than at the start);
     - *released*: in the release phase, both fingers' normal forces are below 0.01 N and the object stands on
       the table (within 3 mm of its rest height, slower than 5 cm/s);
-    - *crushed*, *dropped*: see Episode End; a is the applied field command.
+    - *crushed*, *dropped*: see Episode End; a is the applied field command;
+    - *gripping*: in the wait phase (before the lift), both fingers press on the object with more than
+      `GRIP_BAND_N` (0.05 N) and less than 80 % of its force limit.
 
     Defaults: `hold_reward` 1 (≈ 50 held steps in a perfect episode), `release_reward` 1 (15 release-phase
     steps), `release_bonus` 5, `crush_penalty` 50, `drop_penalty` 30, `field_cost` 0.01; a perfect episode
@@ -273,6 +277,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
     | `force_checks`      | int                  | `4`       | normal-force samples per step for the crush test                    |
     | `drop_tol_m`        | float                | `0.01`    | slip relative to the base that counts as a drop (m)                 |
     | `hold_reward`, `release_reward`, `release_bonus`, `crush_penalty`, `drop_penalty`, `field_cost` | float | 1, 1, 5, 50, 30, 0.01 | reward weights (see Rewards) |
+    | `grip_reward`       | float                | `0.0`     | optional shaping weight for gripping before the lift (see Rewards) |
     | `field_rate`        | float or None        | `None`    | slew-rate limit of the field driver (fraction of the max field per s) |
     | `render_mode`       | str or None          | `None`    | "rgb_array" (offscreen: MUJOCO_GL=egl or osmesa) or "human" (needs a display) |
     | `width`, `height`   | int                  | 480, 480  | rgb_array image size                                                |
@@ -290,6 +295,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                  reset_noise_scale: float = 5e-4, force_checks: int = 4, drop_tol_m: float = 0.01,
                  hold_reward: float = 1.0, release_reward: float = 1.0, release_bonus: float = 5.0,
                  crush_penalty: float = 50.0, drop_penalty: float = 30.0, field_cost: float = 0.01,
+                 grip_reward: float = 0.0,
                  field_rate: float | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera: str = "front",
                  **kwargs):
@@ -299,6 +305,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                                 force_checks=force_checks, drop_tol_m=drop_tol_m, hold_reward=hold_reward,
                                 release_reward=release_reward, release_bonus=release_bonus,
                                 crush_penalty=crush_penalty, drop_penalty=drop_penalty, field_cost=field_cost,
+                                grip_reward=grip_reward,
                                 field_rate=field_rate, render_mode=render_mode, width=width, height=height,
                                 camera=camera, **kwargs)
         from .rig import GraspRig
@@ -309,7 +316,8 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.field_rate = None if not field_rate else check_range("field_rate", field_rate, 0.0, 1e4, lo_open=True,
                                                                    unit="1/s")
         self.weights = dict(hold=float(hold_reward), release=float(release_reward), bonus=float(release_bonus),
-                            crush=float(crush_penalty), drop=float(drop_penalty), field=float(field_cost))
+                            crush=float(crush_penalty), drop=float(drop_penalty), field=float(field_cost),
+                            grip=float(grip_reward))
         self.rig = GraspRig(_design_from_scene(scene))
         self.sim = self.rig.sim
         self.model, self.data = self.rig.model, self.rig.data
@@ -469,6 +477,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
         terms = {"reward_hold": w["hold"] * held, "reward_field": -w["field"] * u * u,
                  "reward_release": w["release"] * released + w["bonus"] * (released and truncated),
                  "reward_crush": -w["crush"] * crushed, "reward_drop": -w["drop"] * dropped}
+        if w["grip"]:   # optional shaping: both fingers press, below 80 % of the limit, before the lift
+            lo, hi = GRIP_BAND_N, 0.8 * self.params.force_limit_N
+            terms["reward_grip"] = w["grip"] * bool(phase == "wait" and all(lo < f < hi for f in self._nf))
         info = {**terms, "phase": phase, "normal_N": np.array(self._nf), "max_normal_N": max_nf, "held": held,
                 "crushed": crushed, "dropped": dropped, "released": released, "sim_unstable": unstable,
                 "field_kA_m": self.sim.scales.field_to_kA_m(self.sim.H)}

@@ -276,7 +276,7 @@ def _sb3():
 
 def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "GripperTwin/Grasp-v0",
               randomize: bool = True, n_envs: int = 2, progress: bool = True, log=print,
-              log_std_init: float = 0.0) -> dict:
+              log_std_init: float = 0.0, env_kwargs: dict | None = None) -> dict:
     """Stable-Baselines3 PPO on ``n_envs`` sync sub-envs; episode returns logged for the learning curve.
 
     ``log_std_init``: initial log standard deviation of the Gaussian policy (SB3's default 0: σ = 1, i.e.
@@ -292,7 +292,7 @@ def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
     from . import register_envs
 
     register_envs()
-    venv = make_vec_env(lambda: gym.make(env_id, randomize=randomize), n_envs=n_envs, seed=seed)
+    venv = make_vec_env(lambda: gym.make(env_id, randomize=randomize, **(env_kwargs or {})), n_envs=n_envs, seed=seed)
     hist, t0 = [], time.perf_counter()
 
     class _Curve(BaseCallback):
@@ -309,7 +309,8 @@ def train_ppo(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
     model.learn(total_timesteps=int(steps), callback=_Curve(), progress_bar=False)
     wall = time.perf_counter() - t0
     logd = {"algo": "ppo", "env_id": env_id, "randomize": randomize, "seed": seed, "env_steps": int(model.num_timesteps),
-            "wall_s": wall, "n_envs": n_envs, "history": hist}
+            "wall_s": wall, "n_envs": n_envs, "log_std_init": float(log_std_init), "env_kwargs": dict(env_kwargs or {}),
+            "history": hist}
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -382,6 +383,10 @@ def _train_args(p):
     p.add_argument("--episodes-growth", type=float, default=1.0,
                    help="CEM: episodes per candidate grow to this multiple of --episodes over 20 iterations (default 1)")
     p.add_argument("--max-wall-s", type=float, default=None, help="CEM: stop after this wall time")
+    p.add_argument("--grip-reward", type=float, default=0.0,
+                   help="PPO: shaping weight for gripping before the lift (env option grip_reward; default 0)")
+    p.add_argument("--log-std-init", type=float, default=0.0,
+                   help="PPO: initial log standard deviation of the action noise (default 0: σ = 1)")
 
 
 def cmd_train(args):
@@ -389,7 +394,11 @@ def cmd_train(args):
 
     check_range("--steps", args.steps, 1, 1e10)
     if args.algo == "ppo":
-        logd = train_ppo(args.steps, args.out, args.seed, args.env, randomize=not args.no_randomize)
+        check_range("--grip-reward", args.grip_reward, 0.0, 100.0)
+        check_range("--log-std-init", args.log_std_init, -5.0, 2.0)
+        logd = train_ppo(args.steps, args.out, args.seed, args.env, randomize=not args.no_randomize,
+                         log_std_init=args.log_std_init,
+                         env_kwargs={"grip_reward": args.grip_reward} if args.grip_reward else None)
     else:
         check_range("--population", args.population, 4, 10_000)
         check_range("--episodes", args.episodes, 1, 1000)
