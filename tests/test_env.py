@@ -212,3 +212,31 @@ def test_ppo_training_smoke(tmp_path):
     a = pol(obs)
     assert e.action_space.contains(np.asarray(a, dtype=np.float32).reshape(e.action_space.shape))
     e.close()
+
+
+def test_grip_shaping_pays_only_for_a_safe_grip_before_the_lift():
+    """grip_reward (off by default): paid in the wait phase while both fingers press below 80 % of the limit."""
+    e = gym.make(ID, grip_reward=1.0)
+    pol = ScriptedController()
+    obs, _ = e.reset(seed=5)
+    pol.reset(e)
+    paid = []
+    done = False
+    while not done:
+        obs, r, term, trunc, info = e.step(pol(obs))
+        done = term or trunc
+        if info["reward_grip"]:
+            nf = info["normal_N"]
+            assert info["phase"] == "wait" and min(nf) > 0.05 and max(nf) < 0.8 * info_limit(e)
+        paid.append(info["reward_grip"])
+    e.close()
+    assert sum(paid) > 0
+    e0 = gym.make(ID)
+    e0.reset(seed=5)
+    _, _, _, _, info0 = e0.step(np.array([0.0], np.float32))
+    e0.close()
+    assert "reward_grip" not in info0
+
+
+def info_limit(e):
+    return e.unwrapped.params.force_limit_N
