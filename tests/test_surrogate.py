@@ -90,6 +90,24 @@ def test_slice_agrees_with_full_query(tiny):
     np.testing.assert_allclose(tip, sur.query(0.07, 0.6, 0.033).tip, atol=1e-12)
 
 
+def test_single_point_query_equals_the_batch_query(tiny):
+    """Three scalars take Surrogate._query_point; it must give the batch path's numbers (same weights)."""
+    _, table = tiny
+    sur = Surrogate(table)
+    rng = np.random.default_rng(4)
+    lo_hi = sur.ranges
+    pts = np.stack([rng.uniform(*lo_hi[n], 25) for n in sur.names], axis=1)
+    pts[0] = [lo_hi[n][0] for n in sur.names]          # grid corners
+    pts[1] = [lo_hi[n][1] for n in sur.names]
+    batch = sur.query(pts[:, 0], pts[:, 1], pts[:, 2])
+    for k, (hp, r, h) in enumerate(pts):
+        one = sur.query(float(hp), float(r), float(h))
+        assert one.tip.shape == (3,) and one.stiffness.shape == (3, 3)
+        np.testing.assert_allclose(one.tip, batch.tip[k], rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(one.stiffness, batch.stiffness[k], rtol=1e-13, atol=1e-12)
+        np.testing.assert_allclose(one.centreline, batch.centreline[k], rtol=1e-13, atol=1e-15)
+
+
 def test_out_of_range_is_refused_with_the_range_and_clamped_on_request(tiny):
     _, table = tiny
     sur = Surrogate(table)
@@ -99,6 +117,10 @@ def test_out_of_range_is_refused_with_the_range_and_clamped_on_request(tiny):
         sur.query(0.5, 1.0, 0.0)
     with pytest.raises(ParameterError, match="finite"):
         sur.query(0.1, 1.0, float("nan"))
+    with pytest.raises(ParameterError, match=r"H = 0.3 is outside the surrogate's range \[-0.1, 0.1\]"):
+        sur.query(0.1, 1.0, np.array([0.3]))                  # the batch path says the same
+    with pytest.raises(ParameterError, match="finite"):
+        sur.query(0.1, 1.0, np.array([np.nan, 0.0]))
     np.testing.assert_allclose(sur.query(0.1, 1.0, 0.3, clamp=True).tip, sur.query(0.1, 1.0, 0.1).tip)
     with pytest.raises(ParameterError, match="outside"):
         sur.slice(0.1).evaluate(0.2)

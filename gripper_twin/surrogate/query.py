@@ -12,6 +12,7 @@ unless ``clamp=True``.
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,12 +124,19 @@ class Surrogate:
         self.names = ("H_program", "retention", "H")
         self.D = [node_slopes_operator(g) for g in self.grids]
         self._local = [_local_hermite(g, D) for g, D in zip(self.grids, self.D)]
+        # for single-point queries (_query_point): grids as lists, the window's flat offsets, flat tables
+        self._grid_lists = [g.tolist() for g in self.grids]
+        nP, nR, nH = (g.size for g in self.grids)
+        wP, wR, wH = (W4.shape[2] for W4, _ in self._local)
+        self._off = ((np.arange(wP)[:, None, None] * nR + np.arange(wR)[None, :, None]) * nH
+                     + np.arange(wH)[None, None, :]).ravel()
         n = [g.size for g in self.grids]
         self._flat = {
             "tip": self.table.tip.reshape(n + [-1]),
             "stiffness": self.table.stiffness.reshape(n + [-1]),
             "centreline": self.table.centreline.reshape(n + [-1]),
         }
+        self._flat2 = {k: v.reshape(-1, v.shape[-1]) for k, v in self._flat.items()}
         self.n_evaluations = 0   # counted queries (for "effects cost nothing" checks)
 
     @property
@@ -136,7 +144,11 @@ class Surrogate:
         return {n: (float(g[0]), float(g[-1])) for n, g in zip(self.names, self.grids)}
 
     def query(self, H_program, retention, H, outputs=OUTPUTS, clamp: bool = False) -> Response:
-        """Response at arrays (broadcast together) of programming field, retention and operating field."""
+        """Response at arrays (broadcast together) of programming field, retention and operating field.
+
+        Three scalars take a short path (:meth:`_query_point`, ≈ 20 µs instead of ≈ 100 µs) with the same result."""
+        if np.ndim(H_program) == 0 and np.ndim(retention) == 0 and np.ndim(H) == 0:
+            return self._query_point((H_program, retention, H), outputs, clamp)
         qs = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (H_program, retention, H)))
         shape = qs[0].shape
         qs = [_check_range(n, q.ravel(), g, clamp) for n, q, g in zip(self.names, qs, self.grids)]
@@ -164,6 +176,39 @@ class Surrogate:
                 v = np.matmul(w3, block)[:, 0, :]
                 tail = getattr(self.table, name).shape[3:]
                 out[name] = v.reshape(shape + tail)
+        return Response(out.get("tip"), out.get("stiffness"), out.get("centreline"), self.table.centreline_x)
+
+    def _query_point(self, q3, outputs, clamp: bool) -> Response:
+        """:meth:`query` at one point: the same weights, with Python floats for the 1-D parts."""
+        ws, starts = [], []
+        for name, x, (W4, first), q in zip(self.names, self._grid_lists, self._local, q3):
+            q = float(q)
+            lo, hi = x[0], x[-1]
+            if not math.isfinite(q):
+                raise ParameterError(f"{name} must be finite, got [{q}]")
+            if clamp:
+                q = min(max(q, lo), hi)
+            elif q < lo - 1e-12 or q > hi + 1e-12:
+                raise ParameterError(f"{name} = {q:.6g} is outside the surrogate's range [{lo:g}, {hi:g}]; "
+                                     "pass clamp=True to clamp, or build a table that covers it")
+            q = min(max(q, lo), hi)
+            i = min(max(bisect.bisect_right(x, q) - 1, 0), len(x) - 2)
+            h = x[i + 1] - x[i]
+            t = (q - x[i]) / h
+            t2 = t * t
+            t3 = t2 * t
+            b = (2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h, -2 * t3 + 3 * t2, (t3 - t2) * h)
+            ws.append(np.dot(b, W4[i]))
+            starts.append(int(first[i]))
+        self.n_evaluations += 1
+        w3 = np.multiply.outer(np.multiply.outer(ws[0], ws[1]), ws[2]).ravel()
+        _, nR, nH = (len(x) for x in self._grid_lists)
+        idx = self._off + ((starts[0] * nR + starts[1]) * nH + starts[2])
+        out = {}
+        for name in OUTPUTS:
+            if name in outputs:
+                v = w3 @ self._flat2[name].take(idx, axis=0)
+                out[name] = v.reshape(getattr(self.table, name).shape[3:])
         return Response(out.get("tip"), out.get("stiffness"), out.get("centreline"), self.table.centreline_x)
 
     def slice(self, H_program: float, retention: float = 1.0, clamp: bool = False) -> "SurrogateSlice":
