@@ -26,6 +26,18 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+def save_figure(fig, path, dpi=None) -> Path:
+    """Tight layout, write a matplotlib figure (creating the folder), close it; returns the path."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def json_default(o):
     """``json.dumps(default=...)`` for numpy scalars and arrays and tuples."""
     import numpy as np

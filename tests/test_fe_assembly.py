@@ -7,8 +7,6 @@ agreement is limited by round-off (≈ 1e-8 relative here), so the tolerance is 
 """
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 

@@ -38,6 +38,8 @@ import math
 import time
 from dataclasses import asdict, dataclass, field, replace
 
+from ..io import save_figure
+
 STAGES = ("cooled", "field_off")
 PRESET_TARGETS = {"draft": 0.05, "default": 0.01, "fine": 0.005}   # as gripper_twin.fe.presets (0.2 % would be
 # below the reference's own mesh uncertainty, 0.3 %, and not verifiable)
@@ -616,12 +618,7 @@ def plot(res: dict, path) -> None:
                  f"reference: P2 {res['reference']['mesh']}, steps extrapolated", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    from pathlib import Path
-
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path, dpi=130)
 
 
 def add_args(p):

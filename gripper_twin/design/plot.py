@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .problem import TARGET_LABELS
+from ..io import save_figure
 from .result import DesignResult
 
 
@@ -81,7 +82,4 @@ def plot_design(result: DesignResult, path) -> Path:
     ax.legend(fontsize=7, loc="best")
     ax.set_title(f"design: {p.target} vs {p.unknown} ({result.path.split(' (')[0]}); l = {p.length_mm:g} mm, "
                  f"h = {p.thickness_mm:g} mm", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)

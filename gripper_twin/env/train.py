@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
+from ..io import save_figure
 
 # fixed observation normalisation (offset, scale) per entry, from the documented physical ranges
 OBS_OFFSET = np.array([-0.012, -0.04, 0.012, -0.04, 0.5, 0.5, 0, 0, 0.01, 0, 0, 0, 0, 0.015, 0.5, 1.25])
@@ -219,6 +220,7 @@ def train_cem(steps: int = 200_000, out=None, seed: int = 0, env_id: str = "Grip
         from tqdm import tqdm
 
         bar = tqdm(total=int(steps), desc="cem", unit="step", leave=False)
+    seeds = np.zeros(0, dtype=np.int64)
     try:
         while used < steps and (max_wall_s is None or time.perf_counter() - t0 < max_wall_s):
             n_ep = int(round(episodes * (1 + (episodes_growth - 1) * min(1.0, it / max(growth_iterations, 1)))))
@@ -361,12 +363,7 @@ def plot_curve(hist, path, title: str, reference: dict | None = None) -> Path:
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------------------------- CLI

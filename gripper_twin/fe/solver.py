@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from skfem import CellBasis, ElementTriP1, ElementTriP2, FacetBasis, LinearForm
 
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ConvergenceError
 from . import forms, niti
 from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import principal_stretch_min, to4

@@ -263,11 +263,8 @@ class SurrogateCoupling:
     def chain_parameters(self, H: float):
         """(rest angles q (N,), dimensionless stiffness k̄ (N,)) of one finger at its own field H."""
         if self._table is not None:
-            Hg, Hl, Q, Kt = self._table
-            if not Hg[0] <= H <= Hg[-1]:
-                raise ParameterError(f"H = {H:.6g} is outside the surrogate's range [{Hg[0]:g}, {Hg[-1]:g}]")
-            i = min(max(bisect.bisect_right(Hl, H) - 1, 0), len(Hl) - 2)
-            t = (H - Hl[i]) / (Hl[i + 1] - Hl[i])
+            _, _, Q, Kt = self._table
+            i, t = self._table_cell(H)
             return Q[i] + t * (Q[i + 1] - Q[i]), Kt[i] + t * (Kt[i + 1] - Kt[i])
         q, k = self._params_batch(np.array([H]))
         return q[0], k[0]
@@ -303,20 +300,24 @@ class SurrogateCoupling:
         self.update_time_s += time.perf_counter() - t0
         return True
 
+    def _table_cell(self, H: float) -> tuple[int, float]:
+        """(interval i, fraction t) of field H in the chain-parameter table; ParameterError outside it."""
+        Hg, Hl, _, _ = self._table
+        if not Hg[0] <= H <= Hg[-1]:
+            raise ParameterError(f"H = {H:.6g} is outside the surrogate's range [{Hg[0]:g}, {Hg[-1]:g}]")
+        i = min(max(bisect.bisect_right(Hl, H) - 1, 0), len(Hl) - 2)
+        return i, (H - Hl[i]) / (Hl[i + 1] - Hl[i])
+
     def _set_from_table(self, H: float, qs, ks, dd) -> None:
         """set_field's table path: one interpolated row [q, k_SI] per distinct finger field (the same result as
         chain_parameters + _beta; the row layout saves the per-array work, measured 27 → 12 μs in the env)."""
-        Hg, Hl, _, _ = self._table
         N = self.layout.N
         rows, ksum = self._rows, self._ksum
         done = {}
         for F in self.fingers:
             Hf = self.h_sign[F] * H
             if Hf not in done:
-                if not Hg[0] <= Hf <= Hg[-1]:
-                    raise ParameterError(f"H = {Hf:.6g} is outside the surrogate's range [{Hg[0]:g}, {Hg[-1]:g}]")
-                i = min(max(bisect.bisect_right(Hl, Hf) - 1, 0), len(Hl) - 2)
-                t = (Hf - Hl[i]) / (Hl[i + 1] - Hl[i])
+                i, t = self._table_cell(Hf)
                 r0 = rows[i]
                 done[Hf] = (r0 + t * (rows[i + 1] - r0), ksum[i] + t * (ksum[i + 1] - ksum[i]))
             row = done[Hf][0]

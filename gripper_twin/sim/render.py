@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import save_figure
+
 
 def ensure_offscreen_gl(default: str = "egl") -> str:
     """Select an offscreen GL backend (MUJOCO_GL, default ``egl``), also when mujoco is already imported.
@@ -81,12 +83,7 @@ def panel(images: list[np.ndarray], labels: list[str], path, title: str | None =
         ax.axis("off")
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def render_grasp_figure(design=None, surrogate=None, path="docs/grasp.png", H_grip_kA_m: float = 90.0,

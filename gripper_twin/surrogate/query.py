@@ -90,6 +90,11 @@ def _local_hermite(x: np.ndarray, D: np.ndarray):
     return W4, first
 
 
+def _out_of_range(name, q: float, lo: float, hi: float) -> ParameterError:
+    return ParameterError(f"{name} = {q:.6g} is outside the surrogate's range [{lo:g}, {hi:g}]; "
+                          "pass clamp=True to clamp, or build a table that covers it")
+
+
 def _check_range(name, q, grid, clamp):
     lo, hi = grid[0], grid[-1]
     if not np.all(np.isfinite(q)):
@@ -98,8 +103,7 @@ def _check_range(name, q, grid, clamp):
         return np.clip(q, lo, hi)
     bad = (q < lo - 1e-12) | (q > hi + 1e-12)
     if bad.any():
-        raise ParameterError(f"{name} = {q[bad][0]:.6g} is outside the surrogate's range [{lo:g}, {hi:g}]; "
-                             "pass clamp=True to clamp, or build a table that covers it")
+        raise _out_of_range(name, float(q[bad][0]), lo, hi)
     return np.clip(q, lo, hi)
 
 
@@ -189,8 +193,7 @@ class Surrogate:
             if clamp:
                 q = min(max(q, lo), hi)
             elif q < lo - 1e-12 or q > hi + 1e-12:
-                raise ParameterError(f"{name} = {q:.6g} is outside the surrogate's range [{lo:g}, {hi:g}]; "
-                                     "pass clamp=True to clamp, or build a table that covers it")
+                raise _out_of_range(name, q, lo, hi)
             q = min(max(q, lo), hi)
             i = min(max(bisect.bisect_right(x, q) - 1, 0), len(x) - 2)
             h = x[i + 1] - x[i]
