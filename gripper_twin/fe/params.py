@@ -59,9 +59,10 @@ class MAEParams:
 
     lam: float = 100.0       # Lamé parameter / G_MAE
     G: float = 1.0           # shear modulus / G_MAE (1 by definition of the units)
-    Mr: float = 0.275        # remanent magnetization, dimensionless, along +x
+    Mr: float = 0.275        # remanent magnetization, dimensionless
     law: str = "svk"
     magnetization: str = "linear"
+    Mr_angle: float = 0.0    # direction of M_r from the finger axis (+x) toward +y, radians
 
     def __post_init__(self):
         check_range("lam_MAE", self.lam, -2.0 / 3.0 * self.G, 1e7, lo_open=True)
@@ -71,6 +72,7 @@ class MAEParams:
             raise ParameterError(f"MAE law = {self.law!r}; allowed: 'svk', 'neohooke'")
         if self.magnetization not in ("linear", "polar"):
             raise ParameterError(f"magnetization = {self.magnetization!r}; allowed: 'linear', 'polar'")
+        check_range("Mr_angle", self.Mr_angle, -6.3, 6.3, unit="rad")
 
 
 @dataclass(frozen=True)
@@ -79,10 +81,13 @@ class Geometry:
 
     length: float = 10.0    # l / h
     h_N: float = 0.1        # NiTi thickness / h, 0 <= h_N < 1 (0: pure MAE)
+    width: float | None = None  # finger width / h; None: plane strain (infinitely wide)
 
     def __post_init__(self):
         check_range("length", self.length, 0.5, 1000)
         check_range("h_N", self.h_N, 0.0, 1.0, hi_open=True)
+        if self.width is not None:
+            check_range("width", self.width, 0.0, 1000.0, lo_open=True)
 
     @property
     def thickness(self) -> float:
@@ -111,8 +116,11 @@ class SolverSettings:
     line_search: bool = False   # regula-falsi line search on the slope of the energy when Newton overshoots
     extrapolate: bool = True    # predictor: extrapolate the previous increment within a segment
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
+    dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
 
     def __post_init__(self):
+        if self.dimension not in (2, 3):
+            raise ParameterError(f"dimension = {self.dimension!r}; allowed: 2, 3")
         if self.order not in (1, 2):
             raise ParameterError(f"order = {self.order!r}; allowed: 1, 2")
         if self.pattern not in ("diag", "x"):

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from skfem import CellBasis, ElementTriP1, ElementTriP2, FacetBasis, LinearForm
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, ParameterError
 from . import forms, niti
 from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import principal_stretch_min, to4
@@ -71,6 +71,11 @@ class Cantilever:
     def __init__(self, model: Model | None = None):
         self.model = model = model or Model()
         s = model.solver
+        if s.dimension != 2:
+            raise ParameterError("Cantilever is the 2-D plane-strain model; dimension = 3 is not available yet")
+        if model.mae.Mr_angle != 0.0:
+            raise ParameterError(f"MAE Mr_angle = {model.mae.Mr_angle!r}: only magnetization along the finger axis "
+                                 "(Mr_angle = 0) is implemented")
         geo = model.geometry
         self.mesh, self.mesh_spec = make_mesh(geo, s.mesh, s.pattern)
         element = ElementTriP2() if s.order == 2 else ElementTriP1()
