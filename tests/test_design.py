@@ -85,7 +85,6 @@ def test_grip_program_matches_fe_grip_force():
 
 
 def test_cli_design_writes_plot_and_json(tmp_path, capsys):
-    import gripper_twin.design.command  # noqa: F401  (registers the subcommand)
     from gripper_twin.cli import main
 
     png, js = tmp_path / "d.png", tmp_path / "d.json"

@@ -173,7 +173,6 @@ def test_training_smoke(tmp_path):
 
 
 def test_evaluate_cli(capsys):
-    import gripper_twin.env.commands  # noqa: F401  (registers evaluate/train/env)
     from gripper_twin.cli import main
 
     assert main(["evaluate", "--policy", "scripted", "--episodes", "2", "--no-randomize"]) == 0

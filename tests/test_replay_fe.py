@@ -131,7 +131,7 @@ def test_bad_input(run, tmp_path):
 def test_result_without_states_records_history_and_final_mesh(run, tmp_path, capsys):
     import dataclasses
 
-    import gripper_twin.replay.commands as rc
+    import gripper_twin.cli.replay as rc
 
     _, res = run
     bare = dataclasses.replace(res, states=[])
@@ -160,7 +160,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path):
 
 
 def test_cli_rerun_option_summary_and_bench(run, tmp_path, capsys):
-    import gripper_twin.replay.commands as rc
+    import gripper_twin.cli.replay as rc
     from gripper_twin.cli import main
 
     _, res = run

@@ -187,7 +187,6 @@ def test_fragile_object_force_limit():
 def test_cli_scene_list_and_run(tmp_path, capsys):
     import json
 
-    import gripper_twin.scenes.commands  # noqa: F401  (registers "scene")
     from gripper_twin import cli
 
     assert cli.main(["scene", "list"]) == 0

@@ -57,7 +57,6 @@ def test_no_field_no_grip(tiny_sur):  # noqa: F811
 
 def test_cli_grasp_json_and_scene_roundtrip(tiny_sur, tmp_path, capsys):  # noqa: F811
     from gripper_twin import cli
-    import gripper_twin.sim.commands  # noqa: F401  (registers grasp / sim)
 
     table = str(tmp_path / "t")
     tiny_sur.table.save(tmp_path / "t" / "surrogate.npz")

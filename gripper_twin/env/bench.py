@@ -132,66 +132,9 @@ def run_bench(steps: int = 3000, vec_steps: int = 400, envs=(2, 8), modes=("sync
     return out
 
 
-# ---------------------------------------------------------------------------------------------- CLI
-def _env_args(p):
-    sub = p.add_subparsers(dest="env_command", required=True)
-    b = sub.add_parser("bench", help="env steps/s (single, make_vec sync/async with 2 and 8 envs) and env overhead over mj_step")
-    b.add_argument("--steps", type=int, default=3000, help="single-env steps (default 3000)")
-    b.add_argument("--vec-steps", type=int, default=400, help="vector steps per configuration (default 400)")
-    b.add_argument("--envs", default="2,8", help="sub-env counts (default 2,8)")
-    b.add_argument("--modes", default="sync,async", help="vectorization modes (default sync,async)")
-    b.add_argument("--json", default=None)
-    c = sub.add_parser("check", help="gymnasium's check_env on GripperTwin/Grasp-v0 and GraspSwitch-v0")
-    c.add_argument("--render", action="store_true", help="also check the rgb_array render mode (needs EGL/OSMesa)")
-    r = sub.add_parser("render", help="render one scripted episode (rgb_array) to a PNG strip")
-    r.add_argument("--out", default="out/env_episode.png")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--frames", type=int, default=6)
-
-
-def cmd_env(args):
-    from ..errors import ParameterError, check_range
-
-    if args.env_command == "bench":
-        check_range("--steps", args.steps, 10, 1e8)
-        check_range("--vec-steps", args.vec_steps, 10, 1e8)
-        try:
-            envs = tuple(int(v) for v in args.envs.split(","))
-        except ValueError:
-            raise ParameterError(f"--envs {args.envs!r}: expected comma-separated integers") from None
-        modes = tuple(m.strip() for m in args.modes.split(","))
-        bad = set(modes) - {"sync", "async"}
-        if bad:
-            raise ParameterError(f"--modes: unknown {sorted(bad)}; allowed: sync, async")
-        res = run_bench(args.steps, args.vec_steps, envs, modes)
-        if args.json:
-            from ..cli import _write_json
-
-            _write_json(args.json, res)
-        return 0
-    if args.env_command == "check":
-        import warnings
-
-        import gymnasium as gym
-        from gymnasium.utils.env_checker import check_env
-
-        from . import ENV_IDS, register_envs
-
-        register_envs()
-        for env_id in ENV_IDS:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                env = gym.make(env_id, render_mode="rgb_array" if args.render else None)
-                check_env(env.unwrapped, skip_render_check=not args.render)
-                env.close()
-            print(f"{env_id}: check_env passed, {len(caught)} warning(s)")
-            for w in caught:
-                print(f"  warning: {w.message}")
-        return 0
-    return _render_episode(args.out, args.seed, args.frames)
-
-
-def _render_episode(out, seed, frames):
+def render_episode(out, seed: int = 0, frames: int = 6) -> int:
+    """Render one scripted episode of GripperTwin/Grasp-v0 (rgb_array) to a PNG strip of ``frames`` images at
+    ``out``; returns 0."""
     import gymnasium as gym
 
     from ..sim.render import panel
@@ -219,6 +162,3 @@ def _render_episode(out, seed, frames):
                                        + ("success" if info.get("is_success") else "failure"))
     print(f"wrote {p}")
     return 0
-
-
-cmd_env.add_args = _env_args

@@ -14,12 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..data import data_dir
 from ..errors import ParameterError
 from ..io import atomic_write_bytes, atomic_write_text, json_default as _json_default
 from .spec import SurrogateSpec
 
 ARRAYS = ("tip", "stiffness", "centreline", "centreline_x")
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+MODELS_DIR = data_dir("models")
 
 
 def default_table_path() -> Path:

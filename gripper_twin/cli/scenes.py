@@ -3,32 +3,37 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..cli import register
-from ..errors import ParameterError
+from .common import add_json_arg, add_rerun_sink_args, deliver_recording, recording_target, rerun_sink, write_json
 
+SCENE_HELP = "scenes (envs/*.toml): run one with only the effects it calls for, or list them"
 DEFAULT_SCENE = "paper_gripper.toml"
 
 
 def envs_dir() -> Path:
-    """The scene folder: ./envs if it exists, else the repository's envs/ next to the package."""
+    """The scene folder of ``scene list`` and ``scene run``: ./envs if it exists, else the shipped scenes
+    (:func:`gripper_twin.data.data_dir`)."""
     here = Path("envs")
     if here.is_dir():
         return here
-    return Path(__file__).resolve().parents[2] / "envs"
+    from ..data import data_dir
+
+    return data_dir("envs")
 
 
-def _args(p):
+def add_scene_args(p) -> None:
     sub = p.add_subparsers(dest="scene_command", required=True)
     r = sub.add_parser("run", help="run a scene file (default: envs/paper_gripper.toml, replay out/paper_gripper.rrd)")
     r.add_argument("path", nargs="?", default=None, help="scene .toml (default: envs/paper_gripper.toml)")
     r.add_argument("--rerun", default=None, help="write a rerun replay here (default: the scene's replay.rerun)")
     r.add_argument("--no-rerun", action="store_true", help="no replay, even if the scene asks for one")
-    r.add_argument("--json", default=None, help="write the SceneResult as JSON")
+    add_json_arg(r, help="write the SceneResult as JSON")
+    add_rerun_sink_args(r)
     sub.add_parser("list", help="the scenes in envs/ with a one-line description each")
 
 
-def cmd_scene(args):
-    from .schema import load_scene
+def run_scene(args) -> int:
+    from ..errors import ParameterError
+    from ..scenes.schema import load_scene
 
     if args.scene_command == "list":
         d = envs_dir()
@@ -42,18 +47,19 @@ def cmd_scene(args):
             except ParameterError as e:
                 print(f"{f.stem:<18} INVALID: {e}")
         return 0
-    from .run import run_scene
+    from ..scenes.run import run_scene as run
 
     path = Path(args.path) if args.path else envs_dir() / DEFAULT_SCENE
-    rerun = False if args.no_rerun else args.rerun
-    res = run_scene(path, rerun=rerun, log=print)
+    live = rerun_sink(args) != "file"
+    if args.no_rerun:
+        if live:
+            raise ParameterError(f"--no-rerun with --{rerun_sink(args)}: give one or the other")
+        rerun = False
+    else:
+        rerun = recording_target(args, args.rerun, path.stem) if live else args.rerun
+    res = run(path, rerun=rerun, log=print)
     print(res.summary())
     if args.json:
-        from ..cli import _write_json
-
-        _write_json(args.json, res.to_dict())
+        write_json(args.json, res.to_dict())
+    deliver_recording(args, res.rerun, "gripper_twin_scene")
     return 0
-
-
-cmd_scene.add_args = _args
-register("scene", "scenes (envs/*.toml): run one with only the effects it calls for, or list them")(cmd_scene)

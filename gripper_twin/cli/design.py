@@ -1,13 +1,12 @@
 """``gripper-twin design``: choose the programming field and/or NiTi thickness for a target (SI in, SI out)."""
 from __future__ import annotations
 
-from ..cli import register
-from ..errors import ParameterError
+from .common import add_json_arg, write_json
 
 DESIGN_HELP = "choose the programming field and/or NiTi thickness for a target bend, stroke or grip force"
 
 
-def _add_args(p):
+def add_design_args(p) -> None:
     p.add_argument("--target", required=True, choices=("residual", "stroke", "force", "in-field"),
                    help="residual: tip deflection after field removal; in-field: in the programming field after "
                         "cooling; stroke: tip(H_op) - tip(0); force: blocked grip force at H_op")
@@ -40,12 +39,12 @@ def _add_args(p):
     p.add_argument("--rtol", type=float, default=0.005, help="relative tolerance of the FE verification (default 0.005)")
     p.add_argument("--n-scan", type=int, default=None, help="points of the coarse scan (default 4 field, 9 h_N)")
     p.add_argument("--plot", default=None, help="write a PNG of the target against the unknown")
-    p.add_argument("--json", default=None, help="write the result as JSON")
+    add_json_arg(p, help="write the result as JSON")
 
 
-def cmd_design(args):
-    from ..cli import _write_json
-    from . import DesignProblem, solve
+def run_design(args) -> int:
+    from ..design import DesignProblem, solve
+    from ..errors import ParameterError
 
     value = args.value
     if args.maximize:
@@ -74,9 +73,5 @@ def cmd_design(args):
     if args.plot:
         print(f"wrote {res.plot(args.plot)}")
     if args.json:
-        _write_json(args.json, res.to_dict())
+        write_json(args.json, res.to_dict())
     return 0
-
-
-cmd_design.add_args = _add_args
-register("design", DESIGN_HELP)(cmd_design)

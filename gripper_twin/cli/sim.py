@@ -5,18 +5,23 @@ import json
 import time
 from pathlib import Path
 
-from ..cli import register
 from ..errors import ParameterError
+from .common import add_rerun_sink_args, deliver_recording, recording_target, write_json
+
+GRASP_HELP = "MuJoCo gripper: program, close on an object with the field, report the grip force (N)"
+SIM_HELP = "MuJoCo gripper: validate against the FE, bench, write the model, render"
 
 
 def _design_args(p):
+    from ..sim.design import STIFFNESS_MODES
+
     p.add_argument("--table", default=None, help="surrogate table (file or folder; default: the shipped paper finger)")
     p.add_argument("--H-program", type=float, default=None, help="programming field, dimensionless (default 0.1 = 89 kA/m)")
     p.add_argument("--retention", type=float, default=None, help="retained phase strain after heating (default 1)")
     p.add_argument("--segments", type=int, default=None, help="hinge segments per finger (default 8)")
     p.add_argument("--timestep", type=float, default=None, help="physics time step in s (default 0.001)")
     p.add_argument("--stiffness", default=None,
-                   choices=("calibrated", "field-response", "calibrated-exp", "hybrid", "tip-rotation"),
+                   choices=STIFFNESS_MODES,
                    help="joint stiffness rule (default calibrated: C_yy, C_θθ = FE; tip-rotation: uniform k = N/C_θθ)")
     p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default 10)")
 
@@ -31,7 +36,7 @@ def _object_args(p):
 
 
 def _design_from_args(args):
-    from .design import FingerSpec, GripperDesign, ObjectSpec, load_design
+    from ..sim.design import FingerSpec, GripperDesign, ObjectSpec, load_design
 
     base = GripperDesign()
     scene_path = getattr(args, "scene", None)
@@ -74,7 +79,7 @@ def _surrogate(args, design):
 
 
 # ---------------------------------------------------------------------------------------------- grasp
-def _grasp_args(p):
+def add_grasp_args(p) -> None:
     p.add_argument("--scene", default=None, help="scene: an MJCF written by gripper-twin (sim model / --write-scene) or a design JSON")
     p.add_argument("--field", type=float, default=90.0, help="grip field in kA/m (default 90, the paper's)")
     p.add_argument("--json", default=None, help="write the result as JSON")
@@ -86,12 +91,13 @@ def _grasp_args(p):
     p.add_argument("--quiet", action="store_true")
     _design_args(p)
     _object_args(p)
+    add_rerun_sink_args(p)
 
 
-def cmd_grasp(args):
-    from .contact import grasp
-    from .mjcf import build_scene, load_scene
-    from .simulator import GripperSim
+def run_grasp(args) -> int:
+    from ..sim.contact import grasp as grasp_run
+    from ..sim.mjcf import build_scene, load_scene
+    from ..sim.simulator import GripperSim
 
     log = (lambda *a: None) if args.quiet else print
     t0 = time.perf_counter()
@@ -115,11 +121,12 @@ def cmd_grasp(args):
         log(f"wrote {args.write_scene}")
     log(f"gripper-twin grasp: model ready in {time.perf_counter() - t0:.2f} s")
     recorder = None
-    if args.rrd:
-        from .recording import make_recorder
+    rrd = recording_target(args, args.rrd, "grasp")
+    if rrd:
+        from ..sim.recording import make_recorder
 
-        recorder = make_recorder(args.rrd)
-    res = grasp(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log, recorder=recorder)
+        recorder = make_recorder(rrd)
+    res = grasp_run(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log, recorder=recorder)
     w = design.finger.width_m
     print(f"grip force: {res.grip_force_N:.3f} N per finger (mean normal force; "
           + ", ".join(f"{F}: {fc.normal_N:.3f} N" for F, fc in res.fingers.items())
@@ -129,23 +136,18 @@ def cmd_grasp(args):
     print(f"  paper §4 blocked estimate: 1.25 N (width not stated); {res.coupling['updates']} model updates from the "
           f"surrogate, {res.coupling['surrogate_evaluations']} surrogate evaluations (all when programmed)")
     if args.png:
-        from .render import render, save_png
+        from ..sim.render import render, save_png
 
         save_png(render(sim.model, sim.data, camera="front"), args.png)
         log(f"wrote {args.png}")
     if args.json:
-        from ..cli import _write_json
-
-        _write_json(args.json, res.to_dict())
+        write_json(args.json, res.to_dict())
+    deliver_recording(args, rrd, "gripper_twin_grasp")
     return 0
 
 
-cmd_grasp.add_args = _grasp_args
-register("grasp", "MuJoCo gripper: program, close on an object with the field, report the grip force (N)")(cmd_grasp)
-
-
 # ---------------------------------------------------------------------------------------------- sim ...
-def _sim_args(p):
+def add_sim_args(p) -> None:
     sub = p.add_subparsers(dest="sim_command", required=True)
     v = sub.add_parser("validate", help="MuJoCo vs FE: free tip, tip stiffness, blocked force (paper §4)")
     _design_args(v)
@@ -169,14 +171,12 @@ def _sim_args(p):
     r.add_argument("--field", type=float, default=90.0, help="grip field in kA/m (default 90)")
 
 
-def cmd_sim(args):
-    from ..cli import _write_json
-
+def run_sim(args) -> int:
     sc = args.sim_command
     design = _design_from_args(args)
     sur = _surrogate(args, design)
     if sc == "validate":
-        from .validate import DEFAULT_FIELDS, format_report, validate
+        from ..sim.validate import DEFAULT_FIELDS, format_report, validate
 
         fields = DEFAULT_FIELDS
         if args.fields:
@@ -189,10 +189,10 @@ def cmd_sim(args):
         rep = validate(sur, design, fields, check_grip_force=not args.no_grip_force)
         print(format_report(rep))
         if args.json:
-            _write_json(args.json, rep.to_dict())
+            write_json(args.json, rep.to_dict())
         return 0
     if sc == "bench":
-        from .bench import bench_speed, sweep_segments
+        from ..sim.bench import bench_speed, sweep_segments
 
         res = bench_speed(sur, design, n_steps=args.steps)
         print(f"gripper-twin sim bench: two fingers + object gripped at 90 kA/m ({res['contacts']} contacts), "
@@ -205,10 +205,10 @@ def cmd_sim(args):
             print("accuracy and speed vs N (free tip over H = 0, 0.1, 0.2; blocked force at 90 kA/m):")
             out["sweep"] = sweep_segments(sur, Ns, design, log=print)
         if args.json:
-            _write_json(args.json, out)
+            write_json(args.json, out)
         return 0
     if sc == "model":
-        from .mjcf import build_scene
+        from ..sim.mjcf import build_scene
 
         scene = build_scene(design, sur)
         path = scene.write(args.out)
@@ -218,13 +218,9 @@ def cmd_sim(args):
         print(f"wrote {path} (gap {scene.gap_m * 1e3:.2f} mm, N = {design.segments}) and {path.with_suffix('.design.json')}")
         return 0
     if sc == "render":
-        from .render import render_grasp_figure
+        from ..sim.render import render_grasp_figure
 
         path = render_grasp_figure(design, sur, args.out, H_grip_kA_m=args.field)
         print(f"wrote {path}")
         return 0
     raise ParameterError(f"unknown sim command {sc!r}")
-
-
-cmd_sim.add_args = _sim_args
-register("sim", "MuJoCo gripper: validate against the FE, bench, write the model, render")(cmd_sim)

@@ -1,17 +1,12 @@
 """``gripper-twin surrogate build|query|check|bench``."""
 from __future__ import annotations
 
-import json
-import time
-from pathlib import Path
+from .common import add_field_args, add_json_arg, add_scales_args, field_from_args, scales_from_args, write_json
 
-import numpy as np
-
-from ..cli import register
-from ..errors import ParameterError
+SURROGATE_HELP = "field → deflection/stiffness surrogate: build, query, check, bench"
 
 
-def _add_args(p):
+def add_surrogate_args(p) -> None:
     sub = p.add_subparsers(dest="surrogate_command", required=True)
     b = sub.add_parser("build", help="FE sweep → table under models/ (parallel, resumable)")
     b.add_argument("--design", default=None, help="JSON file with a SurrogateSpec (design + grids); default: the paper's finger")
@@ -22,27 +17,49 @@ def _add_args(p):
     b.add_argument("--no-progress", action="store_true")
     q = sub.add_parser("query", help="interpolate the finger response")
     q.add_argument("--table", default=None, help="table file or folder (default: the shipped paper finger)")
-    q.add_argument("--H-program", type=float, default=0.1, help="programming field (dimensionless)")
+    add_field_args(q, "--H-program", 0.1, "programming field (dimensionless)",
+                   "programming field in kA/m (converted with --h-mm, --G-MPa); instead of --H-program")
     q.add_argument("--retention", type=float, default=1.0, help="retained fraction of the phase strain (1 = as programmed)")
-    q.add_argument("--H", type=float, default=0.0, help="operating field (dimensionless)")
+    add_field_args(q, "--H", 0.0, "operating field (dimensionless)",
+                   "operating field in kA/m (converted with --h-mm, --G-MPa); instead of --H")
+    q.add_argument("--width-mm", type=float, default=10.0,
+                   help="finger width for the stiffness in SI (N/m, N, N·m per rad; default 10 mm)")
+    add_scales_args(q)
     q.add_argument("--clamp", action="store_true", help="clamp out-of-range inputs instead of refusing them")
-    q.add_argument("--json", default=None)
+    add_json_arg(q, help=None)
     c = sub.add_parser("check", help="recompute held-out points with the FE solver and report the errors")
     c.add_argument("--table", default=None)
     c.add_argument("--points", type=int, default=4)
-    c.add_argument("--json", default=None)
+    add_json_arg(c, help=None)
     be = sub.add_parser("bench", help="query speed (single, batch, slice) vs the FE solve time")
     be.add_argument("--table", default=None)
-    be.add_argument("--json", default=None)
+    add_json_arg(be, help=None)
 
 
-def cmd_surrogate(args):
-    from . import Surrogate, SurrogateSpec, load
-    from .table import default_table_path
+def stiffness_si(K, scales, width_m: float):
+    """The 3×3 tip stiffness (u_x, u_y, rotation) in SI for a finger of width ``width_m``: entry (i, j) times
+    G_MAE·w·h^(a_i + a_j), a = (0, 0, 1) — N/m for forces per displacement, N/rad and N for the couplings,
+    N·m/rad for moment per rotation. (Per unit width the dimensionless stiffness is in G_MAE·h^(a_i+a_j).)"""
+    import numpy as np
+
+    a = np.array([0, 0, 1])
+    return np.asarray(K, float) * scales.G_MAE_Pa * width_m * scales.h_m ** (a[:, None] + a[None, :])
+
+
+def run_surrogate(args) -> int:
+    import json
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from ..errors import ParameterError
+    from ..surrogate import Surrogate, SurrogateSpec, load
+    from ..surrogate.table import default_table_path
 
     sc = args.surrogate_command
     if sc == "build":
-        from .build import build
+        from ..surrogate.build import build
 
         spec = SurrogateSpec()
         if args.design:
@@ -62,50 +79,56 @@ def cmd_surrogate(args):
             print(f"held-out accuracy ({a['points']} points): tip {a['max_tip_error']:.2e}, stiffness "
                   f"{a['max_stiffness_error']:.2e}, centreline {a['max_centreline_error_h']:.2e} h")
         return 0
+    if sc == "query":
+        from ..errors import check_range
+
+        S = scales_from_args(args)
+        width_m = check_range("--width-mm", args.width_mm, 0, 1e4, lo_open=True, unit="mm") * 1e-3
+        H_program = field_from_args(args, "--H-program", S)
+        H = field_from_args(args, "--H", S)
     table = load(args.table)
     sur = Surrogate(table)
     if sc == "query":
-        r = sur.query(args.H_program, args.retention, args.H, clamp=args.clamp)
-        from ..units import PAPER_SCALES as S
-
-        print(f"H_program = {args.H_program} ({S.field_to_kA_m(args.H_program):.1f} kA/m), retention = {args.retention}, "
-              f"H = {args.H} ({S.field_to_kA_m(args.H):.1f} kA/m)")
+        r = sur.query(H_program, args.retention, H, clamp=args.clamp)
+        print(f"H_program = {H_program:.6g} ({S.field_to_kA_m(H_program):.1f} kA/m), retention = {args.retention}, "
+              f"H = {H:.6g} ({S.field_to_kA_m(H):.1f} kA/m)")
         print(f"tip: u_x = {r.tip[0]:.5f} h, u_y = {r.tip[1]:.5f} h ({S.length_to_mm(r.tip[1]):.3f} mm), rotation = "
               f"{np.degrees(r.tip[2]):.3f} deg")
         print("tip stiffness (rows/cols: u_x, u_y, rotation; dimensionless G_MAE·h per unit width):")
         for row in r.stiffness:
             print("   " + "  ".join(f"{v:12.5g}" for v in row))
+        K = stiffness_si(r.stiffness, S, width_m)
+        print(f"tip stiffness in SI for a {args.width_mm:g} mm wide finger (h = {args.h_mm:g} mm, G_MAE = {args.G_MPa:g} MPa): "
+              f"k_xx = {K[0, 0]:.5g} N/m, k_yy = {K[1, 1]:.5g} N/m, k_θθ = {K[2, 2]:.5g} N·m/rad")
+        for row in K:
+            print("   " + "  ".join(f"{v:12.5g}" for v in row))
         if args.json:
-            from ..cli import _write_json
-
-            _write_json(args.json, {"inputs": {"H_program": args.H_program, "retention": args.retention, "H": args.H},
-                                    "tip": r.tip, "stiffness": r.stiffness, "centreline": r.centreline,
-                                    "centreline_x": r.centreline_x, "units": table.meta.get("units")})
+            write_json(args.json, {"inputs": {"H_program": H_program, "retention": args.retention, "H": H,
+                                              "H_program_kA_m": S.field_to_kA_m(H_program), "H_kA_m": S.field_to_kA_m(H),
+                                              "width_mm": args.width_mm, "h_mm": args.h_mm, "G_MPa": args.G_MPa},
+                                   "tip": r.tip, "stiffness": r.stiffness, "centreline": r.centreline,
+                                   "centreline_x": r.centreline_x, "units": table.meta.get("units"),
+                                   "tip_mm": [S.length_to_mm(r.tip[0]), S.length_to_mm(r.tip[1])],
+                                   "stiffness_SI": K,
+                                   "stiffness_SI_units": [["N/m", "N/m", "N/rad"], ["N/m", "N/m", "N/rad"],
+                                                          ["N", "N", "N·m/rad"]]})
         return 0
     if sc == "check":
-        from .check import check
+        from ..surrogate.check import check
 
         a = check(table, n_points=args.points)
         print(f"{a['points']} held-out points: max tip error {a['max_tip_error']:.2e}, stiffness {a['max_stiffness_error']:.2e}, "
               f"centreline {a['max_centreline_error_h']:.2e} h")
         if args.json:
-            from ..cli import _write_json
-
-            _write_json(args.json, a)
+            write_json(args.json, a)
         return 0
     if sc == "bench":
-        from .bench import bench
+        from ..surrogate.bench import bench
 
         res = bench(sur)
         for k, v in res.items():
             print(f"{k:<36} {v:.4g}" if isinstance(v, float) else f"{k:<36} {v}")
         if args.json:
-            from ..cli import _write_json
-
-            _write_json(args.json, res)
+            write_json(args.json, res)
         return 0
     raise ParameterError(f"unknown surrogate command {sc!r}")
-
-
-cmd_surrogate.add_args = _add_args
-register("surrogate", "field → deflection/stiffness surrogate: build, query, check, bench")(cmd_surrogate)

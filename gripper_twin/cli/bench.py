@@ -1,0 +1,171 @@
+"""``gripper-twin bench accuracy|scaling|hardcases``: benchmarks of the FE solver.
+
+These are benchmarks, not tests: the full runs take tens of minutes and their timings depend on the machine.
+``bench accuracy --quick`` is small enough for the test suite.
+"""
+from __future__ import annotations
+
+import sys
+
+from .common import add_json_arg, write_json
+
+BENCH_HELP = "benchmarks of the FE solver: accuracy (error vs time, presets), scaling (time vs dofs)"
+
+
+def add_bench_args(p) -> None:
+    sub = p.add_subparsers(dest="bench_command", required=True)
+    a = sub.add_parser("accuracy", help="tip-deflection error vs time over order, mesh, steps and linear solver; "
+                                        "Pareto front, recommended default, presets")
+    add_accuracy_args(a)
+    s = sub.add_parser("scaling", help="time (assembly / solve) and memory per Newton iteration vs dofs, fitted exponent")
+    add_scaling_args(s)
+    h = sub.add_parser("hardcases", help="hard-case matrix: converge with the expected physics or refuse with a clear error")
+    add_hardcases_args(h)
+
+
+def run_bench(args) -> int:
+    from ..errors import ParameterError
+
+    run = {"accuracy": run_accuracy, "scaling": run_scaling, "hardcases": run_hardcases}.get(args.bench_command)
+    if run is None:
+        raise ParameterError(f"unknown bench command {args.bench_command!r}; allowed: accuracy, scaling, hardcases")
+    return run(args)
+
+
+# ------------------------------------------------------------------------------------------ bench accuracy
+def add_accuracy_args(p) -> None:
+    p.add_argument("--quick", action="store_true", help="coarse levels, fewer configurations (< 2 min on 2 cores)")
+    add_json_arg(p, help="write all results as JSON")
+    p.add_argument("--plot", default=None, help="write error vs time (log-log) as PNG")
+    p.add_argument("--linear-solver", default="superlu", choices=("superlu", "pardiso"),
+                   help="linear solver of the main sweeps (the other one is compared on the P2 levels; default superlu)")
+    p.add_argument("--timeout", type=float, default=None, help="per-configuration timeout in s (default 1800; quick 300)")
+    p.add_argument("--time-metric", default="wall", choices=("wall", "cpu"),
+                   help="time axis of the front: wall (default) or CPU time of each run (steadier on a loaded machine)")
+    p.add_argument("--extra-p2", action="append", metavar="MESH",
+                   help="append a P2 mesh (level or nx,nN,nM) to the P2 sweep, e.g. to probe where SVK fails (repeatable)")
+    p.add_argument("--extra-p1", action="append", metavar="MESH", help="append a P1 mesh to the P1 sweep (repeatable)")
+    p.add_argument("--from-json", default=None, metavar="JSON",
+                   help="do not run: print the report (and --plot) from a JSON written earlier by --json")
+    p.add_argument("--no-isolate", action="store_true", help="run configurations in this process (memory figures then meaningless)")
+
+
+def _parse_mesh(text: str):
+    from ..errors import ParameterError
+    from ..fe.mesh import MESH_LEVELS
+
+    if text in MESH_LEVELS:
+        return text
+    try:
+        nx, nN, nM = (int(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError(f"mesh {text!r}: expected a level name ({', '.join(MESH_LEVELS)}) or nx,nN,nM") from None
+    return (nx, nN, nM)
+
+
+def run_accuracy(args) -> int:
+    from ..bench.accuracy import format_report, make_design, plot, run_benchmark
+    from ..errors import ParameterError
+    from ..fe.linsolve import HAVE_PARDISO
+
+    if args.linear_solver == "pardiso" and not HAVE_PARDISO:
+        raise ParameterError("--linear-solver pardiso needs pypardiso (pip install pypardiso)")
+    if args.from_json:
+        import json
+        from pathlib import Path
+
+        src = Path(args.from_json)
+        if not src.is_file():
+            raise ParameterError(f"--from-json {args.from_json!r} does not exist")
+        res = json.loads(src.read_text())
+        print(format_report(res))
+        if args.plot:
+            plot(res, args.plot)
+            print(f"wrote {args.plot}")
+        return 0
+    design = make_design(args.quick, args.linear_solver, HAVE_PARDISO)
+    for attr, opt in (("p2_levels", args.extra_p2), ("p1_levels", args.extra_p1)):
+        for m in opt or ():
+            getattr(design, attr).append(_parse_mesh(m))
+    if args.timeout:
+        design.timeout_s = args.timeout
+    res = run_benchmark(design, isolate=not args.no_isolate, time_metric=args.time_metric)
+    print()
+    print(format_report(res))
+    if args.plot:
+        plot(res, args.plot)
+        print(f"wrote {args.plot}")
+    if args.json:
+        write_json(args.json, res)
+    return 0
+
+
+# ------------------------------------------------------------------------------------------ bench scaling
+def add_scaling_args(p) -> None:
+    add_json_arg(p, help="write the results as JSON")
+    p.add_argument("--quick", action="store_true", help="three meshes (s = 1, 2, 4: a 14x dof range) instead of six")
+    p.add_argument("--scales", default=None, help="comma-separated mesh scale factors s (default 1,1.5,2,3,4,5)")
+    p.add_argument("--linear-solver", default="all", choices=("all", "superlu", "pardiso"),
+                   help="solver(s) to time (default all available)")
+    p.add_argument("--timeout", type=float, default=1800.0, help="per-mesh timeout in s")
+
+
+def run_scaling(args) -> int:
+    from ..bench.scaling import SCALES_FULL, SCALES_QUICK, format_report, run_scaling
+    from ..errors import ParameterError
+    from ..fe.linsolve import HAVE_PARDISO
+
+    if args.scales:
+        try:
+            scales = tuple(float(v) for v in args.scales.split(","))
+        except ValueError:
+            raise ParameterError(f"--scales {args.scales!r}: expected comma-separated numbers") from None
+        if any(not 0.25 <= s <= 20 for s in scales):
+            raise ParameterError(f"--scales {args.scales!r}: each factor must be in [0.25, 20]")
+    else:
+        scales = SCALES_QUICK if args.quick else SCALES_FULL
+    if args.linear_solver == "all":
+        solvers = ["superlu"] + (["pardiso"] if HAVE_PARDISO else [])
+    else:
+        if args.linear_solver == "pardiso" and not HAVE_PARDISO:
+            raise ParameterError("--linear-solver pardiso needs pypardiso (pip install pypardiso)")
+        solvers = [args.linear_solver]
+    res = run_scaling(scales, solvers, timeout=args.timeout)
+    print()
+    print(format_report(res))
+    if args.json:
+        write_json(args.json, res)
+    return 0
+
+
+# ------------------------------------------------------------------------------------------ bench hardcases
+def add_hardcases_args(p) -> None:
+    p.add_argument("--quick", action="store_true", help="small meshes (seconds per case) instead of the paper's mesh level")
+    add_json_arg(p, help="write the rows as JSON")
+    p.add_argument("--only", nargs="+", default=None, metavar="CASE", help="run only these cases (see --list)")
+    p.add_argument("--list", action="store_true", help="list the cases and exit")
+
+
+def run_hardcases(args) -> int:
+    """Print the hard-case table. Exit status 0 if every case behaves as expected, else 1."""
+    from ..bench.hardcases import FULL, QUICK, hard_cases, markdown_table, run_cases, select
+
+    res = QUICK if args.quick else FULL
+    cases = select(hard_cases(res), args.only)
+    if args.list:
+        for c in cases:
+            print(f"{c.name:<30} {c.expect:<9} {c.what}")
+        return 0
+
+    def progress(r):
+        print(f"  {r.case}: {r.outcome}, {'pass' if r.passed else 'FAIL'} ({r.wall_s:.1f} s)", file=sys.stderr, flush=True)
+
+    rows = run_cases(cases, progress=progress)
+    print(f"## Hard cases ({res.name}: mesh {res.mesh}, {res.steps} steps per temperature stage, "
+          f"{res.field_steps} per field ramp)\n")
+    print(markdown_table(rows))
+    n_ok = sum(r.passed for r in rows)
+    print(f"\n{n_ok}/{len(rows)} cases behave as expected; total time {sum(r.wall_s for r in rows):.0f} s")
+    if args.json:
+        write_json(args.json, {"resolution": dict(res.__dict__), "rows": [r.to_dict() for r in rows]})
+    return 0 if n_ok == len(rows) else 1

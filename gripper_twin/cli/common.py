@@ -1,0 +1,313 @@
+"""The shared pieces of the command layer: model options, ``--json PATH|-``, SI options, rerun sinks, exit status.
+
+The one public module of :mod:`gripper_twin.cli` that the per-stage adapters (``cli/fe.py``, ``cli/sim.py``, …)
+import. Library modules never import it. Library code is imported inside the functions, so that building the
+parser (``--help``) imports argparse and nothing heavy.
+
+Exit status (:func:`exit_status`): 0 success; 2 usage errors (argparse) and :class:`~gripper_twin.errors.ParameterError`
+(bad input, including an input file that does not exist); 1 runtime failures: a
+:class:`~gripper_twin.errors.ConvergenceError`, any other ``RuntimeError`` of the package (simulation blow-up,
+singular linear solve) and an ``OSError`` other than a missing input (disk full, permission denied while writing);
+130 on Ctrl-C; a broken pipe on stdout (``gripper-twin ... | head -1``) ends quietly with 0.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import sys
+from pathlib import Path
+
+PROG = "gripper-twin"
+RERUN_SINKS = ("file", "connect", "spawn", "serve")
+
+# ------------------------------------------------------------------------------------------ parser
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors (exit status 2), like the other user errors of the CLI."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# ------------------------------------------------------------------------------------------ FE model options
+
+
+def add_model_args(p) -> None:
+    """The FE model and discretisation options (``--hN --length --accuracy --order --mesh --mae-law ...``)."""
+    p.add_argument("--hN", type=float, default=0.1, help="NiTi thickness / h (0 <= hN < 1), default 0.1")
+    p.add_argument("--length", type=float, default=10.0, help="length / h, default 10")
+    p.add_argument("--accuracy", default="default", choices=("draft", "default", "fine"),
+                   help="accuracy preset (mesh, order, steps) from the measured accuracy-vs-time front; explicit knobs override it")
+    p.add_argument("--order", type=int, default=None, choices=(1, 2), help="element order (default from --accuracy: 2)")
+    p.add_argument("--mesh", default=None, help="mesh level (coarse, draft, default, medium, fine, xfine, xxfine) or nx,nN,nM")
+    p.add_argument("--mae-law", default="svk", choices=("svk", "neohooke"), help="MAE elastic law (default svk, the paper's)")
+    p.add_argument("--magnetization", default="linear", choices=("linear", "polar"),
+                   help="magnetic term: the paper's linearised rotation (default) or the polar rotation of F")
+    p.add_argument("--lam-mae", type=float, default=100.0, help="MAE Lamé parameter / G_MAE (default 100)")
+    p.add_argument("--kappa", type=float, default=0.0, help="eq. (2) stress dependence of the transformation temperatures")
+    p.add_argument("--linear-solver", default="auto", choices=("auto", "superlu", "pardiso"))
+
+
+def model_from_args(args):
+    """The :class:`~gripper_twin.fe.Model` of :func:`add_model_args`' options (explicit knobs over the preset)."""
+    from ..errors import ParameterError
+    from ..fe import Geometry, MAEParams, Model, NiTiParams, SolverSettings
+    from ..fe.presets import accuracy_preset
+
+    preset = accuracy_preset(getattr(args, "accuracy", "default"))
+    mesh = args.mesh
+    if mesh and "," in mesh:
+        try:
+            mesh = tuple(int(v) for v in mesh.split(","))
+        except ValueError:
+            raise ParameterError(f"--mesh {args.mesh!r}: expected a level name or nx,nN,nM integers") from None
+    return Model(geometry=Geometry(length=args.length, h_N=args.hN),
+                 niti=NiTiParams(kappa=args.kappa),
+                 mae=MAEParams(law=args.mae_law, magnetization=args.magnetization, lam=args.lam_mae),
+                 solver=SolverSettings(order=args.order or preset.order, mesh=mesh or preset.mesh,
+                                       linear_solver=args.linear_solver))
+
+
+def steps_from_args(args) -> tuple[int, int]:
+    """(steps, field_steps): an explicit ``--steps`` wins over the accuracy preset (``--steps 0`` fails validation)."""
+    from ..fe.presets import accuracy_preset
+
+    preset = accuracy_preset(getattr(args, "accuracy", "default"))
+    if getattr(args, "steps", None) is not None:
+        return args.steps, args.steps
+    return preset.steps, preset.field_steps
+
+
+# ------------------------------------------------------------------------------------------ SI options
+
+
+def add_field_args(p, flag: str, default: float | None, help_dimensionless: str, help_si: str | None = None) -> None:
+    """A field option in two spellings, mutually exclusive: ``--FLAG`` (dimensionless, in sqrt(G_MAE/mu0)) and
+    ``--FLAG-kA-m`` (SI). Read it back with :func:`field_from_args`."""
+    dest = flag.lstrip("-").replace("-", "_")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(flag, type=float, default=default, dest=dest, help=help_dimensionless)
+    g.add_argument(f"{flag}-kA-m", type=float, default=None, dest=f"{dest}_kA_m", metavar="KA_M",
+                   help=help_si or f"the same field in kA/m (h = 5 mm, G_MAE = 1 MPa unless stated); instead of {flag}")
+
+
+def field_from_args(args, flag: str, scales=None) -> float | None:
+    """The dimensionless field of :func:`add_field_args`' options (the kA/m one converted with ``scales``,
+    default :data:`gripper_twin.units.PAPER_SCALES`)."""
+    from ..errors import check_range
+
+    dest = flag.lstrip("-").replace("-", "_")
+    si = getattr(args, f"{dest}_kA_m", None)
+    if si is None:
+        return getattr(args, dest)
+    if scales is None:
+        from ..units import PAPER_SCALES as scales
+    return scales.field_from_kA_m(check_range(f"{flag}-kA-m", si, -1e5, 1e5, unit="kA/m"))
+
+
+def add_scales_args(p, h_mm: float = 5.0, G_MPa: float = 1.0) -> None:
+    """``--h-mm`` and ``--G-MPa``: the scales of SI inputs and outputs (defaults: the paper's 5 mm, 1 MPa)."""
+    p.add_argument("--h-mm", type=float, default=h_mm, help=f"finger thickness h in mm (default {h_mm:g}, the paper's)")
+    p.add_argument("--G-MPa", type=float, default=G_MPa, help=f"MAE shear modulus in MPa (default {G_MPa:g}, the paper's)")
+
+
+def scales_from_args(args):
+    """:class:`~gripper_twin.units.Scales` of ``--h-mm`` / ``--G-MPa`` (checked, finite and positive)."""
+    from ..errors import check_range
+    from ..units import Scales
+
+    h = check_range("--h-mm", getattr(args, "h_mm", 5.0), 0, 1e4, lo_open=True, unit="mm")
+    G = check_range("--G-MPa", getattr(args, "G_MPa", 1.0), 0, 1e6, lo_open=True, unit="MPa")
+    return Scales(G_MAE_Pa=G * 1e6, h_m=h * 1e-3)
+
+
+# ------------------------------------------------------------------------------------------ --json PATH|-
+
+_json_stdout: list = []   # the real stdout while human-readable lines are redirected (see human_output)
+
+
+def add_json_arg(p, help: str | None = "write the result as JSON (- for standard output)") -> None:
+    """``--json PATH|-``; ``-`` writes the JSON to standard output and moves the other lines to stderr."""
+    p.add_argument("--json", default=None, help=help)
+
+
+def json_to_stdout(args) -> bool:
+    return getattr(args, "json", None) == "-"
+
+
+@contextlib.contextmanager
+def human_output(args):
+    """While a command runs with ``--json -``: its ``print`` lines go to stderr, the JSON alone to stdout."""
+    if not json_to_stdout(args):
+        yield
+        return
+    _json_stdout.append(sys.stdout)
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        _json_stdout.pop()
+
+
+def write_json(path, data) -> None:
+    """Write ``data`` as indented JSON (numpy values converted): atomically to ``path``, or to stdout for ``-``."""
+    from ..io import atomic_write_text, json_default
+
+    text = json.dumps(data, indent=2, default=json_default)
+    if str(path) == "-":
+        out = _json_stdout[-1] if _json_stdout else sys.stdout
+        out.write(text + "\n")
+        out.flush()
+        return
+    atomic_write_text(Path(path), text)
+    print(f"wrote {path}")
+
+
+# ------------------------------------------------------------------------------------------ rerun sinks
+
+
+def add_rerun_sink_args(p) -> None:
+    """rerun's live-viewing options (the names of ``rr.script_add_args``, mutually exclusive): instead of the
+    command's ``.rrd`` file, ``--connect [--url URL]`` sends the recording to a running viewer, ``--spawn`` starts
+    one, ``--serve`` (alias ``--serve-web``) serves a web viewer until Ctrl-C. Read them with :func:`rerun_sink`."""
+    g = p.add_argument_group("live viewing (instead of the .rrd file)")
+    x = g.add_mutually_exclusive_group()
+    x.add_argument("--connect", dest="rerun_sink", action="store_const", const="connect",
+                   help="send the recording to a running rerun viewer (see --url)")
+    x.add_argument("--spawn", dest="rerun_sink", action="store_const", const="spawn",
+                   help="start a rerun viewer and send the recording to it")
+    x.add_argument("--serve", "--serve-web", dest="rerun_sink", action="store_const", const="serve",
+                   help="serve the recording to a web viewer (opens a browser; Ctrl-C ends)")
+    g.add_argument("--url", default=None, help="viewer address for --connect (default: rerun's, rerun+http://127.0.0.1:9876/proxy)")
+
+
+def rerun_sink(args) -> str:
+    """``"file"`` (default), ``"connect"``, ``"spawn"`` or ``"serve"``."""
+    return getattr(args, "rerun_sink", None) or "file"
+
+
+def recording_target(args, path: str | None, name: str) -> str | None:
+    """The ``.rrd`` file a command records into: ``path`` for the file sink; for a live sink ``path`` or, without
+    one, a temporary file (:func:`deliver_recording` sends it, then deletes the temporary one)."""
+    if rerun_sink(args) == "file" or path:
+        return path
+    import tempfile
+
+    d = Path(tempfile.mkdtemp(prefix="gripper_twin_rerun_"))
+    args._rerun_tmp = d
+    return str(d / f"{name}.rrd")
+
+
+def deliver_recording(args, path, app_id: str = "gripper_twin") -> None:
+    """Send a written ``.rrd`` to the live sink of :func:`add_rerun_sink_args` (no-op for the file sink).
+
+    The recording is made in full first and then streamed (``RecordingStream.log_file_from_path``); the runs take
+    seconds, so the viewer shows it as soon as the command ends."""
+    sink = rerun_sink(args)
+    if sink == "file" or path is None:
+        return
+    from ..errors import ParameterError
+
+    try:
+        import rerun as rr
+    except ImportError:  # pragma: no cover - rerun-sdk is a dependency
+        raise ParameterError("live viewing needs rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')") from None
+    rec = rr.RecordingStream(app_id)
+    if sink == "connect":
+        rec.connect_grpc(getattr(args, "url", None))
+    elif sink == "spawn":
+        rec.spawn()
+    else:
+        uri = rec.serve_grpc()
+        rr.serve_web_viewer(open_browser=True, connect_to=uri)
+    rec.log_file_from_path(Path(path))
+    rec.flush()
+    print(f"sent {path} to the rerun viewer ({sink})")
+    tmp = getattr(args, "_rerun_tmp", None)
+    if sink == "serve":
+        import time
+
+        print("serving the web viewer; Ctrl-C to stop", file=sys.stderr)
+        try:
+            while True:
+                time.sleep(1)
+        except KeyboardInterrupt:
+            pass
+    rec.disconnect()
+    if tmp is not None:
+        import shutil
+
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+# ------------------------------------------------------------------------------------------ errors → exit status
+
+
+def exit_status(exc: BaseException) -> int:
+    """2 for bad input (ParameterError, a missing input file), 1 for runtime failures, 130 for Ctrl-C."""
+    from ..errors import ParameterError
+
+    if isinstance(exc, KeyboardInterrupt):
+        return 130
+    if isinstance(exc, ParameterError):
+        return 2
+    if isinstance(exc, (FileNotFoundError, NotADirectoryError, IsADirectoryError)):
+        return 2
+    return 1
+
+
+def is_reported_error(exc: BaseException) -> bool:
+    """True for the errors the CLI reports in one line (the rest are bugs: their traceback is kept)."""
+    from ..errors import ConvergenceError, ParameterError
+
+    if isinstance(exc, (ParameterError, ConvergenceError, OSError)):
+        return True
+    return isinstance(exc, RuntimeError) and type(exc).__module__.startswith("gripper_twin.")
+
+
+def error_line(command: str, exc: BaseException) -> str:
+    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return f"{PROG} {command}: error: {msg}"
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe: point stdout at /dev/null so the interpreter's final flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - stdout without a file descriptor
+        pass
+
+
+def flush_stdout() -> bool:
+    """Flush stdout; after a broken pipe silence it (the reader has gone: not an error). True if it was broken."""
+    try:
+        sys.stdout.flush()
+        return False
+    except BrokenPipeError:
+        _silence_stdout()
+        return True
+
+
+def run_command(func, args) -> int:
+    """Run ``func(args)`` with the exit-status mapping of :func:`exit_status` and one-line error messages."""
+    command = getattr(args, "command", "") or ""
+    try:
+        with human_output(args):
+            rc = int(func(args) or 0)
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:
+        if not is_reported_error(e):
+            raise
+        print(error_line(command, e), file=sys.stderr)
+        return exit_status(e)

@@ -1,0 +1,191 @@
+"""The command layer's contract: every subcommand's --help, --version, ``python -m gripper_twin``, ``--json -``,
+exit statuses (2 bad input, 1 runtime failure, 130 interrupt), a broken pipe, the SI options."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gripper_twin.cli import COMMANDS, build_parser, main
+from gripper_twin.cli import common
+from gripper_twin.errors import ConvergenceError, ParameterError
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = ["--mesh", "4,1,1", "--steps", "1"]        # a program run of a few hundred ms
+
+
+def subcommand_paths(parser=None, prefix=()):
+    """Every (sub)command path of the parser, e.g. ('surrogate', 'query')."""
+    parser = parser or build_parser()
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for name, sp in a.choices.items():
+                yield prefix + (name,)
+                yield from subcommand_paths(sp, prefix + (name,))
+
+
+def run_sub(args, **kw):
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120, cwd=REPO, env=env, **kw)
+
+
+# ------------------------------------------------------------------------------------------ --help, table
+
+
+def test_table_lists_each_command_once_and_parser_has_exactly_them():
+    names = [c.name for c in COMMANDS]
+    assert len(names) == len(set(names))
+    top = [p[0] for p in subcommand_paths() if len(p) == 1]
+    assert top == names
+
+
+PATHS = list(subcommand_paths())
+
+
+@pytest.mark.parametrize("path", PATHS, ids=[" ".join(p) for p in PATHS])
+def test_every_help_exits_0_with_usage(path, capsys):
+    with pytest.raises(SystemExit) as ei:
+        main([*path, "--help"])
+    out = capsys.readouterr().out
+    assert ei.value.code == 0
+    assert out.startswith(f"usage: gripper-twin {' '.join(path)}") and len(out.splitlines()) > 2
+
+
+def test_help_texts_state_the_presets():
+    # program --help once said "8 cooling steps"; the default preset is 10 + 2 (fe/presets.py)
+    from gripper_twin.fe.presets import accuracy_preset
+
+    p = accuracy_preset("default")
+    helptext = " ".join(build_parser()._subparsers._group_actions[0].choices["program"].format_help().split())
+    assert f"{p.steps} for cooling/heating, {p.field_steps} per field ramp" in helptext
+
+
+def test_python_m_gripper_twin_and_version():
+    p = run_sub(["-m", "gripper_twin", "--help"])
+    assert p.returncode == 0 and p.stdout.startswith("usage: gripper-twin") and "program" in p.stdout
+    version = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
+    p = run_sub(["-m", "gripper_twin", "--version"])
+    assert p.returncode == 0 and p.stdout.strip() == f"gripper-twin {version}"
+    p = run_sub(["-m", "gripper_twin.cli", "scene", "--help"])
+    assert p.returncode == 0 and p.stdout.startswith("usage: gripper-twin scene")
+
+
+# ------------------------------------------------------------------------------------------ --json -
+
+
+def test_json_dash_writes_only_json_to_stdout(tmp_path, capsys):
+    assert main(["program", *TINY, "--json", "-"]) == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)                                  # stdout is one JSON document, nothing else
+    assert "gripper-twin program:" in cap.err and "field_off" in cap.err     # the table went to stderr
+    f = tmp_path / "r.json"
+    assert main(["program", *TINY, "--json", str(f)]) == 0
+    e = json.loads(f.read_text())
+    assert d["stages"] == e["stages"]
+    assert f"wrote {f}" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------------------ exit status
+
+
+def _raises(exc):
+    def cmd(args):
+        raise exc
+    return cmd
+
+
+@pytest.mark.parametrize("exc,status", [
+    (ParameterError("h_N = 2 is outside the allowed range [0, 1)"), 2),
+    (FileNotFoundError(2, "No such file or directory", "missing.toml"), 2),
+    (ConvergenceError("Newton failed in segment 'cooled' at step 3"), 1),
+    (PermissionError(13, "Permission denied", "out/x.json"), 1),
+    (KeyboardInterrupt(), 130),
+], ids=["ParameterError", "missing file", "ConvergenceError", "write refused", "Ctrl-C"])
+def test_exit_status_and_one_line(exc, status, capsys):
+    assert common.run_command(_raises(exc), argparse.Namespace(command="x")) == status
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_runtime_errors_of_the_package_exit_1(capsys):
+    from gripper_twin.fe.linsolve import LinearSolveError
+    from gripper_twin.sim.simulator import SimulationError
+
+    for e in (SimulationError("object left the workspace"), LinearSolveError("singular tangent")):
+        assert common.run_command(_raises(e), argparse.Namespace(command="x")) == 1
+        assert capsys.readouterr().err.startswith("gripper-twin x: error: ")
+
+
+def test_a_bug_keeps_its_traceback():
+    with pytest.raises(ZeroDivisionError):
+        common.run_command(_raises(ZeroDivisionError("division by zero")), argparse.Namespace(command="x"))
+
+
+def test_usage_error_exits_2(capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["program", "--H", "0.1", "--H-kA-m", "89"])
+    assert ei.value.code == 2
+    assert "not allowed with" in capsys.readouterr().err
+
+
+def test_broken_pipe_is_not_an_error():
+    # the reader has gone before the command writes: `gripper-twin bench hardcases --list | head -0`
+    r, w = os.pipe()
+    os.close(r)
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    for argv in (["bench", "hardcases", "--quick", "--list"], ["--help"]):
+        p = subprocess.run([sys.executable, "-m", "gripper_twin", *argv], stdout=w, stderr=subprocess.PIPE,
+                           text=True, timeout=120, cwd=REPO, env=env)
+        assert p.returncode == 0, p.stderr
+        assert "Traceback" not in p.stderr and "Exception ignored" not in p.stderr, p.stderr
+    os.close(w)
+
+
+# ------------------------------------------------------------------------------------------ SI options
+
+
+def test_field_in_kA_m_is_the_dimensionless_field_times_sqrt_G_over_mu0():
+    mu0 = 4e-7 * math.pi                                  # SI (exact before 2019; 1e-10 relative since)
+    unit_kA_m = math.sqrt(1e6 / mu0) / 1e3                # G_MAE = 1 MPa: one field unit = 892.06 kA/m
+    ap = common.Parser()
+    common.add_field_args(ap, "--H", 0.1, "dimensionless")
+    assert common.field_from_args(ap.parse_args([]), "--H") == 0.1
+    assert common.field_from_args(ap.parse_args(["--H-kA-m", "89.2"]), "--H") == pytest.approx(89.2 / unit_kA_m,
+                                                                                               rel=1e-9)
+    with pytest.raises(ParameterError, match="--H-kA-m"):
+        common.field_from_args(ap.parse_args(["--H-kA-m", "nan"]), "--H")
+
+
+def test_program_with_the_field_in_kA_m_runs_the_same_program(capsys):
+    from gripper_twin.units import PAPER_SCALES
+
+    kA_m = PAPER_SCALES.field_to_kA_m(0.1)
+    assert main(["program", *TINY, "--H-kA-m", repr(kA_m), "--json", "-"]) == 0
+    si = json.loads(capsys.readouterr().out)
+    assert main(["program", *TINY, "--H", "0.1", "--json", "-"]) == 0
+    dl = json.loads(capsys.readouterr().out)
+    assert si["stages"][1]["H"] == pytest.approx(0.1, rel=1e-12)
+    for a, b in zip(si["stages"], dl["stages"]):
+        assert a["name"] == b["name"] and a["tip_uy"] == pytest.approx(b["tip_uy"], rel=1e-9)
+
+
+def test_stiffness_in_SI_scales_with_width_and_the_powers_of_h():
+    # translational entries: G·w (N/m), couplings: G·w·h (N/rad, N), rotational: G·w·h² (N·m/rad)
+    from gripper_twin.cli.surrogate import stiffness_si
+    from gripper_twin.units import Scales
+
+    K = np.arange(1.0, 10.0).reshape(3, 3)
+    S = Scales(G_MAE_Pa=2e6, h_m=4e-3)
+    Ksi = stiffness_si(K, S, 0.01)
+    G, w, h = 2e6, 0.01, 4e-3
+    expect = K * G * w * np.array([[1, 1, h], [1, 1, h], [h, h, h * h]])
+    assert np.allclose(Ksi, expect, rtol=1e-14)
+    assert np.allclose(stiffness_si(K, S, 0.02), 2 * Ksi, rtol=1e-14)
