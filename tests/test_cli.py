@@ -189,3 +189,39 @@ def test_stiffness_in_SI_scales_with_width_and_the_powers_of_h():
     expect = K * G * w * np.array([[1, 1, h], [1, 1, h], [h, h, h * h]])
     assert np.allclose(Ksi, expect, rtol=1e-14)
     assert np.allclose(stiffness_si(K, S, 0.02), 2 * Ksi, rtol=1e-14)
+
+
+def test_convergence_failure_of_a_real_command_exits_1(monkeypatch, capsys):
+    # through the whole CLI path of `program` (the FE run replaced by one that refuses, as Newton does)
+    from gripper_twin.fe import Cantilever
+
+    def refuse(self, program, **kw):
+        raise ConvergenceError("Newton failed in segment 'cooled' at step 2 (max iterations)\nresidual history: ...",
+                               stage="cooled", step=2)
+
+    monkeypatch.setattr(Cantilever, "run", refuse)
+    assert main(["program", *TINY]) == 1
+    err = capsys.readouterr().err
+    assert err == "gripper-twin program: error: Newton failed in segment 'cooled' at step 2 (max iterations)\n"
+
+
+# ------------------------------------------------------------------------------------------ rerun sinks
+
+
+def test_live_rerun_options_are_exclusive_and_imply_a_recording(capsys):
+    from gripper_twin.cli.replay import wants_recording
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    args = sub["program"].parse_args(["--connect", "--url", "rerun+http://127.0.0.1:9/proxy"])
+    assert common.rerun_sink(args) == "connect" and wants_recording(args)
+    target = Path(common.recording_target(args, None, "program"))
+    assert target.suffix == ".rrd" and target.parent.is_dir()
+    target.parent.rmdir()
+    assert common.rerun_sink(sub["program"].parse_args([])) == "file"
+    assert not wants_recording(sub["program"].parse_args([]))
+    assert common.rerun_sink(sub["grasp"].parse_args(["--serve-web"])) == "serve"
+    with pytest.raises(SystemExit) as ei:
+        sub["grasp"].parse_args(["--connect", "--spawn"])
+    assert ei.value.code == 2 and "not allowed with" in capsys.readouterr().err
+    assert main(["scene", "run", "--no-rerun", "--spawn"]) == 2
+    assert "--no-rerun with --spawn" in capsys.readouterr().err
