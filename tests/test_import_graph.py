@@ -150,3 +150,17 @@ def test_importing_a_stage_registers_no_command():
                        cwd=PKG.parent)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]", p.stdout
+
+
+def test_stages_form_a_pipeline_without_cycles():
+    # stage level: fe -> surrogate -> sim -> scenes -> env etc. never loops back (the root package, which
+    # imports env to register the gymnasium ids and is imported for __version__, is left out)
+    S: dict[str, set[str]] = {}
+    for m, ts in graph().items():
+        for t in ts:
+            a, b = stage(m), stage(t)
+            if a and b and a != b and a != "__main__":
+                S.setdefault(a, set()).add(b)
+    cycles = strongly_connected({k: S.get(k, set()) for k in set(S) | {b for v in S.values() for b in v}})
+    assert not cycles, f"stage-level import cycles: {cycles}"
+    assert "cli" not in {b for a, v in S.items() if a != "cli" for b in v}
