@@ -173,6 +173,11 @@ CLI_CASES = [
     ("grip width zero", ["grip-force", "--width-mm", "0", *FAST], None, ("width_mm", "(0, 10000")),
     ("grip h_N = 2", ["grip-force", "--hN", "2", *FAST], None, ("h_N", "[0.0, 1.0)")),
     ("unknown hard case", ["bench", "hardcases", "--quick", "--only", "no_such_case"], None, ("no_such_case", "allowed")),
+    ("field in kA/m NaN", ["program", "--H-kA-m", "nan", *FAST], None, ("--H-kA-m", "finite", "kA/m")),
+    ("field given twice", ["program", "--H", "0.1", "--H-kA-m", "89", *FAST], None, ("--H-kA-m", "not allowed with")),
+    ("query width zero", ["surrogate", "query", "--width-mm", "0"], None, ("--width-mm", "(0, 10000")),
+    ("query thickness negative", ["surrogate", "query", "--h-mm", "-5"], None, ("--h-mm", "(0, 10000")),
+    ("query field twice", ["surrogate", "query", "--H", "0", "--H-kA-m", "0"], None, ("--H-kA-m", "not allowed with")),
 ]
 
 
