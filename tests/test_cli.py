@@ -225,3 +225,19 @@ def test_live_rerun_options_are_exclusive_and_imply_a_recording(capsys):
     assert ei.value.code == 2 and "not allowed with" in capsys.readouterr().err
     assert main(["scene", "run", "--no-rerun", "--spawn"]) == 2
     assert "--no-rerun with --spawn" in capsys.readouterr().err
+
+
+def test_grasp_programming_field_in_kA_m_uses_the_design_scales(tmp_path):
+    # a design JSON with G_MAE = 4 MPa: one field unit is sqrt(4e6 / mu0) = 1784 kA/m
+    from gripper_twin.cli.sim import _design_from_args
+    from gripper_twin.sim.design import FingerSpec, GripperDesign
+
+    d = GripperDesign()
+    d = d.replace(finger=FingerSpec(**{**d.finger.__dict__, "G_MAE_Pa": 4e6}))
+    f = tmp_path / "d.json"
+    f.write_text(json.dumps(d.to_dict()))
+    sub = build_parser()._subparsers._group_actions[0].choices
+    unit = math.sqrt(4e6 / (4e-7 * math.pi)) / 1e3
+    got = _design_from_args(sub["grasp"].parse_args(["--scene", str(f), "--H-program-kA-m", "178.4"]))
+    assert got.H_program == pytest.approx(178.4 / unit, rel=1e-9)
+    assert _design_from_args(sub["grasp"].parse_args(["--H-program", "0.05"])).H_program == 0.05

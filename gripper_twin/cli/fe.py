@@ -50,7 +50,8 @@ def run_program(args) -> int:
 
 def add_grip_force_args(p) -> None:
     add_model_args(p)
-    p.add_argument("--H-program", type=float, default=None, help="programming field (dimensionless; default 0.1)")
+    add_field_args(p, "--H-program", None, "programming field (dimensionless; default 0.1)",
+                   "programming field in kA/m (converted with --h-mm, --G-MPa); instead of --H-program")
     p.add_argument("--H-kA-m", type=float, default=90.0, help="grip field in kA/m (default 90, the paper's)")
     p.add_argument("--width-mm", type=float, default=10.0, help="finger width in mm (the paper does not say; default 10)")
     add_scales_args(p)
@@ -66,7 +67,8 @@ def run_grip_force(args) -> int:
     sc = scales_from_args(args)
     width_m = check_range("width_mm", args.width_mm, 0, 1e4, lo_open=True, unit="mm") * 1e-3
     H_grip = sc.field_from_kA_m(args.H_kA_m)
-    H_prog = 0.1 if args.H_program is None else args.H_program
+    H_prog = field_from_args(args, "--H-program", sc)
+    H_prog = 0.1 if H_prog is None else H_prog
     g = grip_force(model_from_args(args), H_program=H_prog, H_grip=H_grip, patch=args.patch,
                    steps=steps_from_args(args)[0])
     F = g.newtons(width_m, sc)

@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from ..errors import ParameterError
-from .common import add_rerun_sink_args, deliver_recording, recording_target, write_json
+from .common import add_field_args, add_rerun_sink_args, deliver_recording, field_from_args, recording_target, write_json
 
 GRASP_HELP = "MuJoCo gripper: program, close on an object with the field, report the grip force (N)"
 SIM_HELP = "MuJoCo gripper: validate against the FE, bench, write the model, render"
@@ -16,7 +16,8 @@ def _design_args(p):
     from ..sim.design import STIFFNESS_MODES
 
     p.add_argument("--table", default=None, help="surrogate table (file or folder; default: the shipped paper finger)")
-    p.add_argument("--H-program", type=float, default=None, help="programming field, dimensionless (default 0.1 = 89 kA/m)")
+    add_field_args(p, "--H-program", None, "programming field, dimensionless (default 0.1 = 89 kA/m)",
+                   "programming field in kA/m (with the design's G_MAE); instead of --H-program")
     p.add_argument("--retention", type=float, default=None, help="retained phase strain after heating (default 1)")
     p.add_argument("--segments", type=int, default=None, help="hinge segments per finger (default 8)")
     p.add_argument("--timestep", type=float, default=None, help="physics time step in s (default 0.001)")
@@ -43,6 +44,7 @@ def _design_from_args(args):
     if scene_path and Path(scene_path).suffix.lower() == ".json":
         base = load_design(scene_path)
     kw = {}
+    args.H_program = _H_program(args, base)
     for a, k in (("H_program", "H_program"), ("retention", "retention"), ("segments", "segments"),
                  ("timestep", "timestep"), ("stiffness", "stiffness"), ("table", "surrogate")):
         v = getattr(args, a, None)
@@ -70,6 +72,13 @@ def _design_from_args(args):
         if args.table_top:
             kw["table"] = True
     return base.replace(**kw)
+
+
+def _H_program(args, design):
+    """The dimensionless programming field of ``--H-program`` or ``--H-program-kA-m`` (scales of ``design``), or None."""
+    from ..units import Scales
+
+    return field_from_args(args, "--H-program", Scales(G_MAE_Pa=design.finger.G_MAE_Pa, h_m=design.finger.thickness_m))
 
 
 def _surrogate(args, design):
@@ -104,6 +113,7 @@ def run_grasp(args) -> int:
     if args.scene and Path(args.scene).suffix.lower() == ".xml":
         scene = load_scene(args.scene)
         design = scene.design
+        args.H_program = _H_program(args, design)
         sur = _surrogate(args, design)
         if any(getattr(args, a) is not None for a in ("segments", "timestep", "stiffness", "object", "width_mm")):
             raise ParameterError("--scene FILE.xml fixes the design; change it in the file or pass a design JSON")
