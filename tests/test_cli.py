@@ -241,3 +241,39 @@ def test_grasp_programming_field_in_kA_m_uses_the_design_scales(tmp_path):
     got = _design_from_args(sub["grasp"].parse_args(["--scene", str(f), "--H-program-kA-m", "178.4"]))
     assert got.H_program == pytest.approx(178.4 / unit, rel=1e-9)
     assert _design_from_args(sub["grasp"].parse_args(["--H-program", "0.05"])).H_program == 0.05
+
+
+@pytest.mark.slow
+def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
+    # a headless rerun server that saves what it receives stands in for the viewer
+    import shutil
+    import signal
+    import socket
+    import time
+
+    from gripper_twin.replay import blueprint as bp
+    from gripper_twin.replay.read import summarize
+
+    exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+    if exe is None:
+        pytest.skip("the rerun viewer binary (rerun-sdk) is not on PATH")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    got = tmp_path / "received.rrd"
+    srv = subprocess.Popen([exe, "--save", str(got), "--port", str(port)], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(100):                                   # wait until it listens
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        assert main(["program", *TINY, "--connect", "--url", f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
+        assert "to the rerun viewer (connect)" in capsys.readouterr().out
+        time.sleep(0.5)
+    finally:
+        srv.send_signal(signal.SIGINT)
+        srv.wait(timeout=20)
+    s = summarize(got)
+    assert s.timeline_length("step", bp.FE_MESH) == 3        # one mesh per load step: field on, cooled, field off

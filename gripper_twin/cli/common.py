@@ -201,14 +201,13 @@ def recording_target(args, path: str | None, name: str) -> str | None:
     return str(d / f"{name}.rrd")
 
 
-def deliver_recording(args, path, app_id: str = "gripper_twin") -> None:
-    """Send a written ``.rrd`` to the live sink of :func:`add_rerun_sink_args` (no-op for the file sink).
-
-    The recording is made in full first and then streamed (``RecordingStream.log_file_from_path``); the runs take
-    seconds, so the viewer shows it as soon as the command ends."""
+def rerun_stream(args, app_id: str = "gripper_twin"):
+    """A ``rerun.RecordingStream`` connected to the live sink of :func:`add_rerun_sink_args` (``--connect``:
+    ``connect_grpc(--url)``, ``--spawn``: ``spawn()``, ``--serve``: ``serve_grpc()`` + a web viewer), or None for the
+    file sink. End it with :func:`close_rerun_stream`."""
     sink = rerun_sink(args)
-    if sink == "file" or path is None:
-        return
+    if sink == "file":
+        return None
     from ..errors import ParameterError
 
     try:
@@ -216,18 +215,23 @@ def deliver_recording(args, path, app_id: str = "gripper_twin") -> None:
     except ImportError:  # pragma: no cover - rerun-sdk is a dependency
         raise ParameterError("live viewing needs rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')") from None
     rec = rr.RecordingStream(app_id)
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
     if sink == "connect":
         rec.connect_grpc(getattr(args, "url", None))
     elif sink == "spawn":
         rec.spawn()
     else:
-        uri = rec.serve_grpc()
-        rr.serve_web_viewer(open_browser=True, connect_to=uri)
-    rec.log_file_from_path(Path(path))
+        rr.serve_web_viewer(open_browser=True, connect_to=rec.serve_grpc())
+    return rec
+
+
+def close_rerun_stream(args, rec) -> None:
+    """Flush and disconnect; with ``--serve`` keep serving until Ctrl-C (what ``rr.script_teardown`` does)."""
+    if rec is None:
+        return
     rec.flush()
-    print(f"sent {path} to the rerun viewer ({sink})")
-    tmp = getattr(args, "_rerun_tmp", None)
-    if sink == "serve":
+    if rerun_sink(args) == "serve":
         import time
 
         print("serving the web viewer; Ctrl-C to stop", file=sys.stderr)
@@ -237,10 +241,31 @@ def deliver_recording(args, path, app_id: str = "gripper_twin") -> None:
         except KeyboardInterrupt:
             pass
     rec.disconnect()
-    if tmp is not None:
-        import shutil
 
-        shutil.rmtree(tmp, ignore_errors=True)
+
+def deliver_recording(args, path, app_id: str = "gripper_twin") -> None:
+    """Send a written ``.rrd`` to the live sink (no-op for the file sink), then remove it if it was a temporary
+    file of :func:`recording_target`.
+
+    The recording is made in full first, then its chunks are streamed (``rr.send_chunks``); the runs take seconds,
+    so the viewer shows the replay as the command ends. The file's blueprint is not sent (the viewer lays the
+    entities out itself)."""
+    if rerun_sink(args) == "file" or path is None:
+        return
+    import rerun as rr
+    from rerun.chunk import RrdReader
+
+    rec = rerun_stream(args, app_id)
+    try:
+        rr.send_chunks(RrdReader(path).stream(), recording=rec)
+        print(f"sent {path} to the rerun viewer ({rerun_sink(args)})")
+    finally:
+        close_rerun_stream(args, rec)
+        tmp = getattr(args, "_rerun_tmp", None)
+        if tmp is not None:
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 # ------------------------------------------------------------------------------------------ errors → exit status

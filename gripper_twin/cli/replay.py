@@ -45,7 +45,8 @@ def maybe_record(args, result, cantilever=None):
     color_by = getattr(args, "rerun_color_by", "u_y")
     path = record_program(result, recording_target(args, getattr(args, "rerun", None), "program"), color_by=color_by,
                           cantilever=cantilever)
-    print(f"wrote {path} ({len(result.history)} load steps, coloured by {color_by}; open with: rerun {path})")
+    if getattr(args, "_rerun_tmp", None) is None:      # not a temporary file of a live sink
+        print(f"wrote {path} ({len(result.history)} load steps, coloured by {color_by}; open with: rerun {path})")
     deliver_recording(args, path, "gripper_twin_fe")
     return path
 
