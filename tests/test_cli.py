@@ -124,9 +124,16 @@ def test_runtime_errors_of_the_package_exit_1(capsys):
         assert capsys.readouterr().err.startswith("gripper-twin x: error: ")
 
 
-def test_a_bug_keeps_its_traceback():
+def test_a_bug_is_one_line_unless_debugging(monkeypatch, capsys):
+    bug = _raises(ZeroDivisionError("float division by zero"))
+    monkeypatch.delenv("GRIPPER_TWIN_DEBUG", raising=False)
+    assert common.run_command(bug, argparse.Namespace(command="x")) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("gripper-twin x: internal error: ZeroDivisionError: float division by zero")
+    assert len(err.splitlines()) == 1 and "GRIPPER_TWIN_DEBUG=1" in err
+    monkeypatch.setenv("GRIPPER_TWIN_DEBUG", "1")
     with pytest.raises(ZeroDivisionError):
-        common.run_command(_raises(ZeroDivisionError("division by zero")), argparse.Namespace(command="x"))
+        common.run_command(bug, argparse.Namespace(command="x"))
 
 
 def test_usage_error_exits_2(capsys):

@@ -8,7 +8,8 @@ Exit status (:func:`exit_status`): 0 success; 2 usage errors (argparse) and :cla
 (bad input, including an input file that does not exist); 1 runtime failures: a
 :class:`~gripper_twin.errors.ConvergenceError`, any other ``RuntimeError`` of the package (simulation blow-up,
 singular linear solve) and an ``OSError`` other than a missing input (disk full, permission denied while writing);
-130 on Ctrl-C; a broken pipe on stdout (``gripper-twin ... | head -1``) ends quietly with 0.
+130 on Ctrl-C; a broken pipe on stdout (``gripper-twin ... | head -1``) ends quietly with 0. Any other exception
+is a bug: one line naming it and exit status 1 (``GRIPPER_TWIN_DEBUG=1`` lets it through with its traceback).
 """
 from __future__ import annotations
 
@@ -332,7 +333,11 @@ def run_command(func, args) -> int:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     except Exception as e:
-        if not is_reported_error(e):
+        if is_reported_error(e):
+            print(error_line(command, e), file=sys.stderr)
+            return exit_status(e)
+        if os.environ.get("GRIPPER_TWIN_DEBUG"):
             raise
-        print(error_line(command, e), file=sys.stderr)
-        return exit_status(e)
+        print(f"{PROG} {command}: internal error: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''} "
+              f"(a bug; GRIPPER_TWIN_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
