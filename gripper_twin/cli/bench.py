@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_json_arg, write_json
+from .common import add_json_arg, parse_mesh, write_json
 
 BENCH_HELP = "benchmarks of the FE solver: accuracy (error vs time, presets), scaling (time vs dofs)"
 
@@ -51,16 +51,14 @@ def add_accuracy_args(p) -> None:
 
 
 def _parse_mesh(text: str):
+    """``--extra-p1/p2 MESH``: a known level name or nx,nN,nM."""
     from ..errors import ParameterError
     from ..fe.mesh import MESH_LEVELS
 
-    if text in MESH_LEVELS:
-        return text
-    try:
-        nx, nN, nM = (int(v) for v in text.split(","))
-    except ValueError:
-        raise ParameterError(f"mesh {text!r}: expected a level name ({', '.join(MESH_LEVELS)}) or nx,nN,nM") from None
-    return (nx, nN, nM)
+    mesh = parse_mesh(text, "mesh")
+    if isinstance(mesh, str) and mesh not in MESH_LEVELS:
+        raise ParameterError(f"mesh {text!r}: expected a level name ({', '.join(MESH_LEVELS)}) or nx,nN,nM")
+    return mesh
 
 
 def run_accuracy(args) -> int:

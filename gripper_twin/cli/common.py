@@ -54,22 +54,28 @@ def add_model_args(p) -> None:
 
 def model_from_args(args):
     """The :class:`~gripper_twin.fe.Model` of :func:`add_model_args`' options (explicit knobs over the preset)."""
-    from ..errors import ParameterError
     from ..fe import Geometry, MAEParams, Model, NiTiParams, SolverSettings
     from ..fe.presets import accuracy_preset
 
     preset = accuracy_preset(getattr(args, "accuracy", "default"))
-    mesh = args.mesh
-    if mesh and "," in mesh:
-        try:
-            mesh = tuple(int(v) for v in mesh.split(","))
-        except ValueError:
-            raise ParameterError(f"--mesh {args.mesh!r}: expected a level name or nx,nN,nM integers") from None
+    mesh = parse_mesh(args.mesh)
     return Model(geometry=Geometry(length=args.length, h_N=args.hN),
                  niti=NiTiParams(kappa=args.kappa),
                  mae=MAEParams(law=args.mae_law, magnetization=args.magnetization, lam=args.lam_mae),
                  solver=SolverSettings(order=args.order or preset.order, mesh=mesh or preset.mesh,
                                        linear_solver=args.linear_solver))
+
+
+def parse_mesh(text: str | None, option: str = "--mesh"):
+    """A mesh option: a level name (checked by the model) or ``nx,nN,nM`` cell counts, returned as a tuple of ints."""
+    if not text or "," not in text:
+        return text
+    try:
+        return tuple(int(v) for v in text.split(","))
+    except ValueError:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"{option} {text!r}: expected a level name or nx,nN,nM integers") from None
 
 
 def steps_from_args(args) -> tuple[int, int]:
@@ -132,7 +138,7 @@ _json_stdout: list = []   # the real stdout while human-readable lines are redir
 
 def add_json_arg(p, help: str | None = "write the result as JSON (- for standard output)") -> None:
     """``--json PATH|-``; ``-`` writes the JSON to standard output and moves the other lines to stderr."""
-    p.add_argument("--json", default=None, help=help)
+    p.add_argument("--json", default=None, metavar="PATH|-", help=help)
 
 
 def json_to_stdout(args) -> bool:
