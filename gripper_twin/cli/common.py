@@ -21,7 +21,6 @@ import sys
 from pathlib import Path
 
 PROG = "gripper-twin"
-RERUN_SINKS = ("file", "connect", "spawn", "serve")
 
 # ------------------------------------------------------------------------------------------ parser
 
