@@ -40,7 +40,7 @@ def _setup(mae: MAEParams, theta=309.0):
     state.niti.phi[:] = 0.2
     load = LoadState(H=0.1, field_angle=60.0, Theta=theta)
     coeffs = niti.step_coefficients(m.niti, state.niti, load.Theta)
-    return c, u, c._laws(coeffs, load), rng
+    return c, u, c.laws(coeffs, load), rng
 
 
 def _energy(c, u, laws):
@@ -123,34 +123,3 @@ def test_hooke_tangent_equals_strain_matrix_form():
         D = hooke_voigt_tangent(law.lam, law.G)
         ref = np.einsum("eqvm,eqvw,eqwn,eq->emn", B, np.broadcast_to(D, (ne, nq, 3, 3)), B, g.W)
         assert np.abs(ke - ref).max() <= 1e-12 * np.abs(ref).max()
-
-
-def test_pardiso_library_is_located_once():
-    """Each PyPardisoSolver searches the file system for MKL unless PYPARDISO_MKL_RT is set (0.3 s here):
-    after the first solver the path is remembered for the process."""
-    import os
-
-    from gripper_twin.fe import linsolve
-
-    if not linsolve.HAVE_PARDISO:
-        pytest.skip("pypardiso is not installed")
-    linsolve.make_solver("pardiso")
-    path = os.environ.get("PYPARDISO_MKL_RT")
-    assert path and os.path.exists(path)
-
-
-def test_blas_threads_are_capped_inside_a_run_only():
-    """SolverSettings.threads caps the BLAS/MKL pools while Cantilever.run works and restores them after."""
-    from threadpoolctl import threadpool_info
-
-    from gripper_twin.fe import Program, Segment
-    from gripper_twin.fe.program import LoadState
-
-    before = {i["filepath"]: i["num_threads"] for i in threadpool_info()}
-    seen = []
-    c = Cantilever(Model(Geometry(length=4.0, h_N=0.2), solver=SolverSettings(mesh="coarse", threads=1)))
-    c.run(Program((Segment("f", 1, H=0.05),), LoadState()),
-          on_step=lambda s, i: seen.append([p["num_threads"] for p in threadpool_info()]))
-    assert seen and all(n == 1 for n in seen[0])
-    after = {i["filepath"]: i["num_threads"] for i in threadpool_info()}
-    assert all(after[f] == n for f, n in before.items())

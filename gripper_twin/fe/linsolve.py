@@ -1,107 +1,367 @@
-"""Sparse direct solvers for the (symmetric) tangent of the free dofs.
+"""Sparse direct solvers for the symmetric tangent of the free dofs, with its inertia.
 
-"superlu": SciPy's SuperLU with a symmetric ordering and diagonal pivoting, which also yields the inertia
-(number of negative pivots), used to flag unstable equilibria. "pardiso": Intel MKL PARDISO through
-``pypardiso`` (optional, x86-64 wheels), symmetric-indefinite mode. "auto" takes pardiso when importable.
+Interface shared by every solver (also the one the 3-D solver uses)::
+
+    solver = make_solver("auto")          # "auto" | "pardiso" | "superlu"
+    solver.factor(K, upper=False)         # K: scipy CSR, the symmetric tangent; upper=True: K holds only
+                                          #   its upper triangle (ReducedScatter(upper=True)); raises
+                                          #   LinearSolveError when K is (numerically) singular
+    x = solver.solve(b)                   # b: (n,) or (n, k) right-hand sides of the last factorisation
+    solver.inertia()                      # Inertia(positive, negative, perturbed, exact, det_sign)
+    solver.negative_pivots()              # number of negative eigenvalues of K, or -1 when not known
+    solver.close()                        # release the factorisation (also at garbage collection)
+
+``solver.wants_upper`` says which storage the solver reads natively (the assembler then builds only that
+triangle). Reuse one solver per sparsity pattern: PARDISO's symbolic analysis is done once per pattern.
+
+"pardiso": Intel MKL PARDISO, real symmetric indefinite (mtype −2, Bunch–Kaufman pivoting), called through
+ctypes by :class:`PardisoHandle`. MKL's ``mkl_rt`` is located like pypardiso does it (``PYPARDISO_MKL_RT``,
+then ``ctypes.util.find_library``, then a search under ``sys.prefix`` and the user site), once per process.
+PARDISO replaces pivots below 1e-8·‖K‖ by ±1e-8·‖K‖ ("perturbed pivots", iparm(14)): the factorisation is
+then that of a different matrix, so a perturbed pivot is reported as a singular tangent (LinearSolveError);
+the inertia comes from iparm(22), iparm(23).
+
+"superlu": SciPy's SuperLU (always available). First a symmetric-ordered LU *without* row pivoting
+(diagonal pivots): for a symmetric K that is K = L D Lᵀ up to a positive diagonal scaling, and each pivot
+u_jj is the ratio of two successive leading principal minors of the permuted K, so by Sylvester's law of
+inertia (Jacobi's signature rule) the signs of the pivots are the signs of K's eigenvalues: the inertia is
+exact. Without pivoting this is unstable when a pivot is tiny or the factors grow, so it is accepted only if
+every |u_jj| > 1e-12·max|u_jj| and max|U| < 1e8·max|K|; otherwise K is refactorised by LU *with* threshold
+partial pivoting (stable, but row exchanges destroy the congruence, so the count of negative eigenvalues is
+not available): then only the sign of det K (the parity of that count) is known, from the pivots and the
+signs of both permutations; a pivot below 1e-12·max|u_jj| there is reported as a singular matrix
+(LinearSolveError). ``negative_pivots()`` is −1 in that case, ``inertia().det_sign`` still tells
+an odd count (certainly unstable) from an even one. Every solve checks its backward error
+‖K x − b‖ ≤ 1e-8·(‖K‖‖x‖ + ‖b‖) and raises LinearSolveError otherwise.
+"auto" takes pardiso when MKL is found.
 """
 from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import glob
+import os
+import site
+import sys
+from ctypes.util import find_library
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-import contextlib
-import os
-
-try:  # optional accelerator
-    import pypardiso  # type: ignore
-
-    HAVE_PARDISO = True
-except Exception:  # pragma: no cover - depends on the machine
-    HAVE_PARDISO = False
-
-
-def _remember_mkl(solver) -> None:  # pragma: no cover - optional
-    name = getattr(getattr(solver, "libmkl", None), "_name", None)
-    if name and os.path.isabs(name) and os.path.exists(name):
-        os.environ.setdefault("PYPARDISO_MKL_RT", name)
-
-
-if HAVE_PARDISO:  # pypardiso's import already made one solver (its scipy aliases): reuse its library path
-    _remember_mkl(getattr(getattr(pypardiso, "scipy_aliases", None), "pypardiso_solver", None))
-
-
-def _pardiso_solver(mtype: int):  # pragma: no cover - optional
-    """A new PyPardisoSolver. Each one looks for MKL's mkl_rt with ``find_library`` and a recursive glob
-    under sys.prefix (0.3 s measured here, per solver, i.e. per Cantilever and constraint set) unless
-    ``PYPARDISO_MKL_RT`` names it; the first solver's library path is put there for the rest of the process."""
-    s = pypardiso.PyPardisoSolver(mtype=mtype)
-    _remember_mkl(s)
-    return s
+BACKWARD_ERROR_TOL = 1e-8   # accepted ‖Kx − b‖ / (‖K‖‖x‖ + ‖b‖) of a solve
+PIVOT_RATIO_MIN = 1e-12     # SuperLU without row pivoting: smallest accepted |u_jj| / max |u_jj|
+GROWTH_MAX = 1e8            # SuperLU without row pivoting: largest accepted max|U| / max|K|
 
 
 class LinearSolveError(RuntimeError):
-    pass
+    """The tangent is singular (or numerically so), or a solve is inaccurate."""
 
+
+@dataclass(frozen=True)
+class Inertia:
+    """Signs of the eigenvalues of the last factorised matrix.
+
+    positive, negative: counts (None when not known); perturbed: pivots PARDISO perturbed (0 for SuperLU);
+    exact: the counts come from a congruence (Sylvester); det_sign: sign of det K (+1/−1; the parity of
+    ``negative``), 0 when not computed.
+    """
+
+    positive: int | None
+    negative: int | None
+    perturbed: int
+    exact: bool
+    det_sign: int = 0
+
+
+def _full_symmetric(K: sp.csr_matrix, upper: bool) -> sp.csr_matrix:
+    if not upper:
+        return K
+    return (K + sp.triu(K, k=1, format="csr").T).tocsr()
+
+
+def _check_backward_error(K, x, b):
+    r = K @ x - b
+    nK = float(abs(K).sum(axis=1).max()) if K.nnz else 0.0  # ‖K‖∞
+    err = float(np.abs(r).max())
+    bound = BACKWARD_ERROR_TOL * (nK * float(np.abs(x).max()) + float(np.abs(b).max()))
+    if not np.isfinite(err) or err > bound:
+        raise LinearSolveError(f"inaccurate solve: backward error {err:.3e} > {bound:.3e} (numerically singular)")
+
+
+# ------------------------------------------------------------------------------------------------ SuperLU
 
 class SuperLUSolver:
+    """SciPy SuperLU; exact inertia from an unpivoted symmetric LU when that is stable (module doc)."""
+
     name = "superlu"
     wants_upper = False
 
-    def factor(self, K: sp.csr_matrix):
-        try:
-            self._lu = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                 options=dict(SymmetricMode=True))
-        except RuntimeError as e:  # singular matrix
-            raise LinearSolveError(str(e)) from None
+    def __init__(self):
+        self._lu = None
+        self._K = None
+        self._inertia = Inertia(None, None, 0, False)
+
+    def factor(self, K: sp.csr_matrix, upper: bool = False):
+        K = _full_symmetric(K, upper)
+        Kc = K.tocsc()
+        self._K = K
+        self._lu = None
+        kmax = float(np.abs(Kc.data).max()) if Kc.nnz else 0.0
+        try:  # symmetric ordering, diagonal pivots only: an LDLᵀ in disguise
+            lu = spla.splu(Kc, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+            d = lu.U.diagonal()
+            ad = np.abs(d)
+            if (np.array_equal(lu.perm_r, lu.perm_c) and ad.size and ad.min() > PIVOT_RATIO_MIN * ad.max()
+                    and float(np.abs(lu.U.data).max()) < GROWTH_MAX * max(kmax, 1e-300)):
+                neg = int(np.count_nonzero(d < 0.0))
+                self._lu = lu
+                self._inertia = Inertia(d.size - neg, neg, 0, True, -1 if neg % 2 else 1)
+                return self
+        except RuntimeError:  # an exactly zero diagonal pivot: try with pivoting
+            pass
+        try:  # threshold partial pivoting: stable; only the sign of det K survives the row exchanges
+            lu = spla.splu(Kc, permc_spec="COLAMD", diag_pivot_thresh=1.0)
+        except RuntimeError as e:  # exactly singular
+            raise LinearSolveError(f"SuperLU: {e}") from None
+        du = lu.U.diagonal()
+        if not du.size or np.abs(du).min() <= PIVOT_RATIO_MIN * np.abs(du).max():
+            raise LinearSolveError(f"SuperLU: smallest pivot {np.abs(du).min():.3e} <= {PIVOT_RATIO_MIN:g} × the "
+                                   f"largest {np.abs(du).max():.3e} with partial pivoting (numerically singular)")
+        d = np.concatenate([du, lu.L.diagonal()])
+        sign = int(np.prod(np.sign(d))) * _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c)
+        self._lu = lu
+        self._inertia = Inertia(None, None, 0, False, sign)
         return self
 
     def solve(self, b):
-        return self._lu.solve(b)
+        b = np.asarray(b, dtype=float)
+        x = self._lu.solve(b)
+        _check_backward_error(self._K, x, b)
+        return x
+
+    def inertia(self) -> Inertia:
+        return self._inertia
 
     def negative_pivots(self) -> int:
-        return int(np.count_nonzero(self._lu.U.diagonal() < 0.0))
+        n = self._inertia.negative
+        return -1 if n is None else n
+
+    def close(self):
+        self._lu = None
+        self._K = None
 
 
-class PardisoSolver:  # pragma: no cover - optional
-    """MKL PARDISO, real symmetric indefinite (mtype −2) on the upper triangle.
+def _perm_sign(p: np.ndarray) -> int:
+    """Sign (+1/−1) of a permutation given as an index array (by cycle decomposition)."""
+    p = np.asarray(p)
+    seen = np.zeros(p.size, dtype=bool)
+    transpositions = 0
+    for i in range(p.size):
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+                length += 1
+            transpositions += length - 1
+    return -1 if transpositions % 2 else 1
 
-    The symbolic analysis (phase 11) is done once per sparsity pattern and reused for every numeric
-    factorisation (phase 22); the inertia comes from iparm(23).
+
+# ------------------------------------------------------------------------------------------------ PARDISO
+
+@functools.lru_cache(maxsize=1)
+def mkl_library():
+    """MKL's ``mkl_rt`` as a ctypes CDLL, or None. Looked up once per process, in pypardiso's order:
+    the path in ``PYPARDISO_MKL_RT``; ``find_library('mkl_rt')`` / ``('mkl_rt.1')``; the shortest match of
+    ``*mkl_rt*`` under ``sys.prefix/lib*`` (then the user site), trying ``sys.prefix/lib`` itself first."""
+    names = [os.environ.get("PYPARDISO_MKL_RT"), find_library("mkl_rt"), find_library("mkl_rt.1")]
+    for name in names:
+        if name:
+            try:
+                return ctypes.CDLL(name)
+            except OSError:
+                pass
+    for root in (sys.prefix, site.USER_BASE):
+        paths = glob.glob(f"{root}/[Ll]ib*/*mkl_rt*") or glob.glob(f"{root}/[Ll]ib*/**/*mkl_rt*", recursive=True)
+        for path in sorted(paths, key=len):
+            try:
+                return ctypes.CDLL(path)
+            except OSError:
+                pass
+    return None
+
+
+def pardiso_available() -> bool:
+    return mkl_library() is not None
+
+
+_INT_P = ctypes.POINTER(ctypes.c_int32)
+_DBL_P = ctypes.POINTER(ctypes.c_double)
+
+
+class PardisoHandle:
+    """One MKL PARDISO instance (its opaque ``pt`` handle and ``iparm``) for one matrix type and pattern.
+
+    Lifetime: ``__init__`` (no MKL memory yet) → :meth:`analyse` (phase 11, symbolic: ordering and
+    fill-in, once per sparsity pattern) → :meth:`factorise` (phase 22, numeric, per matrix) →
+    :meth:`solve` (phase 33, any number of times) → :meth:`release` (phase −1, frees all of MKL's memory
+    for this handle; also called by ``__del__``). Matrices are CSR, zero-based (iparm(35) = 1), the upper
+    triangle with sorted column indices for symmetric types. The handle keeps references to the arrays it
+    was given: PARDISO reads them again in later phases.
     """
 
+    def __init__(self, mtype: int = -2, lib=None):
+        self._lib = lib if lib is not None else mkl_library()
+        if self._lib is None:
+            raise LinearSolveError("MKL's mkl_rt was not found (pip install mkl, or set PYPARDISO_MKL_RT)")
+        f = self._lib.pardiso
+        f.restype = None
+        f.argtypes = [ctypes.POINTER(ctypes.c_int64), _INT_P, _INT_P, _INT_P, _INT_P, _INT_P, ctypes.c_void_p, _INT_P,
+                      _INT_P, _INT_P, _INT_P, _INT_P, _INT_P, ctypes.c_void_p, ctypes.c_void_p, _INT_P]
+        self._pardiso = f
+        self.mtype = int(mtype)
+        self.pt = np.zeros(64, dtype=np.int64)      # PARDISO's internal pointers (sizeof(void*) = 8 on x86-64)
+        self.iparm = np.zeros(64, dtype=np.int32)
+        ip = self.iparm  # the defaults of MKL for symmetric indefinite matrices, explicit; then zero-based
+        ip[0] = 1    # iparm(1): these values are set by the caller
+        ip[1] = 2    # iparm(2): nested dissection (METIS) ordering
+        ip[9] = 8    # iparm(10): pivot perturbation 1e-8
+        ip[10] = 0   # iparm(11): no scaling (symmetric default)
+        ip[12] = 0   # iparm(13): no weighted matching (symmetric default)
+        ip[20] = 1   # iparm(21): Bunch–Kaufman 1×1 and 2×2 pivoting
+        ip[34] = 1   # iparm(35): zero-based indices
+        self._arrays = None   # (data, indptr, indices) of the last factorised matrix
+        self._n = 0
+        self._analysed = False
+
+    def _call(self, phase, n, data, indptr, indices, b=None, x=None, nrhs=1):
+        err = ctypes.c_int32(0)
+        i32 = lambda v: ctypes.byref(ctypes.c_int32(v))  # noqa: E731
+        perm = np.zeros(1, dtype=np.int32)
+        self._pardiso(self.pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), i32(1), i32(1), i32(self.mtype),
+                      i32(phase), i32(n), data.ctypes.data, indptr.ctypes.data_as(_INT_P),
+                      indices.ctypes.data_as(_INT_P), perm.ctypes.data_as(_INT_P), i32(nrhs),
+                      self.iparm.ctypes.data_as(_INT_P), i32(0),
+                      None if b is None else b.ctypes.data, None if x is None else x.ctypes.data, ctypes.byref(err))
+        if err.value != 0:
+            raise LinearSolveError(f"PARDISO phase {phase} failed with error {err.value}"
+                                   + (" (zero pivot: singular matrix)" if err.value == -4 else ""))
+
+    @staticmethod
+    def _csr_arrays(K: sp.csr_matrix):
+        if K.nnz >= 2 ** 31:
+            raise LinearSolveError("matrix too large for 32-bit PARDISO indices (pardiso_64 is not wired)")
+        K.sort_indices()
+        return (np.ascontiguousarray(K.data, dtype=np.float64), np.ascontiguousarray(K.indptr, dtype=np.int32),
+                np.ascontiguousarray(K.indices, dtype=np.int32))
+
+    def analyse(self, K: sp.csr_matrix):
+        """Phase 11: symbolic factorisation of K's pattern (reused by every :meth:`factorise` with it)."""
+        if self._analysed:
+            self.release()
+        arrays = self._csr_arrays(K)
+        self._call(11, K.shape[0], *arrays)
+        self._arrays, self._n, self._analysed = arrays, K.shape[0], True
+
+    def factorise(self, K: sp.csr_matrix):
+        """Phase 22: numeric factorisation of K (same pattern as the last :meth:`analyse`)."""
+        arrays = self._csr_arrays(K)
+        self._call(22, K.shape[0], *arrays)
+        self._arrays = arrays
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Phase 33: x = K⁻¹ b for the last factorised K; b of shape (n,) or (n, k)."""
+        b = np.asfortranarray(b, dtype=np.float64)
+        x = np.zeros_like(b)
+        self._call(33, self._n, *self._arrays, b=b, x=x, nrhs=1 if b.ndim == 1 else b.shape[1])
+        return np.ascontiguousarray(x)
+
+    @property
+    def perturbed_pivots(self) -> int:
+        return int(self.iparm[13])   # iparm(14)
+
+    @property
+    def positive(self) -> int:
+        return int(self.iparm[21])   # iparm(22)
+
+    @property
+    def negative(self) -> int:
+        return int(self.iparm[22])   # iparm(23)
+
+    def release(self):
+        """Phase −1: free all of PARDISO's memory for this handle (idempotent)."""
+        if self._analysed and self._lib is not None:
+            z = np.zeros(1, dtype=np.float64)
+            zi = np.zeros(1, dtype=np.int32)
+            try:
+                self._call(-1, 0, z, zi, zi)
+            finally:
+                self._analysed = False
+                self._arrays = None
+
+    def __del__(self):  # pragma: no cover - at garbage collection
+        try:
+            self.release()
+        except Exception:
+            pass
+
+
+class PardisoSolver:
+    """MKL PARDISO, real symmetric indefinite, on the upper triangle (:class:`PardisoHandle`).
+
+    The symbolic analysis is redone only when the sparsity pattern changes (compared exactly: shape,
+    indptr and indices); a perturbed pivot raises LinearSolveError (module doc)."""
+
     name = "pardiso"
-
-    def __init__(self):
-        self._solver = _pardiso_solver(-2)
-        self._pattern = None
-
     wants_upper = True
 
-    def factor(self, K: sp.csr_matrix):
-        Ku = K if getattr(K, "_gt_upper", False) else sp.triu(K, format="csr")
+    def __init__(self):
+        self._h = PardisoHandle(-2)
+        self._pattern = None
+        self._K = None
+
+    def _same_pattern(self, K) -> bool:
+        p = self._pattern
+        return (p is not None and p[0] == K.shape and np.array_equal(p[1], K.indptr)
+                and np.array_equal(p[2], K.indices))
+
+    def factor(self, K: sp.csr_matrix, upper: bool = False):
+        Ku = K if upper else sp.triu(K, format="csr")
         Ku.sort_indices()
-        key = (Ku.shape, Ku.nnz, hash(Ku.indices[:: max(1, Ku.nnz // 1000)].tobytes()))
-        b = np.zeros(Ku.shape[0])
-        try:
-            if key != self._pattern:
-                self._solver.set_phase(11)
-                self._solver._call_pardiso(Ku, b)
-                self._pattern = key
-            self._solver.set_phase(22)
-            self._solver._call_pardiso(Ku, b)
-        except pypardiso.pardiso_wrapper.PyPardisoError as e:
+        if not self._same_pattern(Ku):
             self._pattern = None
-            raise LinearSolveError(f"PARDISO: {e}") from None
+            self._h.analyse(Ku)
+            self._pattern = (Ku.shape, Ku.indptr.copy(), Ku.indices.copy())
+        try:
+            self._h.factorise(Ku)
+        except LinearSolveError:
+            self._pattern = None
+            raise
         self._K = Ku
+        if self._h.perturbed_pivots:
+            raise LinearSolveError(f"PARDISO perturbed {self._h.perturbed_pivots} pivot(s) below 1e-8·‖K‖ "
+                                   "(numerically singular tangent)")
         return self
 
     def solve(self, b):
-        self._solver.set_phase(33)
-        return self._solver._call_pardiso(self._K, np.asfortranarray(b, dtype=float))
+        b = np.asarray(b, dtype=float)
+        return self._h.solve(b)  # Bunch–Kaufman with a perturbed-pivot check: no backward-error matvec
+
+    def inertia(self) -> Inertia:
+        neg = self._h.negative
+        return Inertia(self._h.positive, neg, self._h.perturbed_pivots, True, -1 if neg % 2 else 1)
 
     def negative_pivots(self) -> int:
-        return int(self._solver.iparm[22])
+        return self._h.negative
+
+    def close(self):
+        self._h.release()
+        self._pattern = None
+        self._K = None
+
 
 
 def thread_limit(threads: int | None):
@@ -121,10 +381,18 @@ def thread_limit(threads: int | None):
 
 
 def make_solver(name: str = "auto"):
-    """A solver object with ``factor(K)``, ``solve(b)`` and ``negative_pivots()``; reuse it across iterations."""
-    if name == "pardiso" or (name == "auto" and HAVE_PARDISO):
-        if not HAVE_PARDISO:
-            raise LinearSolveError("linear_solver = 'pardiso' needs the optional package pypardiso "
-                                   "(pip install pypardiso); use 'superlu' instead")
+    """A new solver ("auto", "pardiso", "superlu") with the interface of the module doc; reuse it per pattern."""
+    if name == "pardiso" or (name == "auto" and pardiso_available()):
+        if not pardiso_available():
+            raise LinearSolveError("linear_solver = 'pardiso' needs Intel MKL's mkl_rt (pip install mkl, or "
+                                   "pypardiso, which depends on it; or set PYPARDISO_MKL_RT); use 'superlu' instead")
         return PardisoSolver()
+    if name not in ("auto", "superlu"):
+        raise LinearSolveError(f"linear_solver = {name!r}; allowed: 'auto', 'superlu', 'pardiso'")
     return SuperLUSolver()
+
+
+def __getattr__(name):  # HAVE_PARDISO, evaluated on first use (locating MKL can take 0.3 s)
+    if name == "HAVE_PARDISO":
+        return pardiso_available()
+    raise AttributeError(name)

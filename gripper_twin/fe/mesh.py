@@ -37,12 +37,23 @@ class MeshSpec:
 
     @classmethod
     def from_level(cls, level) -> "MeshSpec":
+        """A MeshSpec from a level name of :data:`MESH_LEVELS`, an "nx,nN,nM" string (the CLI's ``--mesh``),
+        an (nx, nN, nM) sequence or a MeshSpec. Raises ParameterError naming the value and what is allowed."""
         if isinstance(level, MeshSpec):
             return level
+        if isinstance(level, str) and "," in level:
+            try:
+                level = tuple(int(v) for v in level.split(","))
+            except ValueError:
+                raise ParameterError(f"mesh = {level!r}; expected a level name ({', '.join(MESH_LEVELS)}) "
+                                     "or nx,nN,nM integers") from None
+            if len(level) != 3:
+                raise ParameterError(f"mesh = {','.join(map(str, level))!r}; expected a level name "
+                                     f"({', '.join(MESH_LEVELS)}) or nx,nN,nM integers (three of them)")
         if isinstance(level, str):
             if level not in MESH_LEVELS:
                 raise ParameterError(f"mesh = {level!r}; allowed levels: {', '.join(MESH_LEVELS)} "
-                                     "or a tuple (nx, nN, nM)")
+                                     "or nx,nN,nM integers (a tuple (nx, nN, nM) in Python)")
             return cls(*MESH_LEVELS[level])
         try:
             nx, nN, nM = (int(v) for v in level)

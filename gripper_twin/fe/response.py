@@ -28,10 +28,12 @@ def centreline(c: Cantilever, state: SolverState, probe) -> np.ndarray:
     return np.stack([probe @ state.u[0::2], probe @ state.u[1::2]], axis=1)
 
 
-def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray, eps: float = 1e-7) -> np.ndarray:
-    """3×ndof derivative of (tip u_x, tip u_y, rotation) w.r.t. the dofs (exact for u_x, u_y; the rotation's
-    atan2 is differentiated by central differences of that explicit function along the 6 probe dofs)."""
-    P = c._probe  # rows: midpoint, bottom, top
+def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray) -> np.ndarray:
+    """3×ndof derivative of (tip u_x, tip u_y, rotation) of :meth:`Cantilever.tip_kinematics` w.r.t. the dofs.
+
+    Exact: u_x, u_y are linear in the dofs, and the rotation θ = atan2(−dx, dy) of the end-face chord is
+    differentiated analytically, ∂θ/∂dx = −dy/r², ∂θ/∂dy = dx/r² (r² = dx² + dy²)."""
+    P = c.tip_probe  # rows: midpoint, bottom, top
     J = np.zeros((3, c.ndof))
     J[0, 0::2] = P[0].toarray().ravel()
     J[1, 1::2] = P[0].toarray().ravel()
@@ -59,11 +61,8 @@ def tip_compliance(c: Cantilever, state: SolverState) -> np.ndarray:
             # probing a state that is mid-transformation: freeze it (elastic tangent at the current φ)
             frozen = state.niti.copy()
             coeffs = niti.step_coefficients(c.model.niti, frozen, _neutral_temperature(c, state), c.model.solver.integrator)
-    laws = c._laws(coeffs, state.load)
     cons = c.constraints(None, state.u)
-    sc = c._scatter(cons)
-    _, K, _ = c.residual_and_tangent(state.u, laws, c.external_force(state.load), sc)
-    solver = c._linear_solver(cons.key).factor(K)
+    solver, sc = c.factor_tangent(state.u, c.laws(coeffs, state.load), cons)
     loads = np.stack([c.tip_force_vectors[0], c.tip_force_vectors[1], c.tip_moment_vector])
     J = tip_kinematics_jacobian(c, state.u)
     C = np.zeros((3, 3))

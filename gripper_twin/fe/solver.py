@@ -3,6 +3,21 @@
 :class:`Cantilever` holds what does not change during a run (mesh, bases, element groups, load vectors,
 dof sets, sparsity patterns); :meth:`Cantilever.run` executes a :class:`~.program.Program` and returns a
 :class:`~.results.ProgramResult`. All quantities are dimensionless (h = 1, G_MAE = 1).
+
+Layers, each usable on its own (the 3-D solver shares the two lower ones):
+
+* :meth:`Cantilever.solve_step`: Newton from a converged state to equilibrium under one load; raises
+  :class:`StepFailure` (never returns an unconverged state).
+* :class:`StepControl` + :func:`extrapolate`: the adaptive load stepping of one segment (fractions
+  s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor;
+  they know nothing about the mesh.
+* :meth:`Cantilever.run`: a program = segments of :class:`StepControl` loops calling ``solve_step``.
+
+Convergence of a Newton step (:func:`converged`): the last increment is small,
+max|du| ≤ utol·(1 + max|u|) (or Hairer & Wanner's estimate θ/(1 − θ)·max|du| of the error left is),
+*and* the residual of the free dofs is below rtol × the step's reference force (the larger of the first
+residual and ‖f_ext‖) or below its round-off floor (``diag["noise"]``, 10·eps·(‖Σ|r_e|‖ + ‖f_ext‖ +
+‖|K||u|‖)). Both tolerances act: a tighter rtol gives a smaller residual unless round-off is reached.
 """
 from __future__ import annotations
 
@@ -28,6 +43,8 @@ NOISE_FACTOR = 10.0  # residuals below NOISE_FACTOR·eps·(size of the summed te
 
 
 class StepFailure(Exception):
+    """A load step that did not converge: reason (one line), residual history, where (x, y) if local."""
+
     def __init__(self, reason, history, where=None, min_stretch=np.inf):
         super().__init__(reason)
         self.reason = reason
@@ -58,11 +75,82 @@ class Constraints:
 
 @dataclass
 class Counters:
+    """Work done over the Cantilever's lifetime (all runs); ProgramResult holds the per-run differences."""
+
     newton: int = 0
     assemblies: int = 0
     factorizations: int = 0
     cuts: int = 0
     timing: dict = field(default_factory=lambda: {"assembly": 0.0, "constitutive": 0.0, "solve": 0.0})
+
+    def snapshot(self) -> "Counters":
+        return Counters(self.newton, self.assemblies, self.factorizations, self.cuts, dict(self.timing))
+
+
+def converged(residual: float, reference: float, noise: float, small_increment: bool, rtol: float) -> bool:
+    """The Newton stopping test (module doc): a small increment and a residual below rtol·reference or its
+    round-off floor ``noise``. The increment test is always required: a residual relative to a large first
+    residual alone can accept an iterate whose displacement is still off by ~1e-6 h (heating in one step)."""
+    return bool(small_increment and residual <= max(rtol * reference, noise))
+
+
+class StepControl:
+    """Adaptive stepping through one segment: fractions 0 < s ≤ 1 reached in ``n`` nominal steps of 1/n.
+
+    Usage: ``while not sc.done: s_next = sc.propose(); ...; sc.accept() or sc.reject()``. A step never
+    crosses a nominal step boundary k/n (``accept`` returns True on reaching one). ``reject`` halves the
+    step; ``accept`` lets it grow back by ``max_growth`` up to 1/n. The step has a floor of
+    1/(n·2^max_cuts): ``reject`` returns False (give up) after more than ``max_cuts`` consecutive failures
+    or a failure at the floor, so that successes at ever smaller steps cannot crawl forever toward a limit
+    point (before that floor, the step fell below the spacing of floats and two converged states had the
+    same s). ``reason`` says why it gave up.
+    """
+
+    def __init__(self, n: int, max_cuts: int, max_growth: float):
+        self.n = int(n)
+        self.max_cuts = int(max_cuts)
+        self.max_growth = max_growth
+        self.ds_nom = 1.0 / self.n
+        self.ds_min = self.ds_nom / 2.0 ** self.max_cuts
+        self.s = 0.0
+        self.ds = self.ds_nom
+        self.consecutive = 0
+        self.cuts_since_record = 0
+        self.s_next = None
+        self.reason = ""
+
+    @property
+    def done(self) -> bool:
+        return self.s >= 1.0 - 1e-12
+
+    def propose(self) -> float:
+        boundary = (math.floor(self.s * self.n + 1e-9) + 1) / self.n
+        s_next = min(self.s + self.ds, boundary)
+        if boundary - s_next < 1e-9:  # do not stop a rounding error short of a step boundary
+            s_next = boundary
+        self.s_next = s_next
+        return s_next
+
+    def accept(self) -> bool:
+        """The proposed step converged. Returns True when s is now a nominal step boundary k/n."""
+        self.s = self.s_next
+        self.consecutive = 0
+        self.ds = min(self.ds * self.max_growth, self.ds_nom)
+        return abs(self.s * self.n - round(self.s * self.n)) < 1e-9
+
+    def reject(self) -> bool:
+        """The proposed step failed. Returns False when the step may not be cut any further (give up)."""
+        self.consecutive += 1
+        self.cuts_since_record += 1
+        if self.consecutive > self.max_cuts:
+            self.reason = f"{self.consecutive - 1} consecutive step cuts"
+            return False
+        if self.ds <= self.ds_min * (1.0 + 1e-9) or not self.s + 0.5 * self.ds > self.s:
+            self.reason = (f"the step size reached its floor (1/2^{self.max_cuts} of the nominal step) after "
+                           "successes at ever smaller steps: the solution path may end at a limit point")
+            return False
+        self.ds *= 0.5
+        return True
 
 
 class Cantilever:
@@ -109,7 +197,8 @@ class Cantilever:
         self.clamp_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], 0.0)))
         self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
         eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
-        self._probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
+        #: probe matrix (3 × scalar dofs) of the end-face midpoint, bottom and top corners (x = l, y = ½, 0, 1)
+        self.tip_probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
         self.counters = Counters()
@@ -124,8 +213,8 @@ class Cantilever:
 
     def tip_kinematics(self, u: np.ndarray):
         """(ux, uy, rotation) of the end face: midpoint displacement and rotation of the bottom→top chord."""
-        ux = self._probe @ u[0::2]
-        uy = self._probe @ u[1::2]
+        ux = self.tip_probe @ u[0::2]
+        uy = self.tip_probe @ u[1::2]
         L = self.model.geometry.length
         dx = (L + ux[2]) - (L + ux[1])
         dy = (1.0 + uy[2]) - (0.0 + uy[1])
@@ -134,18 +223,36 @@ class Cantilever:
     def initial_state(self) -> SolverState:
         return SolverState(np.zeros(self.ndof), niti.NiTiState.initial((self.g_niti.n_elements, self.nq)), LoadState())
 
-    def _scatter(self, c: Constraints) -> ReducedScatter:
+    def scatter(self, c: Constraints) -> ReducedScatter:
+        """The (cached) pattern and scatter map of the tangent on the free dofs of ``c``."""
         sc = self._scatter_cache.get(c.key)
         if sc is None:
-            upper = self._linear_solver(c.key).wants_upper
+            upper = self.linear_solver(c).wants_upper
             sc = self._scatter_cache[c.key] = ReducedScatter(self.groups, ~c.fixed, upper=upper)
         return sc
 
-    def _linear_solver(self, key: bytes):
-        """One solver per constraint set, so that PARDISO's symbolic analysis is reused."""
-        if key not in self._linsolvers:
-            self._linsolvers[key] = make_solver(self.model.solver.linear_solver)
-        return self._linsolvers[key]
+    def linear_solver(self, c: Constraints):
+        """The (cached) linear solver of constraint set ``c`` (:mod:`.linsolve`): one per sparsity pattern, so
+        that PARDISO's symbolic analysis is reused."""
+        if c.key not in self._linsolvers:
+            self._linsolvers[c.key] = make_solver(self.model.solver.linear_solver)
+        return self._linsolvers[c.key]
+
+    def close(self):
+        """Release the linear solvers' factorisations (MKL memory); the Cantilever stays usable."""
+        for solver in self._linsolvers.values():
+            solver.close()
+        self._linsolvers.clear()
+        self._scatter_cache.clear()
+
+    def factor_tangent(self, u: np.ndarray, laws, c: Constraints):
+        """Assemble and factorise the tangent at ``u`` on the free dofs of ``c``.
+
+        Returns (solver, scatter): ``solver.solve(b[scatter.free])`` solves with the tangent, ``scatter.free``
+        are the free dofs. Raises LinearSolveError on a singular tangent."""
+        sc = self.scatter(c)
+        _, K, _ = self.residual_and_tangent(u, laws, np.zeros(self.ndof), sc, want_noise=False)  # dead loads: no tangent
+        return self.linear_solver(c).factor(K, upper=sc.upper), sc
 
     def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
         fixed = np.zeros(self.ndof, dtype=bool)
@@ -169,7 +276,9 @@ class Cantilever:
         return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
 
     # ------------------------------------------------------------------ laws for a step
-    def _laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
+    def laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
+        """[(group, law, magnet)] of one step: the NiTi step law of ``coeffs`` (from
+        :func:`.niti.step_coefficients`; None if there is no NiTi) and the MAE law at ``load``."""
         mae_p = self.model.mae
         laws = []
         if self.g_niti.n_elements:
@@ -226,7 +335,6 @@ class Cantilever:
             Ku = absK @ au
             if scatter.upper:  # |K| = |U| + |U|ᵀ − diag
                 Ku += absK.T @ au - absK.diagonal() * au
-                K._gt_upper = True
             diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
         self.counters.assemblies += 1
         self.counters.timing["assembly"] += time.perf_counter() - t0
@@ -234,14 +342,20 @@ class Cantilever:
 
     # ------------------------------------------------------------------ one load step
     def solve_step(self, a: SolverState, load: LoadState, c: Constraints, s: float, predictor=None):
-        """Newton from state ``a`` to equilibrium under ``load`` (constraints at fraction s). Returns (state, info)."""
+        """Newton from the converged state ``a`` to equilibrium under ``load``, with the prescribed dofs of ``c`` at
+        fraction ``s`` of their increment, starting from ``predictor`` (full dof vector; None: from ``a.u``).
+
+        Returns (state, info); info: iterations, residual (final ‖r_free‖), reference (rtol's reference force),
+        noise (the residual's round-off floor at the last iterate), history, du_history, min_detF, min_stretch_mae, where, reaction (full residual = reaction forces at
+        the fixed dofs), negative_pivots (of the last factorised tangent; −1 if unknown). Raises
+        :class:`StepFailure` when Newton does not converge (see :func:`converged`)."""
         st = self.model.solver
         t0 = time.perf_counter()
         coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
         self.counters.timing["constitutive"] += time.perf_counter() - t0
-        laws = self._laws(coeffs, load)
+        laws = self.laws(coeffs, load)
         f_ext = self.external_force(load)
-        scatter = self._scatter(c)
+        scatter = self.scatter(c)
         free = scatter.free
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
@@ -249,7 +363,7 @@ class Cantilever:
         history, du_history = [], []
         ref = None
         min_stretch = np.inf
-        solver = self._linear_solver(c.key)
+        solver = self.linear_solver(c)
         small_du = False
         for it in range(st.max_newton + 1):
             r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter, want_noise=small_du)
@@ -264,11 +378,7 @@ class Cantilever:
             history.append(nr)
             if ref is None:
                 ref = max(nr, f_scale)
-            # converged: increment below utol and the residual below rtol (or its round-off floor, which
-            # dominates at large deflections), or down by 1e4 from the step's first residual
-            # a small increment is always required: a residual relative to a large first residual alone
-            # can accept an iterate whose displacement is still off by ~1e-6 h (e.g. heating in one step)
-            if small_du and (nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
+            if converged(nr, ref, diag["noise"], small_du, st.rtol):
                 break
             if it == st.max_newton:
                 raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
@@ -276,7 +386,7 @@ class Cantilever:
                 raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
             t1 = time.perf_counter()
             try:
-                solver.factor(K)
+                solver.factor(K, upper=scatter.upper)
                 du = solver.solve(-rf)
             except LinearSolveError as e:
                 raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
@@ -284,9 +394,7 @@ class Cantilever:
             self.counters.timing["solve"] += time.perf_counter() - t1
             if not np.all(np.isfinite(du)):
                 raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
-            alpha = self._line_search(u, du, rf, free, laws, f_ext) if st.line_search else 1.0
-            u[free] += alpha * du
-            du = alpha * du
+            u[free] += du
             du_norm = float(np.abs(du).max())
             du_history.append(du_norm)
             # the increment test, on the last increment or (Hairer & Wanner's stopping rule) on the error left
@@ -306,49 +414,12 @@ class Cantilever:
             E4_niti = to4(k.E)
             new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
         self.counters.timing["constitutive"] += time.perf_counter() - t0
-        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history, "du_history": du_history,
+        info = {"iterations": len(history) - 1, "residual": history[-1], "reference": ref, "noise": diag["noise"],
+                "history": history,
+                "du_history": du_history,
                 "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
                 "reaction": r, "negative_pivots": solver.negative_pivots()}
         return SolverState(u, new_niti, load), info
-
-    def _refusal(self, seg, step, s_next, load, attempts) -> ConvergenceError:
-        return _refusal_message(self.model, seg, step, s_next, load, attempts)
-
-    def _line_search(self, u, du, rf, free, laws, f_ext, max_evals=4):
-        """Step length α ∈ (0, 1] along du from the slope g(α) = du·r(u + α du) (the problem is conservative).
-
-        Full steps are kept unless the slope at α = 1 is positive and large (overshoot), in which case the
-        root of g is bracketed by regula falsi. Returns α.
-        """
-        g0 = float(du @ rf)
-        if g0 >= 0.0:
-            return 1.0
-        trial = u.copy()
-
-        def g(alpha):
-            trial[free] = u[free] + alpha * du
-            r, _, diag = self.residual_and_tangent(trial, laws, f_ext, None)
-            return None if r is None else float(du @ r[free])
-
-        g1 = g(1.0)
-        if g1 is not None and g1 <= 0.5 * abs(g0):
-            return 1.0
-        a_lo, g_lo, a_hi, g_hi = 0.0, g0, 1.0, g1
-        alpha = 0.5
-        for _ in range(max_evals):
-            if g_hi is not None:
-                alpha = min(max(a_lo - g_lo * (a_hi - a_lo) / (g_hi - g_lo), a_lo + 0.1 * (a_hi - a_lo)),
-                            a_lo + 0.9 * (a_hi - a_lo))
-            else:
-                alpha = 0.5 * (a_lo + a_hi)
-            ga = g(alpha)
-            if ga is not None and abs(ga) <= 0.5 * abs(g0):
-                return alpha
-            if ga is None or ga > 0.0:
-                a_hi, g_hi = alpha, ga
-            else:
-                a_lo, g_lo = alpha, ga
-        return alpha
 
     # ------------------------------------------------------------------ stresses at quadrature points
     def stress_fields(self, state: SolverState):
@@ -413,7 +484,7 @@ class Cantilever:
 
     def _run(self, program, state, progress, keep_states, on_step) -> ProgramResult:
         t_start = time.perf_counter()
-        c0 = Counters(self.counters.newton, self.counters.assemblies, self.counters.factorizations, self.counters.cuts)
+        c0 = self.counters.snapshot()
         if state is None:
             state = self.initial_state()
             state.load = program.initial
@@ -423,50 +494,38 @@ class Cantilever:
         for seg in program.segments:
             cons = self.constraints(seg, state.u)
             start = state
-            n = seg.steps
-            s, ds_nom = 0.0, 1.0 / n
-            ds = ds_nom
-            cuts_here = 0
-            consecutive = 0
+            sc = StepControl(seg.steps, st.max_cuts, st.max_growth)
             attempts: list[StepFailure] = []
             info = None
             past = [(0.0, state.u)]     # converged (s, u) of this segment, newest last (for the predictor)
-            while s < 1.0 - 1e-12:
-                boundary = (math.floor(s * n + 1e-9) + 1) / n
-                s_next = min(s + ds, boundary)
-                if boundary - s_next < 1e-9:  # do not stop a rounding error short of a step boundary
-                    s_next = boundary
+            while not sc.done:
+                s_next = sc.propose()
                 load = ramp(start.load, seg, s_next)
                 pred = extrapolate(past, s_next) if st.extrapolate else None
                 try:
                     state_new, info = self.solve_step(state, load, cons, s_next, pred)
                 except StepFailure as f:
-                    consecutive += 1
-                    cuts_here += 1
                     self.counters.cuts += 1
                     attempts.append(f)
-                    if consecutive > st.max_cuts:
-                        raise self._refusal(seg, step, s_next, load, attempts) from None
-                    ds = ds / 2.0
+                    if not sc.reject():
+                        raise _refusal_message(self.model, seg, step, s_next, load, attempts, sc.reason,
+                                               sc.cuts_since_record - 1) from None
                     continue
-                consecutive = 0
                 attempts = []
                 state = state_new
                 past = (past + [(s_next, state.u)])[-2:]
                 if on_step is not None:
                     on_step(state, info)
-                s = s_next
-                if abs(s * n - round(s * n)) < 1e-9:
+                if sc.accept():
                     step += 1
-                    rec = self.record(state, seg.name, step, info, cuts_here)
+                    rec = self.record(state, seg.name, step, info, sc.cuts_since_record)
                     _check_finite(rec, seg.name, step, state.load, info["history"])
                     history.append(rec)
                     if keep_states:
                         states.append(state.copy())
-                    cuts_here = 0
+                    sc.cuts_since_record = 0
                     if progress is not None:
                         progress(1)
-                ds = min(ds * st.max_growth, ds_nom)
             stages[seg.name] = history[-1]
             fixed_not_clamp = cons.fixed.copy()
             fixed_not_clamp[self.clamp_dofs] = False
@@ -480,24 +539,30 @@ class Cantilever:
                              states=states, dofs=self.ndof, wall_s=wall,
                              newton_iterations=self.counters.newton - c0.newton,
                              assemblies=self.counters.assemblies - c0.assemblies,
-                             cuts=self.counters.cuts - c0.cuts, timing=dict(self.counters.timing),
+                             cuts=self.counters.cuts - c0.cuts,
+                             timing={k: v - c0.timing.get(k, 0.0) for k, v in self.counters.timing.items()},
                              mesh_spec=self.mesh_spec)
 
 
 def extrapolate(past, s_next):
     """Predictor: the line through the last two converged (s, u) of the segment, at s_next (None at its start).
 
+    ``past``: [(s, u), ...], newest last. Two entries with the same s (no longer produced by
+    :class:`StepControl`, whose step has a floor) give the last u instead of a division by zero.
     A quadratic through three was measured: 112 instead of 114 Newton iterations for the paper's program
     (the cooling steps' iterations are not spent on the predictor's error) and a different refusal on the
     fine SVK corner mesh, so it is not offered."""
     if len(past) < 2:
         return None
     (s0, u0), (s1, u1) = past[-2], past[-1]
+    if not s1 > s0:
+        return u1.copy()
     return u1 + (s_next - s1) / (s1 - s0) * (u1 - u0)
 
 
-def _refusal_message(model, seg, step, s_next, load, attempts) -> ConvergenceError:
+def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cuts: int | None = None) -> ConvergenceError:
     last = attempts[-1]
+    cuts = len(attempts) - 1 if cuts is None else cuts
     reasons = []
     for a in attempts:
         txt = a.reason + (f" at (x, y) = ({a.where[0]:.3f}, {a.where[1]:.3f}) h" if a.where else "")
@@ -513,7 +578,8 @@ def _refusal_message(model, seg, step, s_next, load, attempts) -> ConvergenceErr
                 "(MAEParams(law='neohooke'), CLI --mae-law neohooke) or a coarser mesh at the clamped corner.")
     return ConvergenceError(
         f"Newton failed in segment {seg.name!r}, step {step + 1} (fraction {s_next:.4g}), load H = {load.H:.4g}, "
-        f"Theta = {load.Theta:.4g} K, after {len(attempts) - 1} step cuts: {'; '.join(reasons)}; last residual "
+        f"Theta = {load.Theta:.4g} K, after {cuts} step cuts{f' ({why})' if why else ''}: "
+        f"{'; '.join(reasons)}; last residual "
         f"history {['%.3e' % v for v in last.history]}.{hint}",
         stage=seg.name, step=step, load=load.to_dict(), residual_history=last.history, reason=last.reason, where=where)
 
