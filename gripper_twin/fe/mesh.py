@@ -45,11 +45,7 @@ class MeshSpec:
             try:
                 level = tuple(int(v) for v in level.split(","))
             except ValueError:
-                raise ParameterError(f"mesh = {level!r}; expected a level name ({', '.join(MESH_LEVELS)}) "
-                                     "or nx,nN,nM integers") from None
-            if len(level) != 3:
-                raise ParameterError(f"mesh = {','.join(map(str, level))!r}; expected a level name "
-                                     f"({', '.join(MESH_LEVELS)}) or nx,nN,nM integers (three of them)")
+                raise ParameterError(f"mesh {level!r}: expected a level name or nx,nN,nM integers") from None
         if isinstance(level, str):
             if level not in MESH_LEVELS:
                 raise ParameterError(f"mesh = {level!r}; allowed levels: {', '.join(MESH_LEVELS)} "
