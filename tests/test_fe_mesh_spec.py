@@ -30,3 +30,11 @@ def test_bad_mesh_names_the_parameter_and_what_is_allowed(value, words):
     assert "\n" not in msg
     for w in words:
         assert w in msg
+
+
+@pytest.mark.parametrize("h_N", [5e-324, 1e-300, 1e-9])
+def test_a_niti_layer_too_thin_to_mesh_is_refused(h_N):
+    from gripper_twin.fe import Cantilever, Geometry, Model
+
+    with pytest.raises(ParameterError, match=r"h_N = .* too thin to mesh; allowed: 0 \(pure MAE\) or \[1e-06, 1\)"):
+        Cantilever(Model(geometry=Geometry(h_N=h_N), solver=SolverSettings(mesh=(4, 1, 2))))

@@ -23,7 +23,7 @@ from gripper_twin.fe import Cantilever, Geometry, MAEParams, Model, SolverSettin
 EXAMPLES = int(os.environ.get("GRIPPER_TWIN_FE_SWEEP_EXAMPLES", "12"))
 
 inputs = st.fixed_dictionaries({
-    "h_N": st.one_of(st.just(0.0), st.floats(0.0, 0.95)),
+    "h_N": st.one_of(st.just(0.0), st.floats(1e-6, 0.95)),  # thinner is refused (ParameterError, fe/mesh.py)
     "H": st.one_of(st.floats(-10.0, 10.0), st.floats(-0.3, 0.3)),
     "field_angle": st.floats(-360.0, 360.0),
     "steps": st.integers(1, 4),

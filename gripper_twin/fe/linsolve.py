@@ -82,10 +82,13 @@ def _full_symmetric(K: sp.csr_matrix, upper: bool) -> sp.csr_matrix:
     return (K + sp.triu(K, k=1, format="csr").T).tocsr()
 
 
-def _check_backward_error(K, x, b):
-    r = K @ x - b
-    nK = float(abs(K).sum(axis=1).max()) if K.nnz else 0.0  # ‖K‖∞
-    err = float(np.abs(r).max())
+def _norm_inf(K) -> float:
+    return float(abs(K).sum(axis=1).max()) if K.nnz else 0.0
+
+
+def _check_backward_error(K, x, b, nK: float):
+    """Raise LinearSolveError unless ‖Kx − b‖∞ ≤ BACKWARD_ERROR_TOL·(‖K‖∞‖x‖∞ + ‖b‖∞)."""
+    err = float(np.abs(K @ x - b).max())
     bound = BACKWARD_ERROR_TOL * (nK * float(np.abs(x).max()) + float(np.abs(b).max()))
     if not np.isfinite(err) or err > bound:
         raise LinearSolveError(f"inaccurate solve: backward error {err:.3e} > {bound:.3e} (numerically singular)")
@@ -108,6 +111,7 @@ class SuperLUSolver:
         K = _full_symmetric(K, upper)
         Kc = K.tocsc()
         self._K = K
+        self._norm = _norm_inf(K)
         self._lu = None
         kmax = float(np.abs(Kc.data).max()) if Kc.nnz else 0.0
         try:  # symmetric ordering, diagonal pivots only: an LDLᵀ in disguise
@@ -139,7 +143,7 @@ class SuperLUSolver:
     def solve(self, b):
         b = np.asarray(b, dtype=float)
         x = self._lu.solve(b)
-        _check_backward_error(self._K, x, b)
+        _check_backward_error(self._K, x, b, self._norm)
         return x
 
     def inertia(self) -> Inertia:

@@ -27,6 +27,12 @@ MESH_LEVELS: dict[str, tuple[int, int, int]] = {
 }
 
 
+#: thinnest NiTi layer (in h) the mesh resolves: below it the NiTi cells' aspect ratio (≥ 1e5 at nx = 20)
+#: makes the element maps and the tangent meaningless (h_N = 1e-300 overflowed the basis, 1e-9 inverted
+#: elements at the first load increment); h_N = 0 is the pure-MAE finger
+MIN_NITI_THICKNESS = 1e-6
+
+
 @dataclass(frozen=True)
 class MeshSpec:
     nx: int
@@ -104,6 +110,9 @@ def _growth_for(total, n, first, cap):
 def make_mesh(geometry: Geometry, level="default", pattern: str = "diag") -> tuple[MeshTri, MeshSpec]:
     """The cantilever mesh for ``geometry`` at a resolution level. Returns (mesh, spec)."""
     spec = MeshSpec.from_level(level)
+    if 0.0 < geometry.h_N < MIN_NITI_THICKNESS:
+        raise ParameterError(f"h_N = {geometry.h_N!r} is too thin to mesh; allowed: 0 (pure MAE) or "
+                             f"[{MIN_NITI_THICKNESS:g}, 1)")
     x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
     y = y_coordinates(geometry.h_N, spec)
     if pattern == "x":
