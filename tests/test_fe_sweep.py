@@ -6,7 +6,8 @@ history, reactions, nodal fields) or raise ConvergenceError whose message is one
 fails the test.
 
 CI runs a fixed, derandomised set of ``GRIPPER_TWIN_FE_SWEEP_EXAMPLES`` (default 12) draws on tiny meshes
-(≤ 10 × (2 + 3) cells); a larger search: ``GRIPPER_TWIN_FE_SWEEP_EXAMPLES=300 pytest tests/test_fe_sweep.py``.
+(≤ 10 × (2 + 3) cells); a larger search, with the share of refusals:
+``GRIPPER_TWIN_FE_SWEEP_EXAMPLES=300 pytest tests/test_fe_sweep.py --hypothesis-show-statistics``.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import math
 import os
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from gripper_twin.errors import ConvergenceError
@@ -58,7 +59,9 @@ def test_program_converges_finite_or_refuses_in_one_line(p):
     except ConvergenceError as e:
         msg = str(e)
         assert msg and "\n" not in msg and e.stage and e.reason
+        event(f"refused in {e.stage}")
         return
+    event("converged")
     d = res.to_dict()
     for rec in d["history"]:  # min_detF / min_stretch_mae are None (not NaN) when undefined
         assert all(v is None or not isinstance(v, float) or math.isfinite(v) for v in rec.values()), rec

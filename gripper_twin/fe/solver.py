@@ -6,8 +6,9 @@ dof sets, sparsity patterns); :meth:`Cantilever.run` executes a :class:`~.progra
 
 Layers, each usable on its own (the 3-D solver shares the two lower ones):
 
-* :meth:`Cantilever.solve_step`: Newton from a converged state to equilibrium under one load; raises
-  :class:`StepFailure` (never returns an unconverged state).
+* :func:`newton`: Newton's method on the free dofs for any ``assemble(u) -> (residual, tangent, diag)``
+  and :mod:`.linsolve` solver; raises :class:`StepFailure` (never returns an unconverged state).
+  :meth:`Cantilever.solve_step` wraps it with the NiTi step law, the loads and the constraints.
 * :class:`StepControl` + :func:`extrapolate`: the adaptive load stepping of one segment (fractions
   s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor;
   they know nothing about the mesh.
@@ -92,6 +93,79 @@ def converged(residual: float, reference: float, noise: float, small_increment: 
     round-off floor ``noise``. The increment test is always required: a residual relative to a large first
     residual alone can accept an iterate whose displacement is still off by ~1e-6 h (heating in one step)."""
     return bool(small_increment and residual <= max(rtol * reference, noise))
+
+
+def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale: float, upper: bool = False,
+           counters: Counters | None = None):
+    """Newton's method on the dofs ``free`` of ``u`` (full vector, fixed dofs already at their values).
+
+    ``assemble(u, want_noise) -> (r, K, diag)``: full residual r = f_int − f_ext, the tangent K on the free
+    dofs (CSR; only its upper triangle if ``upper``), and diagnostics with at least ``"noise"`` (the
+    residual's round-off floor; may be 0 unless ``want_noise``, which Newton asks for once the increment is
+    small) and ``"min_stretch_mae"``, ``"min_detF"``, ``"where"``; r is None when an element inverted.
+    ``solver``: a :mod:`.linsolve` solver; ``settings``: max_newton, rtol, utol (:class:`~.params.
+    SolverSettings`); ``f_scale``: ‖f_ext‖ on the free dofs (the reference force is the larger of it and the
+    first residual). Geometry-free: the 3-D solver can call it with its own ``assemble``.
+
+    Returns (u, info), u updated in place; info: iterations, residual (final ‖r_free‖), reference, noise,
+    history, du_history, min_detF, min_stretch_mae, where, reaction (the final full residual, = reaction
+    forces at the fixed dofs), negative_pivots (of the last factorised tangent; −1 if unknown).
+    Raises :class:`StepFailure` (inverted element, non-finite numbers, divergence by 1e8, singular tangent,
+    no convergence in max_newton iterations); convergence as in :func:`converged`.
+    """
+    history, du_history = [], []
+    ref = None
+    min_stretch = np.inf
+    small_du = False
+    for it in range(settings.max_newton + 1):
+        r, K, diag = assemble(u, small_du)
+        if r is None:
+            raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
+                              min(min_stretch, diag["min_stretch_mae"]))
+        min_stretch = min(min_stretch, diag["min_stretch_mae"])
+        rf = r[free]
+        nr = float(np.linalg.norm(rf))
+        if not np.isfinite(nr):
+            raise StepFailure("non-finite residual", history, min_stretch=min_stretch)
+        history.append(nr)
+        if ref is None:
+            ref = max(nr, f_scale)
+        if converged(nr, ref, diag["noise"], small_du, settings.rtol):
+            break
+        if it == settings.max_newton:
+            raise StepFailure(f"no convergence in {settings.max_newton} Newton iterations", history,
+                              min_stretch=min_stretch)
+        if nr > 1e8 * ref:
+            raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
+        t1 = time.perf_counter()
+        try:
+            solver.factor(K, upper=upper)
+            du = solver.solve(-rf)
+        except LinearSolveError as e:
+            raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
+        if counters is not None:
+            counters.factorizations += 1
+            counters.timing["solve"] += time.perf_counter() - t1
+        if not np.all(np.isfinite(du)):
+            raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
+        u[free] += du
+        du_norm = float(np.abs(du).max())
+        du_history.append(du_norm)
+        # the increment test, on the last increment or (Hairer & Wanner's stopping rule) on the error left
+        # after it, θ/(1 − θ)·|du| with the contraction θ = |du_k|/|du_k−1| < 1: once Newton contracts
+        # quadratically this accepts the iterate one factorisation earlier
+        u_tol = settings.utol * (1.0 + np.abs(u).max())
+        small_du = du_norm <= u_tol
+        if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
+            theta = du_norm / du_history[-2]
+            small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
+        if counters is not None:
+            counters.newton += 1
+    info = {"iterations": len(history) - 1, "residual": history[-1], "reference": ref, "noise": diag["noise"],
+            "history": history, "du_history": du_history, "min_detF": diag["min_detF"],
+            "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"], "reaction": r,
+            "negative_pivots": solver.negative_pivots()}
+    return u, info
 
 
 class StepControl:
@@ -345,10 +419,8 @@ class Cantilever:
         """Newton from the converged state ``a`` to equilibrium under ``load``, with the prescribed dofs of ``c`` at
         fraction ``s`` of their increment, starting from ``predictor`` (full dof vector; None: from ``a.u``).
 
-        Returns (state, info); info: iterations, residual (final ‖r_free‖), reference (rtol's reference force),
-        noise (the residual's round-off floor at the last iterate), history, du_history, min_detF, min_stretch_mae, where, reaction (full residual = reaction forces at
-        the fixed dofs), negative_pivots (of the last factorised tangent; −1 if unknown). Raises
-        :class:`StepFailure` when Newton does not converge (see :func:`converged`)."""
+        Returns (state, info), info as returned by :func:`newton`. Raises :class:`StepFailure` when Newton does
+        not converge."""
         st = self.model.solver
         t0 = time.perf_counter()
         coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
@@ -360,52 +432,8 @@ class Cantilever:
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
-        history, du_history = [], []
-        ref = None
-        min_stretch = np.inf
-        solver = self.linear_solver(c)
-        small_du = False
-        for it in range(st.max_newton + 1):
-            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter, want_noise=small_du)
-            if r is None:
-                raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
-                                  min(min_stretch, diag["min_stretch_mae"]))
-            min_stretch = min(min_stretch, diag["min_stretch_mae"])
-            rf = r[free]
-            nr = float(np.linalg.norm(rf))
-            if not np.isfinite(nr):
-                raise StepFailure("non-finite residual", history, min_stretch=min_stretch)
-            history.append(nr)
-            if ref is None:
-                ref = max(nr, f_scale)
-            if converged(nr, ref, diag["noise"], small_du, st.rtol):
-                break
-            if it == st.max_newton:
-                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
-            if nr > 1e8 * ref:
-                raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
-            t1 = time.perf_counter()
-            try:
-                solver.factor(K, upper=scatter.upper)
-                du = solver.solve(-rf)
-            except LinearSolveError as e:
-                raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
-            self.counters.factorizations += 1
-            self.counters.timing["solve"] += time.perf_counter() - t1
-            if not np.all(np.isfinite(du)):
-                raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
-            u[free] += du
-            du_norm = float(np.abs(du).max())
-            du_history.append(du_norm)
-            # the increment test, on the last increment or (Hairer & Wanner's stopping rule) on the error left
-            # after it, θ/(1 − θ)·|du| with the contraction θ = |du_k|/|du_k−1| < 1: once Newton contracts
-            # quadratically this accepts the iterate one factorisation earlier
-            u_tol = st.utol * (1.0 + np.abs(u).max())
-            small_du = du_norm <= u_tol
-            if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
-                theta = du_norm / du_history[-2]
-                small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
-            self.counters.newton += 1
+        u, info = newton(u, free, lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise),
+                         self.linear_solver(c), st, f_scale, upper=scatter.upper, counters=self.counters)
         t0 = time.perf_counter()
         new_niti = a.niti
         E4_niti = None
@@ -414,11 +442,6 @@ class Cantilever:
             E4_niti = to4(k.E)
             new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
         self.counters.timing["constitutive"] += time.perf_counter() - t0
-        info = {"iterations": len(history) - 1, "residual": history[-1], "reference": ref, "noise": diag["noise"],
-                "history": history,
-                "du_history": du_history,
-                "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
-                "reaction": r, "negative_pivots": solver.negative_pivots()}
         return SolverState(u, new_niti, load), info
 
     # ------------------------------------------------------------------ stresses at quadrature points
