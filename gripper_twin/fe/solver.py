@@ -6,7 +6,7 @@ dof sets, sparsity patterns); :meth:`Cantilever.run` executes a :class:`~.progra
 
 Layers, each usable on its own (the 3-D solver shares the two lower ones):
 
-* :func:`newton`: Newton's method on the free dofs for any ``assemble(u) -> (residual, tangent, diag)``
+* :func:`newton`: Newton's method on the free dofs for any ``assemble(u, want_noise) -> (r, K, diag)``
   and :mod:`.linsolve` solver; raises :class:`StepFailure` (never returns an unconverged state).
   :meth:`Cantilever.solve_step` wraps it with the NiTi step law, the loads and the constraints.
 * :class:`StepControl` + :func:`extrapolate`: the adaptive load stepping of one segment (fractions
