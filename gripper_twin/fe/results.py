@@ -49,6 +49,9 @@ class NodalFields:
 
 @dataclass
 class ProgramResult:
+    """One run of a program. newton_iterations, assemblies, cuts and timing (seconds: assembly, constitutive,
+    solve) count this run only; ``Cantilever.counters`` holds the totals over the Cantilever's lifetime."""
+
     model: object
     program: object
     history: list[StepRecord]
