@@ -172,16 +172,46 @@ def test_heat_reset_ends_straight_with_visible_time_constant(tmp_path):
     assert T_at_tau == pytest.approx(360.0 - 67.0 * math.exp(-1.0), abs=1.0)
 
 
-def test_fragile_object_force_limit():
+def test_schema_keys_are_the_dataclass_fields_and_defaults_come_from_them():
+    from dataclasses import fields
+
+    from gripper_twin.scenes import schema
+
+    for sec, cls in schema._CLASSES.items():
+        names = {f.name for f in fields(cls)}
+        if cls is schema.SceneSpec:   # its sub-sections and the file path are not keys of [scene]
+            names -= {"effects", "phases", "gripper", "programming", "object", "thermal", "replay", "path"}
+        assert set(schema._SCHEMA[sec]) == names, sec
+    minimal = {"scene": {"name": "n", "description": "d"}, "effects": {e: False for e in schema.EFFECTS},
+               "phase": [{"name": "p", "duration_s": 0.1}]}
+    spec = parse_scene(minimal)
+    assert spec.gripper == schema.GripperSection() and spec.replay == schema.ReplaySection()
+    assert spec.control_dt_s == schema.SceneSpec.__dataclass_fields__["control_dt_s"].default
+    assert spec.phases[0] == schema.Phase("p", 0.1)
+
+
+def test_fragile_object_force_limit_holds_at_every_physics_step():
     r = run_scene(ENVS / "fragile_object.toml", rerun=False)
+    assert r.phases[0]["force_limited"] and r.phases[0]["H_kA_m"] < 120.0   # the guard stopped the ramp
+    assert r.held
+    assert r.peak_step_N <= 0.3                        # the limit, at every physics step (not sampled)
+    assert r.peak_normal_N <= r.peak_step_N            # the control-step samples are a subset
+    assert 0.5 * 0.3 < max(r.phases[-1]["normal_N"].values()) <= 0.3    # still a grip, not an open hand
+
+
+# Ramps slow enough that the fingers' impact on first contact stays below the limit (measured, e.g.: a 0.1 s
+# ramp to 120 kA/m hits the sphere with 0.35 N, whatever the guard does afterwards).
+@pytest.mark.parametrize("ramp_s, limit_N, release_s", [(0.6, 0.2, 0.05), (0.3, 0.5, 0.02), (0.15, 0.8, 0.05)])
+def test_force_limit_holds_for_other_ramps_and_limits(ramp_s, limit_N, release_s):
+    from dataclasses import replace
+
+    spec = load_scene(ENVS / "fragile_object.toml")
+    close, rel, hold = spec.phases
+    spec = replace(spec, phases=(replace(close, ramp_s=ramp_s, force_limit_N=limit_N),
+                                 replace(rel, release_s=release_s), replace(hold, duration_s=0.1)))
+    r = run_scene(spec, rerun=False)
     assert r.phases[0]["force_limited"] and r.held
-    assert max(r.phases[0]["normal_N"].values()) <= 1.1 * 0.3     # the ramp stops in time (measured 0.307 N)
-    # Releasing the placement weld lets the sphere settle into the fingertips, a step change faster than the
-    # fingers (measured: 0.306 → 0.340 N within 5 ms). The carried-over force guard then lowers the field
-    # (34 → 27 kA/m) and the object stays held below the limit (measured 0.215 N).
-    assert r.phases[1]["force_limited"] and r.phases[1]["H_kA_m"] < r.phases[0]["H_kA_m"]
-    assert max(r.phases[-1]["normal_N"].values()) <= 0.3
-    assert r.peak_normal_N <= 1.2 * 0.3
+    assert r.peak_step_N <= limit_N
 
 
 def test_cli_scene_list_and_run(tmp_path, capsys):

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .effects import LinearFieldResponse, ThermalFinger
+from .force_guard import ForceGuard
 from .schema import EFFECTS, SceneSpec, load_scene
 
 SLIP_TOL_M = 1e-3
@@ -45,11 +46,12 @@ class SceneResult:
     setup_s: float
     phases: list                  # per phase end: state summary
     grip_force_N: float | None    # mean finger normal force at the end (scenes with contact and an object)
-    peak_normal_N: float | None
+    peak_normal_N: float | None   # largest finger normal force at the control steps
     held: bool | None
     straightness: float           # max over fingers |tip displacement from straight| / finger length, at the end
     programming: dict
     rerun: str | None = None
+    peak_step_N: float | None = None   # largest finger normal force over every physics step (scenes with a force limit)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -72,6 +74,8 @@ class SceneResult:
         if self.grip_force_N is not None:
             lines.append(f"  grip force: {self.grip_force_N:.3f} N per finger (mean normal), peak {self.peak_normal_N:.3f} N; "
                          f"object {'HELD' if self.held else 'NOT HELD'}")
+        if self.peak_step_N is not None:
+            lines.append(f"  force limit checked at every physics step: peak {self.peak_step_N:.3f} N")
         lines.append(f"  straightness at the end: {self.straightness:.2e} of the finger length")
         p = self.programming
         if "fe_tip_uy_mm" in p:
@@ -159,6 +163,9 @@ class SceneRuntime:
             from ..sim.contact import ContactReader
 
             self.reader = ContactReader(sim.model, sim.fingers)
+        # a force limit is checked at every physics step, not only at the control steps
+        self.watch_force = self.reader is not None and any(p.force_limit_N is not None for p in spec.phases)
+        self.peak_step_N = 0.0
         self.setup_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ programming
@@ -225,14 +232,23 @@ class SceneRuntime:
         if T_set_K is not None and self.thermal is not None:
             self.T_set = T_set_K
 
-    def step(self):
-        """One control step: thermal update (if on), then the physics."""
+    def step(self, on_force=None):
+        """One control step: thermal update (if on), then the physics. Scenes with a force limit read the
+        largest finger normal force after every physics step (``peak_step_N``) and pass it to ``on_force``."""
         if self.thermal is not None:
             self.thermal.step(self.dt, self.T_set)
             self.c["thermal"]["steps"] += 1
             if self.thermal.needs_reprogram():
                 self._reprogram(self.thermal.retention)
-        self.sim.step(self.sub)
+        if self.watch_force:
+            for _ in range(self.sub):      # the same physics as one mj_step(nstep=sub), read at every step
+                self.sim.step(1)
+                F = max(self.normals().values(), default=0.0)
+                self.peak_step_N = max(self.peak_step_N, F)
+                if on_force is not None:
+                    on_force(F)
+        else:
+            self.sim.step(self.sub)
         n = int(self.sim.data.ncon)
         self.c["contact"]["contacts_generated"] += n
         self.c["contact"]["max_contacts"] = max(self.c["contact"]["max_contacts"], n)
@@ -294,8 +310,33 @@ def _held(rt: SceneRuntime) -> bool:
     return bool(all(fc.n_contacts > 0 for fc in fin.values()) and (w == 0 or support >= 0.9 * w))
 
 
-# force guard after a force-limited ramp: act above 95 % of the limit, aim at 90 %, one correction per 5 steps
-GUARD_TRIGGER, GUARD_TARGET, GUARD_COOLDOWN = 0.95, 0.90, 5
+class WeldRelease:
+    """Releases the object's placement weld ("object_hold") at once, or softens it over ``release_s``.
+
+    Softening: the weld's time constant τ (``eq_solref[:, 0]``) grows geometrically from its compiled value τ0
+    to 1 s over ``release_s``, then the weld is switched off. The constraint's stiffness scales as 1/τ², so
+    the force the weld carries (here: the vertical squeeze of the fingertips on the object) passes to the
+    contacts over ``release_s`` instead of within one physics step, slowly enough for the fingers and the
+    force guard to follow."""
+
+    TAU_END_S = 1.0
+
+    def __init__(self, model, data, eq: int, release_s: float | None, control_dt: float):
+        self.model, self.data, self.eq = model, data, eq
+        self.tau0 = float(model.eq_solref[eq, 0])
+        self.n = 0 if not release_s else max(1, int(round(release_s / control_dt)))
+        if self.n == 0:
+            data.eq_active[eq] = 0
+
+    def advance(self, i: int) -> None:
+        """Before control step ``i`` (1-based) of the phase."""
+        if self.n == 0 or i > self.n + 1:
+            return
+        if i > self.n:
+            self.data.eq_active[self.eq] = 0
+            self.model.eq_solref[self.eq, 0] = self.tau0      # as compiled, for a later reset
+            return
+        self.model.eq_solref[self.eq, 0] = self.tau0 * (self.TAU_END_S / self.tau0) ** (i / self.n)
 
 
 def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log=None) -> SceneResult:
@@ -320,7 +361,13 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
     table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
     phases, peak = [], 0.0
     rel_hold = None
-    guard, cooldown = None, 0     # force limit carried over from a phase that stopped on it (see below)
+    guard = ForceGuard(dt=sim.design.timestep)
+    H_before = [0.0]     # the field before the current control step (kA/m)
+
+    def on_force(F):
+        H_new = guard.observe(F, sim.scales.field_to_kA_m(rt.H), H_before[0])
+        if H_new is not None:
+            rt.apply(H_kA_m=H_new)
     w0 = time.perf_counter()
     try:
         for ph in spec.phases:
@@ -330,51 +377,37 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
             Ht = H0 if ph.field_kA_m is None else ph.field_kA_m
             z_table = float(m.geom_pos[table, 2]) if table >= 0 else 0.0
             gc0 = float(m.body_gravcomp[sim.object_body]) if sim.object_body >= 0 else 0.0
-            if ph.release and eq_obj >= 0:
-                data.eq_active[eq_obj] = 0
-            limited = False
-            if ph.field_kA_m is not None or ph.force_limit_N is not None:
-                guard = None      # a phase that sets the field or its own limit ends the carried-over guard
+            weld = WeldRelease(m, data, eq_obj, ph.release_s, rt.dt) if ph.release and eq_obj >= 0 else None
+            guard.start_phase(sets_field=ph.field_kA_m is not None, limit_N=ph.force_limit_N)
             for i in range(1, n + 1):
-                if not limited:
-                    H_prev = sim.scales.field_to_kA_m(rt.H)
+                H_before[0] = sim.scales.field_to_kA_m(rt.H)
+                if not guard.took_over:
                     rt.apply(H_kA_m=H0 + (Ht - H0) * min(1.0, i / n_ramp), T_set_K=ph.T_set_K)
                 else:
                     rt.apply(T_set_K=ph.T_set_K)
+                if weld is not None:
+                    weld.advance(i)
                 if ph.release and sim.object_body >= 0:
                     m.body_gravcomp[sim.object_body] = gc0 * (1.0 - min(1.0, i / max(1, n // 2)))
                 if ph.table_shift_m is not None and table >= 0:
                     u = i / n   # smoothstep: no velocity jumps
                     m.geom_pos[table, 2] = z_table + ph.table_shift_m * (u * u * (3.0 - 2.0 * u))
-                rt.step()
+                rt.step(on_force if rt.watch_force else None)
                 if not np.all(np.isfinite(data.qpos)):
                     raise ParameterError(f"scene {spec.name}: the simulation went unstable in phase {ph.name!r}")
                 if rt.reader is not None:
                     nn = rt.normals()
                     mx = max(nn.values()) if nn else 0.0
                     peak = max(peak, mx)
-                    if ph.force_limit_N is not None and not limited and mx > ph.force_limit_N:
-                        limited = True
-                        rt.apply(H_kA_m=H_prev)
-                    elif guard is not None and mx > GUARD_TRIGGER * guard and cooldown <= 0:
-                        # the object shifted under a held field (e.g. released into the fingertips): lower the
-                        # field in proportion (the grip force is ~ linear in it) toward GUARD_TARGET × the limit,
-                        # then let the fingers respond for GUARD_COOLDOWN steps
-                        H_now = sim.scales.field_to_kA_m(rt.H)
-                        rt.apply(H_kA_m=H_now * GUARD_TARGET * guard / mx)
-                        cooldown, limited = GUARD_COOLDOWN, True      # limited: the phase no longer drives the field
-                    cooldown -= 1
                 if rec is not None:
                     rec.log(rt, ph.name)
-            if limited and ph.force_limit_N is not None:
-                guard = ph.force_limit_N   # the limit keeps protecting the object in the following phases
             normals = rt.normals()
             st = {"name": ph.name, "t_s": float(data.time), "H_kA_m": sim.scales.field_to_kA_m(rt.H),
                   "tip_y_mm": {F: 1e3 * float(sim.tip(F)[1]) for F in sim.fingers},
                   "straightness": rt.straightness(), "normal_N": normals,
                   "T_K": rt.thermal.T if rt.thermal else None,
                   "retention": rt.thermal.retention if rt.thermal else sim.coupling.retention,
-                  "force_limited": limited}
+                  "force_limited": guard.took_over}
             if sim.object_body >= 0:
                 st["object_pos_m"] = sim.object_pos().tolist()
                 st["held_by_fingers"] = _held(rt) if rt.reader is not None else False
@@ -405,4 +438,5 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
                        counters=c, sim_time_s=float(data.time), wall_s=wall,
                        wall_per_sim_s=wall / max(float(data.time), 1e-12), setup_s=rt.setup_s, phases=phases,
                        grip_force_N=grip, peak_normal_N=peak if rt.reader is not None else None, held=held,
-                       straightness=rt.straightness(), programming=rt.programming, rerun=written)
+                       straightness=rt.straightness(), programming=rt.programming, rerun=written,
+                       peak_step_N=rt.peak_step_N if rt.watch_force else None)

@@ -2,17 +2,19 @@
 
 A scene names the effects it calls for, and only those are simulated (see :mod:`gripper_twin.scenes.run`)::
 
-    [scene]      name, description (required); control_dt_s (5e-3)
+    [scene]      name, description (required); control_dt_s
     [effects]    magnetic, thermal, contact, gravity, large_deflection (all required, true/false)
-    [gripper]    H_program (0.1), retention (1), segments (8), timestep_s (1e-3), width_m (0.01),
-                 fingers ("AB"), damping_ratio (1), surrogate (table path; default: the shipped paper finger),
-                 table (false: a table under the object)
-    [programming] method ("surrogate" | "fe"), fe_mesh ("coarse"), fe_steps (3)
+    [gripper]    H_program, retention, segments, timestep_s, width_m, fingers, damping_ratio,
+                 surrogate (table path; default: the shipped paper finger), table (a table under the object)
+    [programming] method ("surrogate" | "fe"), fe_mesh, fe_steps
     [object]     optional; shape, size_m, mass_kg, friction (as gripper_twin.sim.design.ObjectSpec)
-    [thermal]    tau_s (required when thermal is on), T0_K (293)
-    [[phase]]    at least one; name, duration_s (required); field_kA_m, ramp_s, T_set_K, release,
+    [thermal]    tau_s (required when thermal is on), T0_K
+    [[phase]]    at least one; name, duration_s (required); field_kA_m, ramp_s, T_set_K, release, release_s,
                  table_shift_m, force_limit_N (optional)
-    [replay]     rerun (.rrd path, optional), every (2)
+    [replay]     rerun (.rrd path, optional), every
+
+The defaults of the optional keys are those of the dataclasses below (one source); :data:`_SCHEMA` adds
+each key's type and allowed range.
 
 Errors are :class:`~gripper_twin.errors.ParameterError` naming the file, the section, the key and, for
 numbers, the allowed range.
@@ -20,7 +22,7 @@ numbers, the allowed range.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
 
 from ..errors import ParameterError, check_range
@@ -83,6 +85,7 @@ class Phase:
     ramp_s: float | None = None          # default: the whole phase
     T_set_K: float | None = None         # thermal set point (only with thermal on)
     release: bool = False                # release the object's hold weld and bring its weight in over the phase
+    release_s: float | None = None       # soften the weld over this time before switching it off (default: at once)
     table_shift_m: float | None = None   # move the table (gripper.table) by this much along z over the phase (smoothstep)
     force_limit_N: float | None = None   # stop raising the field once a finger's normal force exceeds this;
     # once it has stopped the ramp it keeps guarding in the following phases (until one sets a field or a
@@ -118,28 +121,42 @@ class SceneSpec:
 
 
 # ---------------------------------------------------------------------------------------------- validation
-# key -> (kind, default, lo, hi, extra) ; kind: "bool", "float", "int", "str", "vec3", "vec", "choice"
+# key -> (kind, lo, hi, unit) | (kind, choices) | (kind,); kind: "bool", "float", "int", "str", "vec", "choice".
+# The defaults are the dataclasses' (a field without a default is a required key).
 _SCHEMA = {
-    "scene": {"name": ("str", REQUIRED), "description": ("str", REQUIRED),
-              "control_dt_s": ("float", 5e-3, 1e-4, 0.1, "s")},
-    "effects": {e: ("bool", REQUIRED) for e in EFFECTS},
-    "gripper": {"H_program": ("float", 0.1, 0.0, 0.2, ""), "retention": ("float", 1.0, 0.0, 1.0, ""),
-                "segments": ("int", 8, 2, 200, ""), "timestep_s": ("float", 1e-3, 1e-5, 1e-2, "s"),
-                "width_m": ("float", 0.010, 1e-4, 1.0, "m"), "fingers": ("choice", "AB", ("A", "B", "AB")),
-                "damping_ratio": ("float", 1.0, 0.01, 100.0, ""), "surrogate": ("str", None),
-                "table": ("bool", False)},
-    "programming": {"method": ("choice", "surrogate", ("surrogate", "fe")),
-                    "fe_mesh": ("choice", "coarse", ("coarse", "draft", "default", "medium", "fine")),
-                    "fe_steps": ("int", 3, 1, 100, "")},
-    "object": {"shape": ("choice", "box", ("box", "sphere", "cylinder")), "size_m": ("vec", (0.02, 0.02, 0.02), 1e-4, 1.0, "m"),
-               "mass_kg": ("float", 0.010, 1e-7, 100.0, "kg"), "friction": ("float", 0.8, 0.0, 10.0, "")},
-    "thermal": {"tau_s": ("float", None, 1e-4, 1e4, "s"), "T0_K": ("float", 293.0, 200.0, 500.0, "K")},
-    "phase": {"name": ("str", REQUIRED), "duration_s": ("float", REQUIRED, 1e-3, 100.0, "s"),
-              "field_kA_m": ("float", None, -200.0, 200.0, "kA/m"), "ramp_s": ("float", None, 0.0, 100.0, "s"),
-              "T_set_K": ("float", None, 200.0, 600.0, "K"), "release": ("bool", False),
-              "table_shift_m": ("float", None, -0.1, 0.1, "m"), "force_limit_N": ("float", None, 1e-6, 100.0, "N")},
-    "replay": {"rerun": ("str", None), "every": ("int", 2, 1, 10000, "")},
+    "scene": {"name": ("str",), "description": ("str",), "control_dt_s": ("float", 1e-4, 0.1, "s")},
+    "effects": {e: ("bool",) for e in EFFECTS},
+    "gripper": {"H_program": ("float", 0.0, 0.2, ""), "retention": ("float", 0.0, 1.0, ""),
+                "segments": ("int", 2, 200, ""), "timestep_s": ("float", 1e-5, 1e-2, "s"),
+                "width_m": ("float", 1e-4, 1.0, "m"), "fingers": ("choice", ("A", "B", "AB")),
+                "damping_ratio": ("float", 0.01, 100.0, ""), "surrogate": ("str",), "table": ("bool",)},
+    "programming": {"method": ("choice", ("surrogate", "fe")),
+                    "fe_mesh": ("choice", ("coarse", "draft", "default", "medium", "fine")),
+                    "fe_steps": ("int", 1, 100, "")},
+    "object": {"shape": ("choice", ("box", "sphere", "cylinder")), "size_m": ("vec", 1e-4, 1.0, "m"),
+               "mass_kg": ("float", 1e-7, 100.0, "kg"), "friction": ("float", 0.0, 10.0, "")},
+    "thermal": {"tau_s": ("float", 1e-4, 1e4, "s"), "T0_K": ("float", 200.0, 500.0, "K")},
+    "phase": {"name": ("str",), "duration_s": ("float", 1e-3, 100.0, "s"),
+              "field_kA_m": ("float", -200.0, 200.0, "kA/m"), "ramp_s": ("float", 0.0, 100.0, "s"),
+              "T_set_K": ("float", 200.0, 600.0, "K"), "release": ("bool",),
+              "release_s": ("float", 0.0, 10.0, "s"),
+              "table_shift_m": ("float", -0.1, 0.1, "m"), "force_limit_N": ("float", 1e-6, 100.0, "N")},
+    "replay": {"rerun": ("str",), "every": ("int", 1, 10000, "")},
 }
+_CLASSES = {"scene": SceneSpec, "effects": Effects, "gripper": GripperSection, "programming": ProgrammingSection,
+            "object": ObjectSection, "thermal": ThermalSection, "phase": Phase, "replay": ReplaySection}
+
+
+def _default(cls, key: str):
+    """The dataclass default of ``cls.key``, or REQUIRED if it has none."""
+    f = cls.__dataclass_fields__[key]
+    if f.default is not MISSING:
+        return f.default
+    if f.default_factory is not MISSING:
+        return f.default_factory()
+    return REQUIRED
+
+
 _TOP = {"scene", "effects", "gripper", "programming", "object", "thermal", "phase", "replay"}
 
 
@@ -152,7 +169,7 @@ def _section(where: str, sec: str, d, label: str) -> dict:
         raise ParameterError(f"{where}: unknown key {label}.{bad[0]}; allowed keys in {label}: {', '.join(schema)}")
     out = {}
     for key, spec in schema.items():
-        kind, default = spec[0], spec[1]
+        kind, default = spec[0], _default(_CLASSES[sec], key)
         name = f"{where}: {label}.{key}"
         if key not in d:
             if default is REQUIRED:
@@ -167,20 +184,22 @@ def _section(where: str, sec: str, d, label: str) -> dict:
             if not isinstance(v, str) or not v:
                 raise ParameterError(f"{name} must be a non-empty string, got {v!r}")
         elif kind == "choice":
-            if v not in spec[2]:
-                raise ParameterError(f"{name} = {v!r}; allowed: {', '.join(map(repr, spec[2]))}")
+            if v not in spec[1]:
+                raise ParameterError(f"{name} = {v!r}; allowed: {', '.join(map(repr, spec[1]))}")
         elif kind in ("float", "int"):
+            lo, hi, unit = spec[1:]
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ParameterError(f"{name} must be a number in the allowed range [{spec[2]}, {spec[3]}] {spec[4]}".rstrip()
+                raise ParameterError(f"{name} must be a number in the allowed range [{lo}, {hi}] {unit}".rstrip()
                                      + f", got {v!r}")
             if kind == "int" and int(v) != v:
-                raise ParameterError(f"{name} must be an integer in the allowed range [{spec[2]}, {spec[3]}], got {v!r}")
-            v = check_range(name, v, spec[2], spec[3], unit=spec[4])
+                raise ParameterError(f"{name} must be an integer in the allowed range [{lo}, {hi}], got {v!r}")
+            v = check_range(name, v, lo, hi, unit=unit)
             v = int(v) if kind == "int" else v
-        elif kind in ("vec", "vec3"):
-            if not isinstance(v, list) or not v or (kind == "vec3" and len(v) != 3):
-                raise ParameterError(f"{name} must be a list of {'3 ' if kind == 'vec3' else ''}numbers, got {v!r}")
-            v = tuple(check_range(f"{name}[{i}]", x, spec[2], spec[3], unit=spec[4]) for i, x in enumerate(v))
+        elif kind == "vec":
+            lo, hi, unit = spec[1:]
+            if not isinstance(v, list) or not v:
+                raise ParameterError(f"{name} must be a list of numbers, got {v!r}")
+            v = tuple(check_range(f"{name}[{i}]", x, lo, hi, unit=unit) for i, x in enumerate(v))
         out[key] = v
     return out
 
@@ -212,6 +231,11 @@ def parse_scene(d: dict, where: str = "scene") -> SceneSpec:
                                  f"[0, duration_s = {ph.duration_s}] s")
         if ph.table_shift_m is not None and not gr.table:
             raise ParameterError(f"{where}: phase[{i}].table_shift_m needs gripper.table = true")
+        if ph.release_s is not None and not ph.release:
+            raise ParameterError(f"{where}: phase[{i}].release_s needs release = true")
+        if ph.release_s is not None and ph.release_s > ph.duration_s:
+            raise ParameterError(f"{where}: phase[{i}].release_s = {ph.release_s} s is outside the allowed range "
+                                 f"[0, duration_s = {ph.duration_s}] s")
         if (ph.release or ph.force_limit_N is not None) and ob is None:
             raise ParameterError(f"{where}: phase[{i}] ({ph.name!r}) uses release/force_limit_N but the scene has no [object]")
         if ph.force_limit_N is not None and not eff.contact:
