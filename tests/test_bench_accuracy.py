@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from gripper_twin.bench.accuracy import observed_order, pareto_front, richardson
+from gripper_twin.bench.accuracy_numerics import observed_order, pareto_front, richardson
 from gripper_twin.bench.scaling import fit_exponent
 from gripper_twin.cli import main
 
