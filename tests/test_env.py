@@ -160,7 +160,8 @@ def test_random_policy_fails(env):
 
 
 def test_training_smoke(tmp_path):
-    from gripper_twin.env.train import TanhPolicy, load_trained, train_cem
+    from gripper_twin.env.cem import train_cem
+    from gripper_twin.env.policies import TanhPolicy, load_trained
 
     logd = train_cem(steps=600, out=tmp_path, population=4, elite=2, episodes=1, workers=1, progress=False)
     assert logd["env_steps"] >= 600 and logd["iterations"] >= 1
@@ -200,7 +201,8 @@ def test_ppo_training_smoke(tmp_path):
     """The optional Stable-Baselines3 path (pip install -e '.[rl]'): a few PPO updates, a saved policy that
     loads and acts, and the learning-curve plot. Skipped where the extra is not installed (CI)."""
     pytest.importorskip("stable_baselines3")
-    from gripper_twin.env.train import SB3Policy, load_trained, train_ppo
+    from gripper_twin.env.policies import SB3Policy, load_trained
+    from gripper_twin.env.ppo import train_ppo
 
     logd = train_ppo(steps=1024, out=tmp_path, n_envs=1, progress=False, log=lambda *a: None, log_std_init=-1.0)
     assert logd["env_steps"] >= 1024
@@ -240,3 +242,16 @@ def test_grip_shaping_pays_only_for_a_safe_grip_before_the_lift():
 
 def info_limit(e):
     return e.unwrapped.params.force_limit_N
+
+
+def test_tanh_policy_parameter_count_matches_its_docstring_and_the_shipped_policy():
+    from pathlib import Path
+
+    from gripper_twin.env.policies import FEATURES, TanhPolicy
+
+    pol = TanhPolicy()
+    # a grip map and a release map over the 7 features + force ratio + contact flag, and one bias per phase
+    assert len(FEATURES) == 7 and pol.n_params == 2 * (7 + 2) + 5 == 23
+    assert "2 × 9 + 5 = 23" in TanhPolicy.__doc__
+    shipped = TanhPolicy.load(Path(__file__).resolve().parents[1] / "models" / "grasp_cem" / "policy.npz")
+    assert shipped.n_params == 23

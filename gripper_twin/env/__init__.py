@@ -1,5 +1,6 @@
-"""Gymnasium environments of the gripper (:mod:`.grasp`), baseline controllers (:mod:`.baselines`), training
-(:mod:`.train`) and the env benchmark (:mod:`.bench`).
+"""Gymnasium environments of the gripper (:mod:`.grasp`), baseline controllers (:mod:`.baselines`), policies
+(:mod:`.policies`), training (:mod:`.cem`, :mod:`.ppo`, :mod:`.training_output`; CLI in :mod:`.train`) and the
+env benchmark (:mod:`.bench`).
 
 Importing this package registers the ids (gymnasium and numpy only; no mujoco import):
 
