@@ -2,21 +2,25 @@
 
 Rule, applied at every physics step to F = the largest finger normal force (N) and the field H (kA/m):
 
-1. **Ramp stop.** A phase with ``force_limit_N`` raises its field only while F ≤ ``trigger``·limit. The first
-   physics step above it sets the field back to the value before the current control step's increment and
-   *arms* the guard with that limit. (Checked only at the control steps, a ramp overshoots by what the force
-   gains in one control step: 0.019 N per 5 ms at 400 kA/m/s in ``envs/fragile_object.toml``, more than the
-   5 % margin of a 0.3 N limit.)
-2. **Correction.** While armed, F > ``trigger``·limit scales the field by ``target``·limit / F, then waits
-   ``cooldown_s`` for the fingers to respond before it may correct again. The grip force grows about in
-   proportion to the field above first contact, F ≈ k·(H − H_c) with H_c ≥ 0, so scaling H by r < 1 scales F
-   by at most r: a correction does not leave the force above its aim.
-3. **Carry-over.** The armed guard keeps protecting the object in the following phases (e.g. while the object
-   settles into the fingertips when its placement weld is released), until a phase sets a field or a limit of
-   its own.
+1. **Ramp stop.** A phase with ``force_limit_N`` arms the guard with its limit. It raises its field only while
+   F ≤ ``trigger``·limit; the first physics step above it sets the field back to the value before the current
+   control step's increment, and from then on the phase no longer drives the field. (Checked only at the
+   control steps, a ramp overshoots by what the force gains in one control step: 0.019 N per 5 ms at
+   400 kA/m/s in ``envs/fragile_object.toml``, more than the 5 % margin of a 0.3 N limit.)
+2. **Correction.** After that, F > ``trigger``·limit scales the field by ``target``·limit / F. The grip force
+   grows about in proportion to the field above first contact, F ≈ k·(H − H_c) with H_c ≥ 0, so scaling H by
+   r < 1 scales F by at most r: a correction does not leave the force above its aim. The guard then waits
+   ``cooldown_s`` for the fingers to respond before it corrects again, unless the force rises above the one
+   it last corrected: an object that moves under the field (squeezed up into the fingertips once its
+   placement weld is released) can push the force up while the field goes down.
+3. **Carry-over.** The guard keeps protecting the object in the following phases until one sets a field
+   without a limit (a phase with a limit of its own re-arms it with that limit).
 
-What the guard cannot follow is a force step faster than the fingers respond (the weld switched off within
-one physics step): scenes release it softly (``release_s``, :class:`gripper_twin.scenes.run.WeldRelease`).
+What no field controller can follow is a force step faster than the fingers respond: the weld switched off
+within one physics step (0.269 -> 0.284 N in the fragile scene; released over 50 ms, the force gains 0.0008 N in that step and peaks at 0.277 N). Scenes release it softly (``release_s``,
+:class:`gripper_twin.scenes.run.WeldRelease`). Nor can it undo the impact of fingers that close fast: the
+approach must be slow enough that first contact stays below the limit (e.g. a 0.1 s ramp to 120 kA/m hits the
+fragile scene's sphere with 0.35 N).
 """
 from __future__ import annotations
 
