@@ -17,7 +17,8 @@ Rule, applied at every physics step to F = the largest finger normal force (N) a
    without a limit (a phase with a limit of its own re-arms it with that limit).
 
 What no field controller can follow is a force step faster than the fingers respond: the weld switched off
-within one physics step (0.269 -> 0.284 N in the fragile scene; released over 50 ms, the force gains 0.0008 N in that step and peaks at 0.277 N). Scenes release it softly (``release_s``,
+within one physics step (0.269 -> 0.284 N in the fragile scene; released over 50 ms, the force gains 0.0008 N
+in that step and peaks at 0.277 N). Scenes release it softly (``release_s``,
 :class:`gripper_twin.scenes.run.WeldRelease`). Nor can it undo the impact of fingers that close fast: the
 approach must be slow enough that first contact stays below the limit (e.g. a 0.1 s ramp to 120 kA/m hits the
 fragile scene's sphere with 0.35 N).

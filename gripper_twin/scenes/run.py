@@ -16,6 +16,11 @@ GripperDesign) for the model alone, or :class:`SceneRuntime` for the effects as 
 ``rt = SceneRuntime(load_scene(path), scene_transform=...)`` gives ``rt.sim`` (a :class:`~gripper_twin.sim.simulator.GripperSim`
 with the effects applied), ``rt.apply(H_kA_m=..., T_set_K=...)`` before each control step, ``rt.step()`` for
 one control step, and ``rt.counters()``.
+
+Force limits: a phase with ``force_limit_N`` is guarded by :class:`~gripper_twin.scenes.force_guard.ForceGuard`,
+which sees the largest finger normal force after every physics step; ``SceneResult.peak_step_N`` is its
+maximum (``peak_normal_N`` samples the control steps only). A ``release`` phase switches the object's placement
+weld off at once, or softens it over ``release_s`` first (:class:`WeldRelease`).
 """
 from __future__ import annotations
 
@@ -301,6 +306,36 @@ class _Recorder:
 
 
 # ---------------------------------------------------------------------------------------------- run
+def _phase_state(rt: SceneRuntime, name: str, force_limited: bool) -> dict:
+    """The state summary at the end of a phase."""
+    sim = rt.sim
+    st = {"name": name, "t_s": float(sim.data.time), "H_kA_m": sim.scales.field_to_kA_m(rt.H),
+          "tip_y_mm": {F: 1e3 * float(sim.tip(F)[1]) for F in sim.fingers},
+          "straightness": rt.straightness(), "normal_N": rt.normals(),
+          "T_K": rt.thermal.T if rt.thermal else None,
+          "retention": rt.thermal.retention if rt.thermal else sim.coupling.retention,
+          "force_limited": force_limited}
+    if sim.object_body >= 0:
+        st["object_pos_m"] = sim.object_pos().tolist()
+        st["held_by_fingers"] = _held(rt) if rt.reader is not None else False
+    return st
+
+
+def _final_grip(rt: SceneRuntime, rel_hold) -> tuple[float, bool]:
+    """Mean finger normal force (N) at the end, and whether the object is held: both fingers touch it, it
+    slipped at most SLIP_TOL_M relative to the base since its release, and the contacts carry ≥ 90 % of its weight."""
+    sim, m, data = rt.sim, rt.sim.model, rt.sim.data
+    fin = rt.reader.read(data)
+    grip = float(np.mean([fc.normal_N for fc in fin.values()]))
+    weight = float(m.body_subtreemass[sim.object_body] * np.linalg.norm(m.opt.gravity))
+    support = float(sum(fc.force_on_object_N[2] for fc in fin.values()))
+    rel = sim.object_pos() - data.mocap_pos[sim.base_mocap]
+    slip = 0.0 if rel_hold is None else float(np.linalg.norm(rel - rel_hold))
+    held = bool(all(fc.n_contacts > 0 for fc in fin.values()) and slip <= SLIP_TOL_M
+                and (weight == 0 or support >= 0.9 * weight))
+    return grip, held
+
+
 def _held(rt: SceneRuntime) -> bool:
     """Both fingers touch the object and their contacts carry ≥ 90 % of its (current) weight."""
     sim, m = rt.sim, rt.sim.model
@@ -364,10 +399,11 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
     guard = ForceGuard(dt=sim.design.timestep)
     H_before = [0.0]     # the field before the current control step (kA/m)
 
-    def on_force(F):
+    def on_force(F):     # after every physics step of a scene with a force limit
         H_new = guard.observe(F, sim.scales.field_to_kA_m(rt.H), H_before[0])
         if H_new is not None:
             rt.apply(H_kA_m=H_new)
+
     w0 = time.perf_counter()
     try:
         for ph in spec.phases:
@@ -401,19 +437,9 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
                     peak = max(peak, mx)
                 if rec is not None:
                     rec.log(rt, ph.name)
-            normals = rt.normals()
-            st = {"name": ph.name, "t_s": float(data.time), "H_kA_m": sim.scales.field_to_kA_m(rt.H),
-                  "tip_y_mm": {F: 1e3 * float(sim.tip(F)[1]) for F in sim.fingers},
-                  "straightness": rt.straightness(), "normal_N": normals,
-                  "T_K": rt.thermal.T if rt.thermal else None,
-                  "retention": rt.thermal.retention if rt.thermal else sim.coupling.retention,
-                  "force_limited": guard.took_over}
-            if sim.object_body >= 0:
-                st["object_pos_m"] = sim.object_pos().tolist()
-                st["held_by_fingers"] = _held(rt) if rt.reader is not None else False
-                if ph.release:
-                    rel_hold = sim.object_pos() - data.mocap_pos[sim.base_mocap]
-            phases.append(st)
+            phases.append(_phase_state(rt, ph.name, guard.took_over))
+            if ph.release and sim.object_body >= 0:
+                rel_hold = sim.object_pos() - data.mocap_pos[sim.base_mocap]
             say(f"[{spec.name}] phase {ph.name} done at t = {data.time:.3f} s")
     except BaseException:
         if rec is not None:
@@ -421,16 +447,7 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
         raise
     wall = time.perf_counter() - w0
     written = str(rec.close()) if rec is not None else None
-    grip = held = None
-    if rt.reader is not None:
-        fin = rt.reader.read(data)
-        grip = float(np.mean([fc.normal_N for fc in fin.values()]))
-        weight = float(m.body_subtreemass[sim.object_body] * np.linalg.norm(m.opt.gravity))
-        support = float(sum(fc.force_on_object_N[2] for fc in fin.values()))
-        rel = sim.object_pos() - data.mocap_pos[sim.base_mocap]
-        slip = 0.0 if rel_hold is None else float(np.linalg.norm(rel - rel_hold))
-        held = bool(all(fc.n_contacts > 0 for fc in fin.values()) and slip <= SLIP_TOL_M
-                    and (weight == 0 or support >= 0.9 * weight))
+    grip, held = _final_grip(rt, rel_hold) if rt.reader is not None else (None, None)
     eff = {e: getattr(spec.effects, e) for e in EFFECTS}
     c = rt.counters()
     ran = [e for e in EFFECTS if eff[e]]
