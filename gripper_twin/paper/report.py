@@ -116,7 +116,8 @@ def _pct(v):
     return "—" if v is None else f"{100 * v:+.1f} %"
 
 
-def render_markdown(s: dict) -> str:
+def _headline(s: dict) -> list[str]:
+    """Title and the headline table: the Fig. 7 maxima and the Fig. 5 phase strain beside the paper's."""
     c = s["config"]
     L = ["# The paper's §3 numbers beside ours", "",
          f"Model: {s['model']}. Working mesh `{c['mesh']}`, {c['steps']} load steps per stage, "
@@ -138,7 +139,12 @@ def render_markdown(s: dict) -> str:
           f"xatol = {c['xatol']}) in the bracket around the best point of the coarse h_N sweep "
           f"({f7['in_field'].get('evaluations', '—')} + {f7['field_off'].get('evaluations', '—')} FE runs). "
           "The location is that of our discrete model's maximum; the curves are flat there.", ""]
+    return L
 
+
+def _reference_section(s: dict) -> list[str]:
+    """Reference case (Fig. 4): the stages' tip values."""
+    L = []
     rc = s["reference_case"]
     L += ["## Reference case (Fig. 4): h_N = 0.1, H̄0 = 0.1", "",
           "| stage | tip u_x/h | tip u_y/h | rotation (deg) | max e_ph,xx |", "|---|---|---|---|---|"]
@@ -147,7 +153,12 @@ def render_markdown(s: dict) -> str:
                  f"{st['max_phase_strain_xx']:.5f} |")
     L += ["", f"Mesh `{rc['mesh']}`, {rc['dofs']} dofs, {rc['wall_s']:.2f} s; smallest MAE principal stretch "
           f"{_f(rc['min_stretch_mae'], '{:.3f}')} (St Venant–Kirchhoff limit 1/√3 = 0.577).", ""]
+    return L
 
+
+def _fig5_section(s: dict) -> list[str]:
+    """Fig. 5: the maximum axial phase strain by mesh level."""
+    L = []
     L += ["## Fig. 5: maximum axial phase strain by mesh level", "",
           "A pointwise maximum at a quadrature point next to the clamp, on the bottom (tension) face of the NiTi "
           "layer; it moves toward the clamped corner as the mesh is refined (column 'at'), so it depends on the "
@@ -163,19 +174,35 @@ def render_markdown(s: dict) -> str:
                      f"{_f(r['min_stretch_mae'], '{:.3f}')} |")
         else:
             L.append(f"| {r['mesh']} | {tuple(r['cells'])} | {r['dofs']} | failed: {r['error']} | | | | | |")
+    return L
 
+
+def _fig7_section(s: dict) -> list[str]:
+    """Fig. 7: the coarse h_N sweep."""
+    L = []
+    f7 = s["fig7"]
     L += ["", "## Fig. 7: tip deflection vs h_N (coarse sweep)", "",
           "| h_N | field on | in field (cooled) | after removal |", "|---|---|---|---|"]
     for r in f7["sweep"]:
         L.append(f"| {r['h_N']:.3f} | {_f(r['field_on'], '{:.4f}')} | {_f(r['in_field'], '{:.4f}')} | "
                  f"{_f(r['field_off'], '{:.4f}')} |")
+    return L
 
+
+def _fig8_section(s: dict) -> list[str]:
+    """Fig. 8: tip deflection vs programming field."""
+    L = []
     L += ["", "## Fig. 8: tip deflection vs programming field (h_N = 0.1)", "",
           "| H̄0 | H0 (kA/m, G = 1 MPa) | field on | in field (cooled) | after removal |", "|---|---|---|---|---|"]
     for r in s["fig8"]:
         L.append(f"| {r['H0']:.3f} | {r['H0_kA_m']:.1f} | {_f(r['field_on'], '{:.4f}')} | {_f(r['in_field'], '{:.4f}')} | "
                  f"{_f(r['field_off'], '{:.4f}')} |")
+    return L
 
+
+def _fig9_section(s: dict) -> list[str]:
+    """Fig. 9: the displacement norm vs mesh."""
+    L = []
     L += ["", "## Fig. 9: ‖u‖ = (∫ u·u dV)^½ at the end (field off) vs mesh", "",
           "| mesh | vertices | P2 nodes | ‖u‖ | change vs previous | tip u_y field off | Newton its / step cuts | "
           "wall (s) |", "|---|---|---|---|---|---|---|---|"]
@@ -186,11 +213,23 @@ def render_markdown(s: dict) -> str:
                      f"{r['newton_iterations']} / {r['cuts']} | {r['wall_s']:.1f} |")
         else:
             L.append(f"| {r['mesh']} | {r['vertices']} | {r['nodes']} | failed: {r['error']} | | | | |")
+    return L
 
+
+def _failures_and_time(s: dict) -> list[str]:
+    """The failed FE runs and the total time."""
+    L = []
+    c = s["config"]
     if s["failures"]:
         L += ["", "## Failed FE runs", ""]
         L += [f"- h_N = {f['h_N']:.4f}, H̄0 = {f['H']}, mesh `{f['mesh']}`: {f['error']}" for f in s["failures"]]
     L += ["", f"Total wall time {s['wall_s']:.1f} s for {s['fe_runs']} FE runs on {c['jobs']} worker(s) "
           f"(sum of the runs' own times {s['fe_wall_s_sum']:.1f} s).", ""]
-    return "\n".join(L)
+    return L
 
+
+def render_markdown(s: dict) -> str:
+    """The markdown table of a :func:`summarise` result: headline numbers, then one section per figure."""
+    sections = (_headline, _reference_section, _fig5_section, _fig7_section, _fig8_section, _fig9_section,
+                _failures_and_time)
+    return "\n".join(line for section in sections for line in section(s))
