@@ -17,6 +17,8 @@ PRESET_TARGETS = {name: p.target_error for name, p in ACCURACY_PRESETS.items()}
 
 @dataclass(frozen=True)
 class Config:
+    """One FE configuration of the paper's program: element order, mesh, load steps, linear solver, integrator."""
+
     order: int = 2
     mesh: object = "default"            # level name or (nx, nN, nM)
     steps: int = 10
@@ -26,6 +28,7 @@ class Config:
 
     @property
     def key(self) -> str:
+        """Its label in the tables, e.g. ``P2/medium/n10+f2/superlu``."""
         m = self.mesh if isinstance(self.mesh, str) else "x".join(str(v) for v in self.mesh)
         k = f"P{self.order}/{m}/n{self.steps}"
         if self.field_steps is not None and self.field_steps != self.steps:
@@ -36,6 +39,7 @@ class Config:
         return k
 
     def kwargs(self) -> dict:
+        """Keyword arguments of :func:`._runner.fe_run` (picklable: the mesh as a list)."""
         d = asdict(self)
         d["mesh"] = list(self.mesh) if isinstance(self.mesh, tuple) else self.mesh
         return d
@@ -43,6 +47,8 @@ class Config:
 
 @dataclass
 class Design:
+    """The sweeps around a default point (see :mod:`gripper_twin.bench.accuracy`), their timeout per run."""
+
     mode: str
     default: Config
     steps: list[int]
@@ -57,6 +63,7 @@ class Design:
     timeout_s: float = 1800.0
 
     def describe(self) -> list[str]:
+        """One line per sweep, for the report."""
         d = self.default
         lines = [f"default point: {d.key}",
                  f"steps sweep (P{d.order}, mesh {d.mesh}): steps per stage = {self.steps}",
@@ -83,6 +90,7 @@ def mesh_name(m) -> str:
 
 
 def make_design(quick: bool, primary_solver: str = "superlu", have_pardiso: bool = False) -> Design:
+    """The full design, or the quick one for the tests (coarse levels, < 2 min on 2 cores)."""
     alt = None
     if have_pardiso:
         alt = "pardiso" if primary_solver == "superlu" else "superlu"
