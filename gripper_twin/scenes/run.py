@@ -171,6 +171,7 @@ class SceneRuntime:
         # a force limit is checked at every physics step, not only at the control steps
         self.watch_force = self.reader is not None and any(p.force_limit_N is not None for p in spec.phases)
         self.peak_step_N = 0.0
+        self._f6 = np.zeros(6)
         self.setup_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ programming
@@ -248,7 +249,7 @@ class SceneRuntime:
         if self.watch_force:
             for _ in range(self.sub):      # the same physics as one mj_step(nstep=sub), read at every step
                 self.sim.step(1)
-                F = max(self.normals().values(), default=0.0)
+                F = self.max_normal()
                 self.peak_step_N = max(self.peak_step_N, F)
                 if on_force is not None:
                     on_force(F)
@@ -260,6 +261,22 @@ class SceneRuntime:
 
     def counters(self) -> dict:
         return {k: dict(v) for k, v in self.c.items()}
+
+    def max_normal(self) -> float:
+        """The largest finger normal force (N): ``max(normals().values())``, summed in the same order, without
+        the tangential and total forces (read after every physics step of a scene with a force limit)."""
+        import mujoco
+
+        r, data = self.reader, self.sim.data
+        sums = dict.fromkeys(r.fingers, 0.0)
+        if data.ncon:
+            f6, gf, obj = self._f6, r.geom_finger, r.object_geoms
+            for i, (g1, g2) in enumerate(data.contact.geom[:data.ncon].tolist()):
+                F = gf.get(g2) if g1 in obj else gf.get(g1) if g2 in obj else None
+                if F is not None:
+                    mujoco.mj_contactForce(self.sim.model, data, i, f6)
+                    sums[F] += float(f6[0])
+        return max(sums.values(), default=0.0)
 
     def normals(self) -> dict:
         if self.reader is None:
