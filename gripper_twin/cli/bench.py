@@ -50,17 +50,6 @@ def add_accuracy_args(p) -> None:
     p.add_argument("--no-isolate", action="store_true", help="run configurations in this process (memory figures then meaningless)")
 
 
-def _parse_mesh(text: str):
-    """``--extra-p1/p2 MESH``: a known level name or nx,nN,nM."""
-    from ..errors import ParameterError
-    from ..fe.mesh import MESH_LEVELS
-
-    mesh = parse_mesh(text, "mesh")
-    if isinstance(mesh, str) and mesh not in MESH_LEVELS:
-        raise ParameterError(f"mesh {text!r}: expected a level name ({', '.join(MESH_LEVELS)}) or nx,nN,nM")
-    return mesh
-
-
 def run_accuracy(args) -> int:
     from ..bench.accuracy import format_report, make_design, plot, run_benchmark
     from ..errors import ParameterError
@@ -84,7 +73,7 @@ def run_accuracy(args) -> int:
     design = make_design(args.quick, args.linear_solver, HAVE_PARDISO)
     for attr, opt in (("p2_levels", args.extra_p2), ("p1_levels", args.extra_p1)):
         for m in opt or ():
-            getattr(design, attr).append(_parse_mesh(m))
+            getattr(design, attr).append(parse_mesh(m, "--extra-p1/--extra-p2"))
     if args.timeout:
         design.timeout_s = args.timeout
     res = run_benchmark(design, isolate=not args.no_isolate, time_metric=args.time_metric)

@@ -66,15 +66,18 @@ def model_from_args(args):
 
 
 def parse_mesh(text: str | None, option: str = "--mesh"):
-    """A mesh option: a level name (checked by the model) or ``nx,nN,nM`` cell counts, returned as a tuple of ints."""
-    if not text or "," not in text:
+    """A mesh option: a level name, or ``nx,nN,nM`` cell counts returned as a tuple of ints; checked by
+    :meth:`gripper_twin.fe.mesh.MeshSpec.from_level` (the one parser), its message prefixed with ``option``."""
+    if not text:
         return text
-    try:
-        return tuple(int(v) for v in text.split(","))
-    except ValueError:
-        from ..errors import ParameterError
+    from ..errors import ParameterError
+    from ..fe.mesh import MeshSpec
 
-        raise ParameterError(f"{option} {text!r}: expected a level name or nx,nN,nM integers") from None
+    try:
+        spec = MeshSpec.from_level(text)
+    except ParameterError as e:
+        raise ParameterError(f"{option}: {e}") from None
+    return text if "," not in text else (spec.nx, spec.nN, spec.nM)
 
 
 def steps_from_args(args) -> tuple[int, int]:
