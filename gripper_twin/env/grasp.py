@@ -533,9 +533,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
             return self._renderer.render().copy()
         if self.render_mode == "human":
             if self._viewer is None:
-                import mujoco.viewer
+                from mujoco import viewer   # not ``import mujoco.viewer``: that would make ``mujoco`` local here
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+                self._viewer = viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
         return None
 

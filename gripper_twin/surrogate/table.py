@@ -43,14 +43,18 @@ class SurrogateTable:
     centreline_x: np.ndarray
     meta: dict = field(default_factory=dict)
 
-    def content_hash(self) -> str:
+    def content_hash(self, spec_dict: dict | None = None) -> str:
+        """SHA-256 of the arrays and of the spec as a dict (default ``spec.to_dict()``; :func:`load` passes the
+        spec as stored in the file, so that a parameter added to the code later, read with its default, does
+        not invalidate a table; the stored spec must still be readable by :meth:`SurrogateSpec.from_dict`)."""
         h = hashlib.sha256()
         for name in ARRAYS:
             a = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
             h.update(name.encode())
             h.update(str(a.shape).encode())
             h.update(a.tobytes())
-        h.update(json.dumps(self.spec.to_dict(), sort_keys=True).encode())
+        spec = self.spec.to_dict() if spec_dict is None else spec_dict
+        h.update(json.dumps(spec, sort_keys=True).encode())
         return h.hexdigest()
 
     def save(self, path) -> Path:
@@ -89,7 +93,7 @@ def load(path=None, verify: bool = True) -> SurrogateTable:
                                  + rebuild_hint(path)) from None
     table = SurrogateTable(spec=spec, meta=meta, **arrays)
     if verify:
-        h = table.content_hash()
+        h = table.content_hash(meta["spec"])
         if h != meta.get("sha256"):
             raise SurrogateFileError(f"surrogate table {str(path)!r} does not match its metadata hash "
                                      f"(file {h[:12]}…, metadata {str(meta.get('sha256'))[:12]}…): corrupted or "
