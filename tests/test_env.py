@@ -31,6 +31,67 @@ def test_check_env_passes_without_warnings(env_id):
     assert [str(w.message) for w in caught] == []
 
 
+def _offscreen_gl_or_skip():
+    """Skip (with the reason) only if no offscreen GL context can be made for a trivial model at all; an env
+    that fails to render where this works fails its test."""
+    import os
+
+    import mujoco
+
+    from gripper_twin.sim.render import ensure_offscreen_gl
+
+    backend = ensure_offscreen_gl()   # MUJOCO_GL=egl unless set
+    try:
+        with mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>"),
+                             16, 16) as r:
+            r.render()
+    except Exception as e:  # noqa: BLE001 - any failure to get a context means: no GL here
+        pytest.skip(f"no offscreen GL (MUJOCO_GL={os.environ.get('MUJOCO_GL', backend)}: {type(e).__name__}: {e}); "
+                    "install Debian's libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with MUJOCO_GL=osmesa)")
+
+
+def test_check_env_with_render_check_and_rgb_array_frames():
+    """gymnasium's check_env including its render check; frames are (h, w, 3) uint8, not blank, and show motion."""
+    from gymnasium.utils.env_checker import check_env
+
+    _offscreen_gl_or_skip()
+    e = gym.make(ID, render_mode="rgb_array", width=64, height=48)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(e.unwrapped)
+    assert [str(w.message) for w in caught] == []
+    e.reset(seed=0)
+    first = e.render()
+    assert first.shape == (48, 64, 3) and first.dtype == np.uint8 and first.std() > 5.0
+    for _ in range(25):                      # close the fingers and lift: the picture must change
+        e.step(np.array([1.0], np.float32))
+    assert np.abs(e.render().astype(int) - first).max() > 50
+    e.close()
+
+
+def test_registered_horizon_fits_time_aware_wrappers():
+    """The ids carry max_episode_steps = the default episode length, so TimeLimit / TimeAwareObservation work;
+    the TimeLimit and the env's own truncation coincide. No reward_threshold (see gripper_twin.env)."""
+    from gymnasium.wrappers import TimeAwareObservation
+
+    for env_id in (ID, SWITCH_ID):
+        assert gym.spec(env_id).max_episode_steps == gripper_twin.env.MAX_EPISODE_STEPS == 90
+        assert gym.spec(env_id).reward_threshold is None
+    e = TimeAwareObservation(gym.make(ID))
+    assert e.unwrapped.n_steps == e.spec.max_episode_steps == 90
+    obs, _ = e.reset(seed=0)
+    assert obs.shape == (17,) and obs[-1] == 0
+    pol = ScriptedController()
+    pol.reset(e)
+    for k in range(1, 200):
+        obs, r, term, trunc, info = e.step(pol(obs[:16]))
+        assert obs[-1] == k
+        if term or trunc:
+            break
+    assert trunc and not term and k == 90 and info["is_success"]
+    e.close()
+
+
 def test_metadata_render_fps_matches_dt(env):
     u = env.unwrapped
     assert u.metadata["render_fps"] == round(1 / u.dt) == 50

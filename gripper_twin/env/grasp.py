@@ -248,8 +248,10 @@ class GraspEnv(gym.Env, utils.EzPickle):
     3. The simulation went unstable (MuJoCo's bad-acceleration warning): `info["sim_unstable"]` is True.
 
     ### Truncation
-    At the end of the schedule (90 steps by default). The env truncates by itself; no `TimeLimit` wrapper is
-    registered (changing `schedule` changes the length).
+    At the end of the schedule (90 steps by default). The env truncates by itself; the ids are also registered
+    with `max_episode_steps` = 90 (so `gym.make` adds a `TimeLimit` and `TimeAwareObservation` accepts the env).
+    Changing `schedule` or `frame_skip` changes the length `n_steps`: then pass `max_episode_steps=n_steps` (or
+    -1) to `gym.make`, or the TimeLimit cuts the episode at 90 steps.
 
     ### Vectorised use
     `gymnasium.make_vec("GripperTwin/Grasp-v0", num_envs=n, vectorization_mode="sync" | "async")` works; the
@@ -260,7 +262,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
     ## Arguments
     ```python
     import gymnasium as gym
-    import gripper_twin.env  # registers the ids (``import gripper_twin`` does too once wired)
+    import gripper_twin.env  # registers the ids (``import gripper_twin`` does too)
     env = gym.make("GripperTwin/Grasp-v0", randomize=True, max_field_kA_m=150.0)
     ```
 
