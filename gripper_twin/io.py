@@ -1,15 +1,55 @@
-"""Atomic file writes: write to a temporary file in the same folder, then rename."""
+"""Files: atomic writes with the normal (umask) mode, figures, JSON of numpy values, and where the shipped data lives.
+
+Atomic writes go to a temporary file in the target's folder, then ``os.replace`` it over the target, so a
+reader never sees a half-written file and an interrupted run leaves the previous file in place. The
+temporary file is created with mode 0o666 filtered by the process umask, exactly like ``open(path, "w")``
+creates a new file (``tempfile.mkstemp`` would give 0600).
+"""
 from __future__ import annotations
 
+import io
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
+DATA_KINDS = ("models", "envs")
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
+
+def data_path(kind: str, *parts: str) -> Path:
+    """Path of shipped data: ``data_path("models", "paper_finger", "surrogate.npz")``, ``data_path("envs")``.
+
+    ``kind``: ``"models"`` (surrogate tables, trained policies) or ``"envs"`` (scene files). The only place
+    that knows where they live: for now the repository's top-level ``models/`` and ``envs/`` folders (an
+    editable install). The path is returned whether or not it exists.
+    """
+    if kind not in DATA_KINDS:
+        from .errors import ParameterError
+
+        raise ParameterError(f"data kind {kind!r}; allowed: {', '.join(DATA_KINDS)}")
+    return Path(__file__).resolve().parents[1].joinpath(kind, *parts)
+
+
+def create_temp(path) -> tuple[int, Path]:
+    """Create ``.NAME.XXXX.tmp`` beside ``path`` (the folder is made if needed) with the umask's mode.
+
+    Returns (an open write-only file descriptor, the temporary path); the caller closes the descriptor and
+    either renames the file over ``path`` or deletes it.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    for _ in range(100):
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"cannot create a temporary file beside {str(path)!r}")  # pragma: no cover
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (see the module doc); the file gets the umask's mode."""
+    path = Path(path)
+    fd, tmp = create_temp(path)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -22,19 +62,22 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
-def atomic_write_text(path: Path, text: str) -> None:
+def atomic_write_text(path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
 def save_figure(fig, path, dpi=None) -> Path:
-    """Tight layout, write a matplotlib figure (creating the folder), close it; returns the path."""
+    """Tight layout, write a matplotlib figure atomically (format from the suffix), close it; returns the path."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    buf = io.BytesIO()
+    try:
+        fig.tight_layout()
+        fig.savefig(buf, dpi=dpi, format=path.suffix.lstrip(".").lower() or None)
+    finally:
+        plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 

@@ -164,9 +164,9 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
 
 def trained_policy_path():
     """The shipped CEM policy (models/grasp_cem, provenance in its README)."""
-    from ..surrogate.table import MODELS_DIR
+    from ..io import data_path
 
-    return MODELS_DIR / "grasp_cem" / "policy.npz"
+    return data_path("models", "grasp_cem", "policy.npz")
 
 
 def load_policy(spec: str):

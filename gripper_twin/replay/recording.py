@@ -15,10 +15,10 @@ so recordings are reproducible and their timelines are exactly the simulation's.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from ..errors import ParameterError
+from ..io import create_temp
 
 
 def import_rerun():
@@ -38,8 +38,7 @@ class AtomicRecording:
         self.path = Path(path)
         if self.path.suffix != ".rrd":
             raise ParameterError(f"recording file {str(self.path)!r} must end in .rrd")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
+        fd, tmp = create_temp(self.path)   # the umask's mode (mkstemp would give 0600)
         os.close(fd)
         self.tmp = Path(tmp)
         self.rr = rr

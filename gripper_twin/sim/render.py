@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import save_figure
+from ..io import atomic_write_bytes, save_figure
 
 
 def ensure_offscreen_gl(default: str = "egl") -> str:
@@ -54,15 +54,18 @@ def render(model, data, camera: str = "front", width: int = 960, height: int = 7
 
 
 def save_png(img: np.ndarray, path) -> Path:
-    """Write an RGB uint8 image as PNG (matplotlib, already a dependency)."""
+    """Write an RGB uint8 image as PNG (matplotlib, already a dependency), atomically."""
+    import io
+
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.image as mpimg
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mpimg.imsave(path, img)
+    buf = io.BytesIO()
+    mpimg.imsave(buf, img, format="png")
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 

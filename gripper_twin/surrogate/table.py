@@ -15,16 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..io import atomic_write_bytes, atomic_write_text, json_default as _json_default
+from ..io import atomic_write_bytes, atomic_write_text, data_path, json_default as _json_default
 from .spec import SurrogateSpec
 
 ARRAYS = ("tip", "stiffness", "centreline", "centreline_x")
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 
 
 def default_table_path() -> Path:
     """The shipped surrogate of the paper's finger (h_N = 0.1, l = 10 h)."""
-    return MODELS_DIR / "paper_finger" / "surrogate.npz"
+    return data_path("models", "paper_finger", "surrogate.npz")
 
 
 class SurrogateFileError(ParameterError):
