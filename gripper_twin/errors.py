@@ -1,4 +1,8 @@
-"""Errors raised at the project's public boundaries."""
+"""Errors raised at the project's public boundaries.
+
+Bad input: :class:`ParameterError` (a ``ValueError``). Run-time failures of valid input: :class:`ConvergenceError`
+(the FE Newton solver) and :class:`SimulationError` (MuJoCo), both ``RuntimeError``.
+"""
 from __future__ import annotations
 
 
@@ -29,6 +33,12 @@ def check_range(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=Fa
     if not (lo_ok and hi_ok):
         raise ParameterError(f"{name} = {value!r}{u} is outside the allowed range {rng}{u}")
     return v
+
+
+class SimulationError(RuntimeError):
+    """A simulation failed at run time although its input was valid: MuJoCo went unstable (bad acceleration,
+    a non-finite state; MuJoCo would silently reset the data and start over). Not bad input: the CLI maps it,
+    like :class:`ConvergenceError`, to exit status 1, :class:`ParameterError` to 2."""
 
 
 class ConvergenceError(RuntimeError):

@@ -205,10 +205,13 @@ def test_field_closes_both_fingers_and_reversed_magnetization_opens_B(tiny_sur):
 
 
 def test_unstable_simulation_is_reported_not_reset(tiny_sur):
-    from gripper_twin.sim.simulator import GripperSim, SimulationError
+    """A blow-up of valid input is a run-time failure (SimulationError, a RuntimeError), not bad input."""
+    from gripper_twin.errors import ParameterError, SimulationError
+    from gripper_twin.sim.simulator import GripperSim
 
     sim = GripperSim(GripperDesign(object=None, integrator="Euler", damping_ratio=0.0, timestep=5e-3), tiny_sur)
     sim.set_field(0.2)
-    with pytest.raises(SimulationError, match="unstable"):
+    with pytest.raises(SimulationError, match="unstable") as caught:
         sim.settle(max_time_s=2.0)
+    assert isinstance(caught.value, RuntimeError) and not isinstance(caught.value, ParameterError)
     assert math.isfinite(sim.data.time)

@@ -3,15 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError  # noqa: F401  (SimulationError: re-exported here)
 from ..units import Scales
 from .coupling import SurrogateCoupling
 from .design import GripperDesign
 from .mjcf import FINGER_AXES, Scene, build_scene
-
-
-class SimulationError(RuntimeError):
-    """MuJoCo went unstable (it would silently reset the data and start over)."""
 
 
 class GripperSim:
