@@ -7,15 +7,14 @@ import math
 
 import numpy as np
 import pytest
+import rerun as rr
 
-pytest.importorskip("rerun")
-
-from gripper_twin.errors import ParameterError  # noqa: E402
-from gripper_twin.fe import Cantilever, Model, SolverSettings, paper_program  # noqa: E402
-from gripper_twin.replay import blueprint as bp  # noqa: E402
-from gripper_twin.replay.fe import FIELDS, ColourScale, field_values, frames_from_result, record_program  # noqa: E402
-from gripper_twin.replay.read import component_at, scalar_series, summarize  # noqa: E402
-from gripper_twin.replay.recording import AtomicRecording  # noqa: E402
+from gripper_twin.errors import ParameterError
+from gripper_twin.fe import Cantilever, Model, SolverSettings, paper_program
+from gripper_twin.replay import blueprint as bp
+from gripper_twin.replay.fe import FIELDS, ColourScale, field_values, frames_from_result, record_program
+from gripper_twin.replay.read import component_at, scalar_series, summarize
+from gripper_twin.replay.recording import AtomicRecording
 
 
 @pytest.fixture(scope="module")
@@ -184,3 +183,15 @@ def test_cli_rerun_option_summary_and_bench(run, tmp_path, capsys):
                  "--json", str(tmp_path / "b.json")]) == 0
     b = json.loads((tmp_path / "b.json").read_text())
     assert b["ratio"] > 0 and b["record_s"] > 0 and b["same_answer"] and b["load_steps"] == 3
+
+
+def test_record_program_into_a_callers_stream(run, tmp_path):
+    """record_program also takes a configured rr.RecordingStream (flushed, left open, returns None)."""
+    cant, res = run
+    stream = rr.RecordingStream("callers_fe")
+    p = tmp_path / "callers.rrd"
+    stream.save(p)
+    assert record_program(res, stream, color_by="u_y", cantilever=cant) is None
+    stream.disconnect()
+    t, uy = scalar_series(p, bp.PLOT_TIP_UY, "step")
+    assert list(t) == [r.step for r in res.history] and np.array_equal(uy, [r.tip_uy for r in res.history])

@@ -4,15 +4,15 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
+import rerun as rr
 
-pytest.importorskip("rerun")
-
-from gripper_twin.errors import ParameterError  # noqa: E402
-from gripper_twin.replay import blueprint as bp  # noqa: E402
-from gripper_twin.replay.read import component_at, scalar_series, summarize  # noqa: E402
-from gripper_twin.replay.sim import Geom, SimRecorder  # noqa: E402
+from gripper_twin.errors import ParameterError
+from gripper_twin.replay import blueprint as bp
+from gripper_twin.replay.read import component_at, scalar_series, summarize
+from gripper_twin.replay.sim import Geom, SimRecorder, mujoco_frame, mujoco_geoms
 
 NS = 1_000_000_000
 
@@ -105,9 +105,6 @@ XML = """<mujoco><option timestep="0.002"/><worldbody>
 
 
 def test_mujoco_adapters(tmp_path):
-    mujoco = pytest.importorskip("mujoco")
-    from gripper_twin.replay.sim import mujoco_frame, mujoco_geoms
-
     m = mujoco.MjModel.from_xml_string(XML)
     d = mujoco.MjData(m)
     g = {x.name: x for x in mujoco_geoms(m)}
@@ -155,7 +152,8 @@ def _env(length=7):
 
 
 def test_record_episode_wrapper(tmp_path):
-    gymnasium = pytest.importorskip("gymnasium")
+    import gymnasium
+
     from gripper_twin.replay.sim import RecordEpisode
 
     # through another wrapper: sim_frame is found with get_wrapper_attr
@@ -178,3 +176,98 @@ def test_record_episode_wrapper(tmp_path):
     assert list(t) == [2, 4, 6] and np.array_equal(r, [2.0, 4.0, 6.0])
     with pytest.raises(ParameterError):
         RecordEpisode(_env(), "x{run}.rrd")
+
+
+def _all_rows(path, entity, component, timeline="frame"):
+    """{time: value} of every temporal row of ``component`` of ``entity``."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for ch in RrdReader(path).stream():
+        if str(ch.entity_path) != "/" + entity or ch.is_static:
+            continue
+        b = ch.to_record_batch()
+        if component in b.schema.names:
+            for t, v in zip(b.column(timeline).to_pylist(), b.column(component).to_pylist()):
+                out[t] = v
+    return out
+
+
+def _falling(m, d, n, rec, every_contacts=1):
+    """Step the XML scene n times, logging every step; returns what the simulation had at each recorded call."""
+    truth = {}
+    for i in range(n):
+        mujoco.mj_step(m, d)
+        due = rec.due()
+        f = mujoco_frame(m, d, scalars={"ball/z_m": float(d.xpos[m.body("ball").id, 2])})
+        rec.log_frame(f["time"], f["bodies"], f["contacts"], f["forces"], f["scalars"])
+        if due:
+            truth[i] = (d.xpos[m.body("ball").id].copy(), f["time"], len(f["contacts"]), f["forces"].copy())
+    return truth
+
+
+@pytest.mark.parametrize("flush_frames", [1000, 7])      # one batch at close, and several partial batches
+def test_batched_recording_matches_the_simulation_frame_by_frame(tmp_path, flush_frames):
+    m = mujoco.MjModel.from_xml_string(XML)
+    d = mujoco.MjData(m)
+    p = tmp_path / "fall.rrd"
+    with SimRecorder(p, every=3, force_scale=0.5, flush_frames=flush_frames) as rec:
+        rec.log_geometry(mujoco_geoms(m))
+        truth = _falling(m, d, 120, rec)
+    assert rec.frames == len(truth) == 40
+    tr = _all_rows(p, "world/bodies/ball", "Transform3D:translation")
+    t, z = scalar_series(p, "plots/ball/z_m", bp.SIM_FRAME_TIMELINE)
+    assert sorted(tr) == list(t) == sorted(truth)
+    ts, _ = scalar_series(p, "plots/ball/z_m", bp.SIM_TIMELINE)
+    for k, (xyz, time_s, ncon, forces) in truth.items():
+        assert np.allclose(tr[k][0], xyz, rtol=0, atol=1e-6)          # float32 in the recording
+        assert z[list(t).index(k)] == xyz[2]                          # scalars are float64
+    assert np.allclose(ts, [truth[k][1] * 1e9 for k in sorted(truth)], rtol=0, atol=1.0)   # ns
+    arrows = _all_rows(p, "world/contacts/forces", "Arrows3D:vectors")
+    for k, (_, _, ncon, forces) in truth.items():
+        assert len(arrows[k]) == ncon
+        assert np.allclose(np.array(arrows[k]).reshape(-1, 3), 0.5 * forces, rtol=1e-5, atol=1e-6)
+    assert any(v[2] > 0 for v in truth.values())                  # the bodies did come to rest on the floor
+
+
+def test_recording_calls_do_not_grow_with_the_frames(tmp_path):
+    """Frames are sent as columns: the number of rerun calls depends on the entities, not on the frames."""
+    calls = []
+    for n in (30, 300):
+        m = mujoco.MjModel.from_xml_string(XML)
+        d = mujoco.MjData(m)
+        rec = SimRecorder(tmp_path / f"n{n}.rrd")
+        counted = {"log": 0, "send_columns": 0}
+        for name in counted:
+            orig = getattr(rec._rec, name)
+
+            def wrapped(*a, _orig=orig, _name=name, **kw):
+                counted[_name] += 1
+                return _orig(*a, **kw)
+            setattr(rec._rec, name, wrapped)
+        _falling(m, d, n, rec)
+        rec.close()
+        calls.append(counted)
+    assert calls[0] == calls[1] and calls[1]["send_columns"] <= 10, calls
+
+
+def test_recording_into_a_callers_stream(tmp_path):
+    """A configured rr.RecordingStream (as rr.script_setup makes for --connect / --spawn / --serve-web) is
+    written to and flushed but left open; the caller finishes it."""
+    stream = rr.RecordingStream("callers_app")
+    stream.set_log_tick_enabled(False)
+    p = tmp_path / "callers.rrd"
+    stream.save(p)
+    m = mujoco.MjModel.from_xml_string(XML)
+    d = mujoco.MjData(m)
+    rec = SimRecorder(stream, every=2)
+    truth = _falling(m, d, 20, rec)
+    assert rec.close() is None and rec.path is None
+    stream.log("after", rr.Scalars(1.0), static=True)            # still open
+    stream.disconnect()
+    s = summarize(p)
+    assert s.application_id == "callers_app" and "/after" in s.entities
+    tr = _all_rows(p, "world/bodies/ball", "Transform3D:translation")
+    assert sorted(tr) == sorted(truth) and all(np.allclose(tr[k][0], truth[k][0], atol=1e-6) for k in truth)
+    with pytest.raises(ParameterError, match="rr.RecordingStream"):
+        SimRecorder(42)

@@ -119,8 +119,6 @@ def test_render_png(tiny_sur, tmp_path):  # noqa: F811
 
 
 def test_rerun_recording_of_a_grasp(tiny_sur, tmp_path):  # noqa: F811
-    pytest.importorskip("rerun")
-    pytest.importorskip("gripper_twin.replay.sim")
     from gripper_twin.sim.recording import make_recorder
 
     path = tmp_path / "grasp.rrd"

@@ -3,12 +3,15 @@
 Nothing here imports :mod:`rerun` at import time: the solver and the simulation never import it, and the
 recorders import it lazily when a recording is opened. Layout of the package:
 
-* :mod:`.recording` — :class:`~.recording.AtomicRecording`, the one place a ``RecordingStream`` is opened and
-  written atomically (temporary file in the target folder, then ``os.replace``);
+* :mod:`.recording` — where a recording goes (:func:`~.recording.open_recording`): an .rrd file written
+  atomically (:class:`~.recording.AtomicRecording`: temporary file in the target folder, then ``os.replace``)
+  or a caller's configured ``rr.RecordingStream`` (:class:`~.recording.StreamRecording`, e.g. from
+  ``rr.script_setup`` for a live viewer); every recorder takes either;
 * :mod:`.blueprint` — every viewer layout (FE and simulation);
 * :mod:`.fe` — FE records (:class:`~gripper_twin.fe.results.StepRecord` + ``NodalFields``) → log calls:
   :func:`~.fe.record_program`;
-* :mod:`.sim` — :class:`~.sim.SimRecorder` (geometry once, frames every k-th step) and the gymnasium wrapper
+* :mod:`.sim` — :class:`~.sim.SimRecorder` (geometry once, frames every k-th step, buffered and sent as
+  columns) and the gymnasium wrapper
   :class:`~.sim.RecordEpisode`;
 * :mod:`.read` — reading recordings back (:func:`~.read.summarize`, :func:`~.read.scalar_series`);
 * :mod:`.commands` — ``gripper-twin replay FILE.rrd --summary``, ``gripper-twin replay bench`` and the

@@ -135,15 +135,16 @@ def _xyz(xy: np.ndarray, z: float = 0.0) -> np.ndarray:
     return np.column_stack([xy, np.full(len(xy), z)])
 
 
-def record_program(source, path, color_by: str = "u_y", *, cantilever=None, color_range=None,
+def record_program(source, target, color_by: str = "u_y", *, cantilever=None, color_range=None,
                    colormap: str = "viridis", app_id: str = "gripper_twin_fe"):
-    """Write an .rrd replay of an FE loading history. Returns the path written.
+    """Record an FE loading history to ``target``: an .rrd path (written atomically; returns the path) or an
+    ``rr.RecordingStream`` the caller configured (e.g. ``rr.script_setup``; flushed, left open; returns None).
 
     ``source``: a ProgramResult (run with ``keep_states=True``; see :func:`frames_from_result`) or a list of
     ``(StepRecord, NodalFields)``. ``color_by``: ``"u_y"``, ``"stress_intensity"`` or ``"phase_strain_xx"``.
     ``color_range``: (lo, hi) of the colour scale (default: min and max over all steps).
     """
-    from .recording import AtomicRecording
+    from .recording import open_recording
 
     name = field_name(color_by)
     if isinstance(source, (list, tuple)):
@@ -174,7 +175,7 @@ def record_program(source, path, color_by: str = "u_y", *, cantilever=None, colo
     bar_y0 = bar_y1 - 0.3 * thick
     extent = (min(xmin, 0.0), max(xmax, L), bar_y0 - 0.6 * thick, ymax)
 
-    with AtomicRecording(path, app_id, blueprint=bp.fe_blueprint(L, thick, extent)) as rec:
+    with open_recording(target, app_id, blueprint=bp.fe_blueprint(L, thick, extent)) as rec:
         rr = rec.rr
         rec.log(bp.FE_ROOT, rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
         rec.log(bp.FE_UNDEFORMED, rr.LineStrips3D(_segments(P, outline_edges, -Z_LINES), colors=[150, 150, 150],

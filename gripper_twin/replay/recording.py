@@ -1,4 +1,6 @@
-"""The one place a rerun ``RecordingStream`` is opened: an .rrd file written atomically.
+"""Where recordings go: an .rrd file written atomically (:class:`AtomicRecording`, the one place a
+``RecordingStream`` is opened here) or a stream the caller configured (:class:`StreamRecording`, e.g. from
+``rr.script_setup`` for ``--connect`` / ``--spawn`` / ``--serve-web``); :func:`open_recording` picks one.
 
 The stream saves to a temporary file in the target's folder (``.NAME.XXXX.rrd.tmp``); :meth:`close`
 flushes, disconnects (which writes the footer) and renames it over the target with ``os.replace``, so a
@@ -99,3 +101,58 @@ class AtomicRecording:
         else:
             self.abort()
         return False
+
+
+class StreamRecording:
+    """A caller's ``rr.RecordingStream`` behind the same calls as :class:`AtomicRecording`.
+
+    The caller owns the stream: :meth:`close` flushes it but neither disconnects nor closes it, and
+    :attr:`path` is None. ``blueprint`` is sent as the default layout (``make_active=False``).
+    """
+
+    def __init__(self, stream, blueprint=None):
+        self.rr = import_rerun()
+        self.stream = stream
+        self.path = None
+        self.closed = False
+        if blueprint is not None:
+            stream.send_blueprint(blueprint, make_active=False, make_default=True)
+
+    def log(self, entity_path, entity, *, static: bool = False):
+        self.stream.log(entity_path, entity, static=static)
+
+    def set_time(self, timeline: str, **kw):
+        self.stream.set_time(timeline, **kw)
+
+    def send_columns(self, entity_path, indexes, columns):
+        self.stream.send_columns(entity_path, indexes=indexes, columns=columns)
+
+    def send_blueprint(self, blueprint):
+        self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def close(self):
+        if not self.closed:
+            self.closed = True
+            self.stream.flush()
+        return None
+
+    def abort(self) -> None:
+        self.closed = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close() if exc_type is None else self.abort()
+        return False
+
+
+def open_recording(target, app_id: str, blueprint=None, recording_id: str | None = None):
+    """``target``: an .rrd path (→ :class:`AtomicRecording`) or an ``rr.RecordingStream`` (→
+    :class:`StreamRecording`; ``app_id`` and ``recording_id`` are then the stream's own)."""
+    if isinstance(target, (str, os.PathLike)):
+        return AtomicRecording(target, app_id, blueprint=blueprint, recording_id=recording_id)
+    rr = import_rerun()
+    if isinstance(target, rr.RecordingStream):
+        return StreamRecording(target, blueprint=blueprint)
+    raise ParameterError(f"a recording target must be an .rrd path or an rr.RecordingStream, got {type(target).__name__}")

@@ -1,8 +1,12 @@
 """Simulation replay helpers (MuJoCo grasp episodes): :class:`SimRecorder` and the :class:`RecordEpisode` wrapper.
 
 Nothing here imports rerun (or mujoco, or gymnasium) at module import: a simulation package may import
-this module unconditionally; rerun is imported when a :class:`SimRecorder` is opened with a path. A
-recorder opened with ``path=None`` is disabled: every method returns at once.
+this module unconditionally; rerun is imported when a :class:`SimRecorder` is opened with a path or a
+stream. A recorder opened with ``None`` is disabled: every method returns at once.
+
+Cost: frames are buffered (a few small array copies per frame) and sent with ``send_columns``, one chunk per
+entity, at :meth:`SimRecorder.close` (or every ``flush_frames`` frames), so the number of rerun calls does
+not grow with the number of frames; per-frame ``log`` calls cost ~10× the simulation of the main job.
 
 Conventions (MuJoCo's, so that ``model``/``data`` arrays can be passed straight in):
 
@@ -23,6 +27,7 @@ Decimation: call :meth:`SimRecorder.log_frame` at every simulation step; it reco
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,26 +94,26 @@ def _rgba8(rgba) -> list:
 
 
 def _archetype(rr, g: Geom):
+    """The rerun archetype of one geom (numpy arguments: rerun's fast conversion path)."""
     s = np.atleast_1d(np.asarray(g.size, float))
-    col = [_rgba8(g.rgba)]
-    quat = rr.Quaternion(xyzw=_xyzw(g.quat)[0])
+    f32 = lambda a: np.asarray(a, np.float32).reshape(1, -1)  # noqa: E731
+    common = {"quaternions": f32(_xyzw(g.quat)[0]), "colors": np.array([_rgba8(g.rgba)], np.uint8),
+              "fill_mode": rr.components.FillMode.Solid}
     pos = np.asarray(g.pos, float)
     if g.kind == "box":
-        return rr.Boxes3D(half_sizes=[s[:3]], centers=[pos], quaternions=[quat], colors=col, fill_mode="solid")
+        return rr.Boxes3D(half_sizes=f32(s[:3]), centers=f32(pos), **common)
     if g.kind == "plane":
         hx = s[0] if s[0] > 0 else 5.0
         hy = s[1] if s[1] > 0 else 5.0
-        return rr.Boxes3D(half_sizes=[[hx, hy, 0.0]], centers=[pos], quaternions=[quat], colors=col, fill_mode="solid")
+        return rr.Boxes3D(half_sizes=f32([hx, hy, 0.0]), centers=f32(pos), **common)
     if g.kind in ("sphere", "ellipsoid"):
         hs = [s[0]] * 3 if g.kind == "sphere" else s[:3]
-        return rr.Ellipsoids3D(half_sizes=[hs], centers=[pos], quaternions=[quat], colors=col, fill_mode="solid")
+        return rr.Ellipsoids3D(half_sizes=f32(hs), centers=f32(pos), **common)
     if g.kind == "cylinder":
-        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], centers=[pos], quaternions=[quat], colors=col,
-                              fill_mode="solid")
+        return rr.Cylinders3D(lengths=f32([2 * s[1]]).ravel(), radii=f32([s[0]]).ravel(), centers=f32(pos), **common)
     # capsule: rerun puts one end at the translation and the axis along local +z; MuJoCo centres it
     start = pos + _rotate(g.quat, [0.0, 0.0, -s[1]])
-    return rr.Capsules3D(lengths=[2 * s[1]], radii=[s[0]], translations=[start], quaternions=[quat], colors=col,
-                         fill_mode="solid")
+    return rr.Capsules3D(lengths=f32([2 * s[1]]).ravel(), radii=f32([s[0]]).ravel(), translations=f32(start), **common)
 
 
 def _part(name: str) -> str:
@@ -118,32 +123,45 @@ def _part(name: str) -> str:
 
 
 class SimRecorder:
-    """Records a simulation episode to ``path`` (.rrd, written atomically at :meth:`close`).
+    """Records a simulation episode to ``target``: an .rrd path (written atomically at :meth:`close`) or an
+    already configured ``rr.RecordingStream`` (e.g. from ``rr.script_setup``: live viewer, ``--connect``,
+    ``--serve-web``; the caller keeps it open), or ``None`` (disabled: no rerun import, all methods are no-ops).
 
-    ``every``: record every k-th :meth:`log_frame` call (see the module doc). ``force_scale``: arrow length
-    per newton (m/N). ``path=None``: disabled recorder (no rerun import, all methods are no-ops).
-    Use as a context manager, or call :meth:`close`.
+    Frames are buffered as columns and sent with ``send_columns`` (one chunk per entity) every
+    ``flush_frames`` recorded frames and at :meth:`close`: logging a frame costs a few array copies, not a
+    rerun call per entity. ``every``: record every k-th :meth:`log_frame` call (see the module doc).
+    ``force_scale``: arrow length per newton (m/N). Use as a context manager, or call :meth:`close`.
     """
 
-    def __init__(self, path, every: int = 1, force_scale: float = 0.01, app_id: str = "gripper_twin_sim",
-                 scalar_groups=None):
+    def __init__(self, target, every: int = 1, force_scale: float = 0.01, app_id: str = "gripper_twin_sim",
+                 scalar_groups=None, flush_frames: int = 2000):
         if int(every) != every or every < 1:
             raise ParameterError(f"every = {every!r}: must be a positive integer")
+        if int(flush_frames) != flush_frames or flush_frames < 1:
+            raise ParameterError(f"flush_frames = {flush_frames!r}: must be a positive integer")
         self.every = int(every)
+        self.flush_frames = int(flush_frames)
         self.force_scale = float(force_scale)
         self.calls = 0
         self.frames = 0
-        self.path = None if path is None else Path(path)
         self._rec = None
-        self._series_styled = set()
         self._groups = list(scalar_groups or ())
-        if self.path is not None:
-            from .recording import AtomicRecording
+        self._styled = set()
+        self._clear_buffers()
+        if target is not None:
+            from .recording import open_recording
 
             # the layout is sent once, at close, when every scalar group is known
-            self._rec = AtomicRecording(self.path, app_id)
+            self._rec = open_recording(target, app_id)
             self._rr = self._rec.rr
             self._rec.log(bp.SIM_WORLD, self._rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self.path = None if self._rec is None else self._rec.path
+
+    def _clear_buffers(self):
+        self._n_buffered = 0
+        self._bodies: dict = {}      # entity -> ([frame], [time], [pos], [quat wxyz])
+        self._contacts = ([], [], [], [])   # [frame], [time], [points (n, 3)], [forces (n, 3)]
+        self._scalars: dict = {}     # entity -> ([frame], [time], [value])
 
     @property
     def enabled(self) -> bool:
@@ -170,47 +188,100 @@ class SimRecorder:
 
         ``poses``: {body: (pos (3,), quat (4,) w x y z)} in the world frame; ``contacts``: (n, 3) contact
         points; ``forces``: (n, 3) force vectors at those points (N); ``scalars``: {name: float}, plotted as
-        ``plots/<name>`` (use "/" in names to group plots, e.g. ``"gripper/force_N"``).
+        ``plots/<name>`` (use "/" in names to group plots, e.g. ``"gripper/force_N"``). The arrays are copied.
         """
         k = self.calls
         self.calls += 1
         if not self.enabled or k % self.every:
             return False
-        rr, rec = self._rr, self._rec
-        rec.set_time(bp.SIM_FRAME_TIMELINE, sequence=k)
-        rec.set_time(bp.SIM_TIMELINE, duration=float(sim_time))
+        t = float(sim_time)
         for body, (pos, quat) in (poses or {}).items():
-            rec.log(f"{bp.SIM_BODIES}/{_part(body)}",
-                    rr.Transform3D(translation=np.asarray(pos, float), quaternion=rr.Quaternion(xyzw=_xyzw(quat)[0])))
+            b = self._bodies.get(body)
+            if b is None:
+                b = self._bodies[body] = ([], [], [], [])
+            b[0].append(k)
+            b[1].append(t)
+            b[2].append(np.array(pos, dtype=float).reshape(3))
+            b[3].append(np.array(quat, dtype=float).reshape(4))
         if contacts is not None:
-            pts = np.asarray(contacts, float).reshape(-1, 3)
-            rec.log(bp.SIM_CONTACTS, rr.Points3D(pts, radii=0.002, colors=[230, 60, 30]))
-            f = np.zeros_like(pts) if forces is None else np.asarray(forces, float).reshape(-1, 3)
+            pts = np.array(contacts, dtype=float).reshape(-1, 3)
+            f = np.zeros_like(pts) if forces is None else np.array(forces, dtype=float).reshape(-1, 3)
             if len(f) != len(pts):
                 raise ParameterError(f"{len(f)} force vectors for {len(pts)} contact points")
-            rec.log(bp.SIM_FORCES, rr.Arrows3D(origins=pts, vectors=f * self.force_scale, colors=[230, 160, 30]))
+            c = self._contacts
+            c[0].append(k)
+            c[1].append(t)
+            c[2].append(pts)
+            c[3].append(f)
         if scalars:
             for name, v in scalars.items():
-                entity = f"{bp.SIM_PLOTS}/" + "/".join(_part(p) for p in str(name).split("/"))
-                if entity not in self._series_styled:
-                    rec.log(entity, rr.SeriesLines(names=str(name)), static=True)
-                    self._series_styled.add(entity)
-                    group = entity.split("/")[1]
-                    if group not in self._groups:
-                        self._groups.append(group)
-                rec.log(entity, rr.Scalars(float(v)))
+                sc = self._scalars.get(name)
+                if sc is None:
+                    sc = self._scalars[name] = ([], [], [])
+                sc[0].append(k)
+                sc[1].append(t)
+                sc[2].append(float(v))
         self.frames += 1
+        self._n_buffered += 1
+        if self._n_buffered >= self.flush_frames:
+            self.flush()
         return True
 
+    def flush(self) -> None:
+        """Send the buffered frames (one ``send_columns`` per entity)."""
+        if not self.enabled or not self._n_buffered:
+            return
+        rr, rec = self._rr, self._rec
+        cache = {}
+
+        def index(ks, ts):   # entities logged on the same frames share their index columns
+            key = tuple(ks)
+            if key not in cache:
+                cache[key] = [rr.TimeColumn(bp.SIM_FRAME_TIMELINE, sequence=np.asarray(ks, dtype=np.int64)),
+                              rr.TimeColumn(bp.SIM_TIMELINE, duration=np.asarray(ts, dtype=float))]
+            return cache[key]
+
+        for body, (ks, ts, pos, quat) in self._bodies.items():
+            rec.send_columns(f"{bp.SIM_BODIES}/{_part(body)}", index(ks, ts),
+                             rr.Transform3D.columns(translation=np.array(pos), quaternion=_xyzw(np.array(quat))))
+        ks, ts, pts, fs = self._contacts
+        if ks:
+            if bp.SIM_CONTACTS not in self._styled:   # the same look in every frame: static
+                rec.log(bp.SIM_CONTACTS, rr.Points3D.from_fields(radii=0.002, colors=[230, 60, 30]), static=True)
+                rec.log(bp.SIM_FORCES, rr.Arrows3D.from_fields(colors=[230, 160, 30]), static=True)
+                self._styled.add(bp.SIM_CONTACTS)
+            lengths = np.array([len(p) for p in pts], dtype=np.int64)
+            P, F = np.concatenate(pts), np.concatenate(fs) * self.force_scale
+            rec.send_columns(bp.SIM_CONTACTS, index(ks, ts), rr.Points3D.columns(positions=P).partition(lengths))
+            rec.send_columns(bp.SIM_FORCES, index(ks, ts),
+                             rr.Arrows3D.columns(origins=P, vectors=F).partition(lengths))
+        for name, (ks, ts, vs) in self._scalars.items():
+            entity = f"{bp.SIM_PLOTS}/" + "/".join(_part(p) for p in str(name).split("/"))
+            if entity not in self._styled:
+                rec.log(entity, rr.SeriesLines(names=str(name)), static=True)
+                self._styled.add(entity)
+                group = entity.split("/")[1]
+                if group not in self._groups:
+                    self._groups.append(group)
+            rec.send_columns(entity, index(ks, ts), rr.Scalars.columns(scalars=np.asarray(vs, dtype=float)))
+        self._clear_buffers()
+
     def close(self):
-        """Finish the file (atomic rename). Returns the path, or None for a disabled recorder."""
+        """Send what is buffered and the layout, finish the recording. Returns the path written (None for a
+        disabled recorder or a caller's stream, which is flushed but stays open)."""
         if self._rec is None:
             return None
         if not self._rec.closed:
-            self._rec.send_blueprint(bp.sim_blueprint(self._groups))
+            try:
+                self.flush()
+                self._rec.send_blueprint(bp.sim_blueprint(self._groups))
+            except BaseException:
+                self._rec.abort()
+                raise
         return self._rec.close()
 
     def abort(self) -> None:
+        self._clear_buffers()
         if self._rec is not None:
             self._rec.abort()
 
@@ -248,6 +319,19 @@ def mujoco_geoms(model) -> list[Geom]:
     return out
 
 
+_BODY_NAMES = weakref.WeakKeyDictionary()   # model -> body names (index 0: the world)
+
+
+def _body_names(model) -> list:
+    import mujoco
+
+    names = _BODY_NAMES.get(model)
+    if names is None or len(names) != model.nbody:
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}" for b in range(model.nbody)]
+        _BODY_NAMES[model] = names
+    return names
+
+
 def mujoco_frame(model, data, scalars=None, geoms: bool = False) -> dict:
     """A ``sim_frame()`` dict (see :class:`RecordEpisode`) from MuJoCo ``model``/``data``.
 
@@ -257,10 +341,8 @@ def mujoco_frame(model, data, scalars=None, geoms: bool = False) -> dict:
     """
     import mujoco
 
-    bodies = {}
-    for b in range(1, model.nbody):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
-        bodies[name] = (data.xpos[b].copy(), data.xquat[b].copy())
+    names = _body_names(model)
+    bodies = {name: (data.xpos[b].copy(), data.xquat[b].copy()) for b, name in enumerate(names) if b > 0}
     n = int(data.ncon)
     pts = np.zeros((n, 3))
     forces = np.zeros((n, 3))

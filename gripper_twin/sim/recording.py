@@ -9,7 +9,7 @@ A recorder is any object with three methods, called by ``grasp``:
 
 :class:`TrajectoryRecorder` keeps arrays in memory (time, field, qpos, per-finger contact forces). The CLI's
 ``--rrd FILE`` asks :func:`make_recorder` for the recorder named by ``RERUN_RECORDER`` (module:factory, called
-with the output path): :class:`RerunGraspRecorder`, an adapter to :class:`gripper_twin.replay.sim.SimRecorder`;
+with the output path or an ``rr.RecordingStream``): :class:`RerunGraspRecorder`, an adapter to :class:`gripper_twin.replay.sim.SimRecorder`;
 if that module or rerun is missing it says so before the run starts.
 """
 from __future__ import annotations
@@ -71,7 +71,8 @@ def make_recorder(path, spec: str = RERUN_RECORDER):
 
 class RerunGraspRecorder:
     """Rerun recording of a grasp through :class:`gripper_twin.replay.sim.SimRecorder` (bodies, contacts and
-    contact forces every ``every`` control steps; scalars: field, each finger's normal force, object height)."""
+    contact forces every ``every`` control steps; scalars: field, each finger's normal force, object height).
+    ``path``: an .rrd path or a configured ``rr.RecordingStream`` (left open at the end)."""
 
     def __init__(self, path, every: int = 2):
         try:

@@ -1,0 +1,18 @@
+import time, numpy as np, rerun as rr
+N=200
+hs=np.array([[0.01,0.02,0.03]],np.float32); c=np.zeros((1,3),np.float32); q=np.array([[0,0,0,1]],np.float32); col=np.array([[10,20,30,255]],np.uint8)
+t=time.perf_counter()
+for i in range(N): a=rr.Boxes3D(half_sizes=hs, centers=c, quaternions=q, colors=col, fill_mode="solid")
+print("numpy", (time.perf_counter()-t)/N*1e3)
+t=time.perf_counter()
+for i in range(N): a=rr.Boxes3D(half_sizes=hs, centers=c, quaternions=q, colors=col)
+print("numpy no fill", (time.perf_counter()-t)/N*1e3)
+t=time.perf_counter()
+for i in range(N): a=rr.Boxes3D(half_sizes=hs, centers=c, quaternions=[rr.Quaternion(xyzw=q[0])], colors=col, fill_mode="solid")
+print("Quaternion obj", (time.perf_counter()-t)/N*1e3)
+t=time.perf_counter()
+for i in range(N): a=rr.Boxes3D(half_sizes=hs, centers=c, quaternions=q, colors=[[10,20,30,255]], fill_mode="solid")
+print("list colors", (time.perf_counter()-t)/N*1e3)
+t=time.perf_counter()
+for i in range(N): a=rr.Boxes3D(half_sizes=hs, centers=c, quaternions=q, colors=col, fill_mode=rr.components.FillMode.Solid)
+print("enum fill", (time.perf_counter()-t)/N*1e3)
