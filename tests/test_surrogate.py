@@ -157,7 +157,8 @@ def test_interrupted_build_resumes_without_recomputing(tiny, tmp_path, monkeypat
 
 
 def test_dask_local_cluster_build_matches(tiny, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    distributed = pytest.importorskip("distributed", reason="optional extra gripper-twin[dask] (dask.distributed) "
+                                      "not installed: the dask build path is not tested")
     out, table = tiny
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
         t2 = build_mod.build(TINY, tmp_path / "dask", scheduler=cl.scheduler_address, progress=False, log=lambda *a: None)
@@ -180,13 +181,52 @@ def test_off_grid_point_against_fe(tiny):
 
 
 def test_shipped_default_table_verifies():
-    path = default_table_path()
-    if not path.is_file():
-        pytest.skip("default table not built yet")
-    t = load(path)
+    """The shipped table is present (it ships with the package: no skip) and its hash verifies."""
+    t = load(default_table_path())
     sur = Surrogate(t)
     assert sur.ranges["H"][0] <= -0.2 and sur.ranges["H"][1] >= 0.2
-    assert t.meta["accuracy"]["max_tip_error"] < 0.005
+
+
+# the README's held-out accuracy of the shipped table (Surrogate section), to its last printed digit
+README_HELD_OUT = {"tip_error": 0.00425, "stiffness_error": 0.01145, "centreline_error_h": 0.00335}
+# three of its 24 stored held-out points: a weakly programmed, mostly recovered state at both field signs and a
+# strongly programmed one at its largest deflection (the two cheapest FE columns)
+# (H_program rounded, indices of the point's field values in that column, sorted)
+RECHECK = [(0.0142, (0, 3)), (0.1161, (3,))]
+
+
+@pytest.mark.slow
+def test_shipped_table_agrees_with_the_current_fe_solver():
+    """Recompute held-out points of models/paper_finger with today's FE solver (≈ 5–8 s, two FE columns):
+    the shipped table must match it within the README's held-out accuracy, and the errors stored in the
+    table's JSON for these points must be the ones the FE gives today. A table left stale by a change of the
+    FE model or solver, or a stale accuracy report, fails here."""
+    t = load(default_table_path())
+    sur, spec, acc = Surrogate(t), t.spec, t.meta["accuracy"]
+    assert all(acc[f"max_{k}"] <= v for k, v in README_HELD_OUT.items()), acc   # the README quotes the JSON
+    columns = {}
+    for row in acc["rows"]:
+        columns.setdefault(round(row["H_program"], 4), []).append(row)
+    n = 0
+    for key, picks in RECHECK:
+        rows = [sorted(columns[key], key=lambda x: x["H"])[i] for i in picks]
+        hp, r, hs = rows[0]["H_program"], rows[0]["retention"], [x["H"] for x in rows]
+        col = SurrogateSpec(design=spec.design, H_program=(0.0, hp), retention=(0.0, r), H=spec.H,
+                            n_centreline=spec.n_centreline)
+        fe = build_mod.compute_column(col.to_dict(), 1, 1, H_values=np.array(hs))
+        q = sur.query(hp, r, np.array(hs))
+        for k, H in enumerate(hs):
+            row = rows[k]
+            uy = fe["tip"][k, 1]
+            err = {"tip_error": np.max(np.abs(q.tip[k, :2] - fe["tip"][k, :2])) / max(abs(uy), 0.2),
+                   "stiffness_error": np.max(np.abs(q.stiffness[k] - fe["stiffness"][k])) / np.linalg.norm(fe["stiffness"][k]),
+                   "centreline_error_h": np.max(np.abs(q.centreline[k] - fe["centreline"][k]))}
+            for name, bound in README_HELD_OUT.items():
+                assert err[name] <= bound, (hp, r, H, name, err[name])
+                assert abs(err[name] - row[name]) <= 2e-4, (hp, r, H, name, err[name], row[name])
+            assert uy == pytest.approx(row["tip_uy_fe"], rel=1e-5, abs=1e-6)
+            n += 1
+    assert n == 3
 
 
 def test_property_queries_over_the_valid_range(tiny):
