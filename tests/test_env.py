@@ -9,6 +9,8 @@ import gripper_twin.env  # noqa: F401  (registers the ids)
 from gripper_twin.env.baselines import RandomController, ScriptedController, evaluate, run_episode
 from gripper_twin.errors import ParameterError
 
+from sim_support import offscreen_gl_or_skip
+
 ID, SWITCH_ID = "GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"
 
 
@@ -31,30 +33,11 @@ def test_check_env_passes_without_warnings(env_id):
     assert [str(w.message) for w in caught] == []
 
 
-def _offscreen_gl_or_skip():
-    """Skip (with the reason) only if no offscreen GL context can be made for a trivial model at all; an env
-    that fails to render where this works fails its test."""
-    import os
-
-    import mujoco
-
-    from gripper_twin.sim.render import ensure_offscreen_gl
-
-    backend = ensure_offscreen_gl()   # MUJOCO_GL=egl unless set
-    try:
-        with mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>"),
-                             16, 16) as r:
-            r.render()
-    except Exception as e:  # noqa: BLE001 - any failure to get a context means: no GL here
-        pytest.skip(f"no offscreen GL (MUJOCO_GL={os.environ.get('MUJOCO_GL', backend)}: {type(e).__name__}: {e}); "
-                    "install Debian's libegl-mesa0 libgl1-mesa-dri (or libosmesa6 with MUJOCO_GL=osmesa)")
-
-
 def test_check_env_with_render_check_and_rgb_array_frames():
     """gymnasium's check_env including its render check; frames are (h, w, 3) uint8, not blank, and show motion."""
     from gymnasium.utils.env_checker import check_env
 
-    _offscreen_gl_or_skip()
+    offscreen_gl_or_skip()
     e = gym.make(ID, render_mode="rgb_array", width=64, height=48)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -243,24 +226,50 @@ def test_evaluate_cli(capsys):
     assert main(["evaluate", "--policy", "no_such_file.npz", "--episodes", "1"]) == 2
 
 
-def test_shipped_trained_policy_on_held_out_seeds():
-    """models/grasp_cem (CEM, 2.0 M steps): on 40 held-out randomised episodes (seeds 1 000 000…) it succeeds
-    far more often than random (0 % over 300) and at least as often as the scripted controller, less a 3-episode
-    allowance for the sample (over 300 episodes: 86.0 % vs 80.3 %, README)."""
-    from gripper_twin.env.baselines import load_policy
+README_TRAINED_SUCCESS = 0.867     # README: the shipped CEM policy, 300 held-out randomised episodes (260 / 300)
 
+
+def test_shipped_trained_policy_on_held_out_seeds():
+    """models/grasp_cem on the first 40 of the README's 300 held-out randomised episodes (seeds 1 000 000…),
+    paired with the scripted controller on the same seeds (the same objects):
+
+    * its success rate agrees with the README's 86.7 % within 2.58 binomial standard errors of 40 episodes
+      (a two-sided 99 % band: fails below 72.8 %);
+    * paired with the scripted controller, the one-sided 95 % upper bound of (trained − scripted) is ≥ 0:
+      these episodes give no evidence that it is worse. (That it is better, +6.3 points with a paired SE of
+      1.6, is a 300-episode measurement in the README; 40 episodes cannot show it.)"""
+    from gripper_twin.env.baselines import load_policy
+    from gripper_twin.env.compare import paired_difference
+
+    n = 40
     e = gym.make(ID, randomize=True)
-    trained = evaluate(load_policy("trained"), env=e, episodes=40)
-    scripted = evaluate(ScriptedController(), env=e, episodes=40)
+    trained = evaluate(load_policy("trained"), env=e, episodes=n)
+    scripted = evaluate(ScriptedController(), env=e, episodes=n)
     e.close()
-    assert trained.success_rate >= 0.6
-    assert trained.successes >= scripted.successes - 3
+    p = README_TRAINED_SUCCESS
+    assert abs(trained.success_rate - p) <= 2.58 * np.sqrt(p * (1 - p) / n), trained.success_rate
+    pair = paired_difference(trained.success_flags, scripted.success_flags)
+    assert pair.n == n and pair.a_successes == trained.successes and pair.b_successes == scripted.successes
+    assert pair.upper_bound(1.645) >= 0.0, pair.to_dict()
+
+
+def test_paired_difference_by_hand():
+    """d = mean(a − b) and SE = sqrt((discordant/N − d²)/N), checked on a 5-episode example worked by hand."""
+    from gripper_twin.env.compare import paired_difference
+
+    pd = paired_difference([1, 1, 0, 0, 1], [1, 0, 1, 0, 0])
+    assert (pd.a_only, pd.b_only, pd.a_successes, pd.b_successes) == (2, 1, 3, 2)
+    assert pd.difference == pytest.approx(0.2) and pd.standard_error == pytest.approx(np.sqrt((0.6 - 0.04) / 5))
+    assert pd.lower_bound(1.645) == pytest.approx(0.2 - 1.645 * np.sqrt(0.112))
+    with pytest.raises(ParameterError, match="same, non-zero number"):
+        paired_difference([1, 0], [1])
 
 
 def test_ppo_training_smoke(tmp_path):
     """The optional Stable-Baselines3 path (pip install -e '.[rl]'): a few PPO updates, a saved policy that
     loads and acts, and the learning-curve plot. Skipped where the extra is not installed (CI)."""
-    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("stable_baselines3", reason="optional extra gripper-twin[rl] (stable-baselines3, torch) "
+                        "not installed: the PPO path is not tested")
     from gripper_twin.env.train import SB3Policy, load_trained, train_ppo
 
     logd = train_ppo(steps=1024, out=tmp_path, n_envs=1, progress=False, log=lambda *a: None, log_std_init=-1.0)

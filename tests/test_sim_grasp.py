@@ -10,7 +10,7 @@ from gripper_twin.sim.contact import ContactReader, grasp
 from gripper_twin.sim.recording import TrajectoryRecorder, make_recorder
 from gripper_twin.errors import ParameterError
 
-from sim_support import tiny_sur  # noqa: F401  (fixture: tiny FE surrogate, built once)
+from sim_support import offscreen_gl_or_skip, tiny_sur  # noqa: F401  (fixture: tiny FE surrogate, built once)
 
 
 def test_box_is_gripped_and_held_against_gravity(tiny_sur):  # noqa: F811
@@ -91,23 +91,8 @@ def test_contact_reader_ignores_other_contacts(tiny_sur):  # noqa: F811
     assert all(v.n_contacts == 0 for v in fc.values())
 
 
-def _can_render():
-    try:
-        from gripper_twin.sim.render import ensure_offscreen_gl
-
-        ensure_offscreen_gl()
-        import mujoco
-
-        m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='.1'/></worldbody></mujoco>")
-        with mujoco.Renderer(m, 8, 8):
-            pass
-        return True
-    except Exception:  # noqa: BLE001
-        return False
-
-
-@pytest.mark.skipif(not _can_render(), reason="no offscreen GL (MUJOCO_GL=egl needs libegl-mesa0 libgl1-mesa-dri)")
 def test_render_png(tiny_sur, tmp_path):  # noqa: F811
+    offscreen_gl_or_skip()
     from gripper_twin.sim.render import render, save_png
     from gripper_twin.sim.simulator import GripperSim
 

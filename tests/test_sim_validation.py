@@ -26,9 +26,7 @@ FIELDS = (-0.2, 0.0, 0.05, 0.1, 0.15, 0.2)      # ≥ 5 values, zero and the max
 
 @pytest.fixture(scope="module")
 def sur():
-    if not default_table_path().is_file():
-        pytest.skip("the shipped surrogate models/paper_finger/surrogate.npz is missing (gripper-twin surrogate build)")
-    return Surrogate(load())
+    return Surrogate(load(default_table_path()))   # shipped with the package: missing is a failure, not a skip
 
 
 def test_free_fingers_settle_on_the_fe_tip(sur):

@@ -95,6 +95,7 @@ class EvalResult:
     returns: list = field(default_factory=list)
     max_force_N: list = field(default_factory=list)
     outcomes: dict = field(default_factory=dict)     # crushed / dropped / released / timeout counts
+    success_flags: list = field(default_factory=list)   # per episode, in seed order (paired comparisons)
     steps: int = 0
     wall_s: float = 0.0
 
@@ -153,6 +154,7 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
             res.returns.append(ret)
             res.max_force_N.append(peak)
             res.successes += ok
+            res.success_flags.append(bool(ok))
             res.steps += steps
             res.outcomes[outcome] = res.outcomes.get(outcome, 0) + 1
     finally:
