@@ -241,9 +241,14 @@ class SimRecorder:
                               rr.TimeColumn(bp.SIM_TIMELINE, duration=np.asarray(ts, dtype=float))]
             return cache[key]
 
+        # component columns built from their descriptors and batches: the same columns Transform3D.columns and
+        # Scalars.columns make, at a third of their (Python) cost
+        d_tr, d_q = rr.Transform3D.descriptor_translation(), rr.Transform3D.descriptor_quaternion()
+        d_s = rr.Scalars.descriptor_scalars()
         for body, (ks, ts, pos, quat) in self._bodies.items():
-            rec.send_columns(f"{bp.SIM_BODIES}/{_part(body)}", index(ks, ts),
-                             rr.Transform3D.columns(translation=np.array(pos), quaternion=_xyzw(np.array(quat))))
+            cols = [rr.ComponentColumn(d_tr, rr.components.Translation3DBatch(np.array(pos, dtype=np.float32))),
+                    rr.ComponentColumn(d_q, rr.components.RotationQuatBatch(_xyzw(np.array(quat)).astype(np.float32)))]
+            rec.send_columns(f"{bp.SIM_BODIES}/{_part(body)}", index(ks, ts), cols)
         ks, ts, pts, fs = self._contacts
         if ks:
             if bp.SIM_CONTACTS not in self._styled:   # the same look in every frame: static
@@ -263,7 +268,8 @@ class SimRecorder:
                 group = entity.split("/")[1]
                 if group not in self._groups:
                     self._groups.append(group)
-            rec.send_columns(entity, index(ks, ts), rr.Scalars.columns(scalars=np.asarray(vs, dtype=float)))
+            rec.send_columns(entity, index(ks, ts),
+                             [rr.ComponentColumn(d_s, rr.components.ScalarBatch(np.asarray(vs, dtype=np.float64)))])
         self._clear_buffers()
 
     def close(self):
