@@ -159,7 +159,7 @@ class SimRecorder:
 
     def _clear_buffers(self):
         self._n_buffered = 0
-        self._bodies: dict = {}      # entity -> ([frame], [time], [pos], [quat wxyz])
+        self._poses: list = []       # per frame: (frame, time, body names (tuple), pos (nb, 3), quat wxyz (nb, 4))
         self._contacts = ([], [], [], [])   # [frame], [time], [points (n, 3)], [forces (n, 3)]
         self._scalars: dict = {}     # entity -> ([frame], [time], [value])
 
@@ -195,14 +195,12 @@ class SimRecorder:
         if not self.enabled or k % self.every:
             return False
         t = float(sim_time)
-        for body, (pos, quat) in (poses or {}).items():
-            b = self._bodies.get(body)
-            if b is None:
-                b = self._bodies[body] = ([], [], [], [])
-            b[0].append(k)
-            b[1].append(t)
-            b[2].append(np.array(pos, dtype=float).reshape(3))
-            b[3].append(np.array(quat, dtype=float).reshape(4))
+        if poses:
+            names = tuple(poses)
+            pq = list(poses.values())
+            P = np.array([p for p, _ in pq], dtype=float).reshape(len(names), 3)   # one copy per frame
+            Q = np.array([q for _, q in pq], dtype=float).reshape(len(names), 4)
+            self._poses.append((k, t, names, P, Q))
         if contacts is not None:
             pts = np.array(contacts, dtype=float).reshape(-1, 3)
             f = np.zeros_like(pts) if forces is None else np.array(forces, dtype=float).reshape(-1, 3)
@@ -245,9 +243,9 @@ class SimRecorder:
         # Scalars.columns make, at a third of their (Python) cost
         d_tr, d_q = rr.Transform3D.descriptor_translation(), rr.Transform3D.descriptor_quaternion()
         d_s = rr.Scalars.descriptor_scalars()
-        for body, (ks, ts, pos, quat) in self._bodies.items():
-            cols = [rr.ComponentColumn(d_tr, rr.components.Translation3DBatch(np.array(pos, dtype=np.float32))),
-                    rr.ComponentColumn(d_q, rr.components.RotationQuatBatch(_xyzw(np.array(quat)).astype(np.float32)))]
+        for body, (ks, ts, pos, quat) in self._pose_columns().items():
+            cols = [rr.ComponentColumn(d_tr, rr.components.Translation3DBatch(pos.astype(np.float32))),
+                    rr.ComponentColumn(d_q, rr.components.RotationQuatBatch(_xyzw(quat).astype(np.float32)))]
             rec.send_columns(f"{bp.SIM_BODIES}/{_part(body)}", index(ks, ts), cols)
         ks, ts, pts, fs = self._contacts
         if ks:
@@ -271,6 +269,28 @@ class SimRecorder:
             rec.send_columns(entity, index(ks, ts),
                              [rr.ComponentColumn(d_s, rr.components.ScalarBatch(np.asarray(vs, dtype=np.float64)))])
         self._clear_buffers()
+
+    def _pose_columns(self) -> dict:
+        """{body: (frames, times, pos (n, 3), quat (n, 4))} from the buffered frames; frames that logged the
+        same bodies (the usual case: all of them) are stacked at once."""
+        runs, out = [], {}
+        for k, t, names, P, Q in self._poses:
+            if runs and runs[-1][0] == names:
+                runs[-1][1].append((k, t, P, Q))
+            else:
+                runs.append((names, [(k, t, P, Q)]))
+        for names, rows in runs:
+            ks = [r[0] for r in rows]
+            ts = [r[1] for r in rows]
+            P = np.stack([r[2] for r in rows])
+            Q = np.stack([r[3] for r in rows])
+            for j, body in enumerate(names):
+                if body in out:
+                    o = out[body]
+                    out[body] = (o[0] + ks, o[1] + ts, np.concatenate([o[2], P[:, j]]), np.concatenate([o[3], Q[:, j]]))
+                else:
+                    out[body] = (ks, ts, P[:, j], Q[:, j])
+        return out
 
     def close(self):
         """Send what is buffered and the layout, finish the recording. Returns the path written (None for a
@@ -348,7 +368,8 @@ def mujoco_frame(model, data, scalars=None, geoms: bool = False) -> dict:
     import mujoco
 
     names = _body_names(model)
-    bodies = {name: (data.xpos[b].copy(), data.xquat[b].copy()) for b, name in enumerate(names) if b > 0}
+    xpos, xquat = data.xpos.copy(), data.xquat.copy()    # one copy each; the rows are views of the copies
+    bodies = {name: (xpos[b], xquat[b]) for b, name in enumerate(names) if b > 0}
     n = int(data.ncon)
     pts = np.zeros((n, 3))
     forces = np.zeros((n, 3))
