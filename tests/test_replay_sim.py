@@ -222,7 +222,7 @@ def test_batched_recording_matches_the_simulation_frame_by_frame(tmp_path, flush
     for k, (xyz, time_s, ncon, forces) in truth.items():
         assert np.allclose(tr[k][0], xyz, rtol=0, atol=1e-6)          # float32 in the recording
         assert z[list(t).index(k)] == xyz[2]                          # scalars are float64
-    assert np.allclose(ts, [truth[k][1] * 1e9 for k in sorted(truth)], rtol=0, atol=1.0)   # ns
+    assert np.array_equal(ts, [round(truth[k][1] * 1e9) for k in sorted(truth)])   # whole ns, rounded
     arrows = _all_rows(p, "world/contacts/forces", "Arrows3D:vectors")
     for k, (_, _, ncon, forces) in truth.items():
         assert len(arrows[k]) == ncon

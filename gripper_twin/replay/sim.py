@@ -236,7 +236,9 @@ class SimRecorder:
             key = tuple(ks)
             if key not in cache:
                 cache[key] = [rr.TimeColumn(bp.SIM_FRAME_TIMELINE, sequence=np.asarray(ks, dtype=np.int64)),
-                              rr.TimeColumn(bp.SIM_TIMELINE, duration=np.asarray(ts, dtype=float))]
+                              # whole nanoseconds, rounded as set_time(duration=seconds) does (not truncated)
+                              rr.TimeColumn(bp.SIM_TIMELINE, duration=np.round(np.asarray(ts, dtype=float) * 1e9)
+                                            .astype(np.int64).astype("timedelta64[ns]"))]
             return cache[key]
 
         # component columns built from their descriptors and batches: the same columns Transform3D.columns and
