@@ -9,6 +9,8 @@ import gripper_twin.env  # noqa: F401  (registers the ids)
 from gripper_twin.env.baselines import RandomController, ScriptedController, evaluate, run_episode
 from gripper_twin.errors import ParameterError
 
+from sim_support import offscreen_gl_or_skip
+
 ID, SWITCH_ID = "GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"
 
 
@@ -29,6 +31,48 @@ def test_check_env_passes_without_warnings(env_id):
         check_env(e.unwrapped, skip_render_check=True)
         e.close()
     assert [str(w.message) for w in caught] == []
+
+
+def test_check_env_with_render_check_and_rgb_array_frames():
+    """gymnasium's check_env including its render check; frames are (h, w, 3) uint8, not blank, and show motion."""
+    from gymnasium.utils.env_checker import check_env
+
+    offscreen_gl_or_skip()
+    e = gym.make(ID, render_mode="rgb_array", width=64, height=48)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(e.unwrapped)
+    assert [str(w.message) for w in caught] == []
+    e.reset(seed=0)
+    first = e.render()
+    assert first.shape == (48, 64, 3) and first.dtype == np.uint8 and first.std() > 5.0
+    for _ in range(25):                      # close the fingers and lift: the picture must change
+        e.step(np.array([1.0], np.float32))
+    assert np.abs(e.render().astype(int) - first).max() > 50
+    e.close()
+
+
+def test_registered_horizon_fits_time_aware_wrappers():
+    """The ids carry max_episode_steps = the default episode length, so TimeLimit / TimeAwareObservation work;
+    the TimeLimit and the env's own truncation coincide. No reward_threshold (see gripper_twin.env)."""
+    from gymnasium.wrappers import TimeAwareObservation
+
+    for env_id in (ID, SWITCH_ID):
+        assert gym.spec(env_id).max_episode_steps == gripper_twin.env.MAX_EPISODE_STEPS == 90
+        assert gym.spec(env_id).reward_threshold is None
+    e = TimeAwareObservation(gym.make(ID))
+    assert e.unwrapped.n_steps == e.spec.max_episode_steps == 90
+    obs, _ = e.reset(seed=0)
+    assert obs.shape == (17,) and obs[-1] == 0
+    pol = ScriptedController()
+    pol.reset(e)
+    for k in range(1, 200):
+        obs, r, term, trunc, info = e.step(pol(obs[:16]))
+        assert obs[-1] == k
+        if term or trunc:
+            break
+    assert trunc and not term and k == 90 and info["is_success"]
+    e.close()
 
 
 def test_metadata_render_fps_matches_dt(env):
@@ -183,24 +227,50 @@ def test_evaluate_cli(capsys):
     assert main(["evaluate", "--policy", "no_such_file.npz", "--episodes", "1"]) == 2
 
 
-def test_shipped_trained_policy_on_held_out_seeds():
-    """models/grasp_cem (CEM, 2.0 M steps): on 40 held-out randomised episodes (seeds 1 000 000…) it succeeds
-    far more often than random (0 % over 300) and at least as often as the scripted controller, less a 3-episode
-    allowance for the sample (over 300 episodes: 86.0 % vs 80.3 %, README)."""
-    from gripper_twin.env.baselines import load_policy
+README_TRAINED_SUCCESS = 0.867     # README: the shipped CEM policy, 300 held-out randomised episodes (260 / 300)
 
+
+def test_shipped_trained_policy_on_held_out_seeds():
+    """models/grasp_cem on the first 40 of the README's 300 held-out randomised episodes (seeds 1 000 000…),
+    paired with the scripted controller on the same seeds (the same objects):
+
+    * its success rate agrees with the README's 86.7 % within 2.58 binomial standard errors of 40 episodes
+      (a two-sided 99 % band: fails below 72.8 %);
+    * paired with the scripted controller, the one-sided 95 % upper bound of (trained − scripted) is ≥ 0:
+      these episodes give no evidence that it is worse. (That it is better, +6.3 points with a paired SE of
+      1.6, is a 300-episode measurement in the README; 40 episodes cannot show it.)"""
+    from gripper_twin.env.baselines import load_policy
+    from gripper_twin.env.compare import paired_difference
+
+    n = 40
     e = gym.make(ID, randomize=True)
-    trained = evaluate(load_policy("trained"), env=e, episodes=40)
-    scripted = evaluate(ScriptedController(), env=e, episodes=40)
+    trained = evaluate(load_policy("trained"), env=e, episodes=n)
+    scripted = evaluate(ScriptedController(), env=e, episodes=n)
     e.close()
-    assert trained.success_rate >= 0.6
-    assert trained.successes >= scripted.successes - 3
+    p = README_TRAINED_SUCCESS
+    assert abs(trained.success_rate - p) <= 2.58 * np.sqrt(p * (1 - p) / n), trained.success_rate
+    pair = paired_difference(trained.success_flags, scripted.success_flags)
+    assert pair.n == n and pair.a_successes == trained.successes and pair.b_successes == scripted.successes
+    assert pair.upper_bound(1.645) >= 0.0, pair.to_dict()
+
+
+def test_paired_difference_by_hand():
+    """d = mean(a − b) and SE = sqrt((discordant/N − d²)/N), checked on a 5-episode example worked by hand."""
+    from gripper_twin.env.compare import paired_difference
+
+    pd = paired_difference([1, 1, 0, 0, 1], [1, 0, 1, 0, 0])
+    assert (pd.a_only, pd.b_only, pd.a_successes, pd.b_successes) == (2, 1, 3, 2)
+    assert pd.difference == pytest.approx(0.2) and pd.standard_error == pytest.approx(np.sqrt((0.6 - 0.04) / 5))
+    assert pd.lower_bound(1.645) == pytest.approx(0.2 - 1.645 * np.sqrt(0.112))
+    with pytest.raises(ParameterError, match="same, non-zero number"):
+        paired_difference([1, 0], [1])
 
 
 def test_ppo_training_smoke(tmp_path):
     """The optional Stable-Baselines3 path (pip install -e '.[rl]'): a few PPO updates, a saved policy that
     loads and acts, and the learning-curve plot. Skipped where the extra is not installed (CI)."""
-    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("stable_baselines3", reason="optional extra gripper-twin[rl] (stable-baselines3, torch) "
+                        "not installed: the PPO path is not tested")
     from gripper_twin.env.policies import SB3Policy, load_trained
     from gripper_twin.env.ppo import train_ppo
 
