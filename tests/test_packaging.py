@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import gripper_twin
-from gripper_twin.data import data_dir
+from gripper_twin.io import data_path
 
 REPO = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
@@ -24,18 +24,18 @@ def test_package_list_matches_the_folders():
     assert set(st["packages"]) == on_disk | data, "pyproject packages vs gripper_twin/**/__init__.py"
     for pkg, folder in st["package-dir"].items():
         assert (REPO / folder).is_dir() and pkg.startswith("gripper_twin.data.")
-        assert data_dir(pkg.rsplit(".", 1)[1]) == (REPO / folder), "data_dir finds the top-level folder in a checkout"
+        assert data_path(pkg.rsplit(".", 1)[1]) == (REPO / folder), "data_path finds the top-level folder in a checkout"
 
 
-def test_shipped_files_are_found_through_data_dir():
+def test_shipped_files_are_found_through_data_path():
     from gripper_twin.env.baselines import trained_policy_path
     from gripper_twin.surrogate import default_table_path
 
-    assert default_table_path().is_file() and default_table_path().is_relative_to(data_dir("models"))
+    assert default_table_path().is_file() and default_table_path().is_relative_to(data_path("models"))
     assert trained_policy_path().is_file()
-    assert (data_dir("envs") / "paper_gripper.toml").is_file()
+    assert data_path("envs", "paper_gripper.toml").is_file()
     with pytest.raises(ValueError, match="allowed: models, envs"):
-        data_dir("weights")
+        data_path("weights")
 
 
 def test_license_file_is_the_declared_one():

@@ -11,13 +11,13 @@ DEFAULT_SCENE = "paper_gripper.toml"
 
 def envs_dir() -> Path:
     """The scene folder of ``scene list`` and ``scene run``: ./envs if it exists, else the shipped scenes
-    (:func:`gripper_twin.data.data_dir`)."""
+    (:func:`gripper_twin.io.data_path`)."""
     here = Path("envs")
     if here.is_dir():
         return here
-    from ..data import data_dir
+    from ..io import data_path
 
-    return data_dir("envs")
+    return data_path("envs")
 
 
 def add_scene_args(p) -> None:
