@@ -2,8 +2,8 @@
 
 Modules: :mod:`.config` (what to compute, the paper's numbers), :mod:`.case` (one FE case), :mod:`.sweep`
 (the plan of cases and the worker pool), :mod:`.optimum` (the Fig. 7 maxima), :mod:`.report` (summary and
-markdown), :mod:`.plots` (one function per figure), :mod:`.study` (:func:`reproduce`: all of it), and
-:mod:`.command` (``gripper-twin paper``).
+markdown), :mod:`.plots` (one function per figure) and :mod:`.study` (:func:`reproduce`: all of it).
+The command ``gripper-twin paper`` is :mod:`gripper_twin.cli.paper`.
 
 :func:`reproduce` runs every FE case the figures need (in worker processes, ``jobs`` at a time), locates
 the two maxima of Fig. 7 with a bounded scalar optimisation around the best point of a coarse h_N sweep,
@@ -24,14 +24,10 @@ from .case import displacement_norm, loading_diagram, run_case
 from .config import PAPER, STAGES, PaperConfig, make_config, mesh_label
 from .optimum import maximise_tip
 from .plots import FIGURES, plot_all
-from .report import _f, _pct, jsonable, render_markdown, summarise  # noqa: F401  (_f, _pct: the command's formats)
+from .report import jsonable, render_markdown, summarise
 from .study import reproduce
 from .sweep import Plan, plan_study, run_plan
 
 __all__ = ["PAPER", "STAGES", "PaperConfig", "make_config", "mesh_label", "displacement_norm", "run_case",
            "loading_diagram", "Plan", "plan_study", "run_plan", "maximise_tip", "summarise", "render_markdown",
            "jsonable", "FIGURES", "plot_all", "reproduce"]
-
-# registers "gripper-twin paper" (gripper_twin/commands.py imports this package for it): remove once the
-# command layer lists its subcommands in one table
-from . import command as _command  # noqa: E402,F401
