@@ -9,16 +9,25 @@ class ParameterError(ValueError):
     """
 
 
-def check_range(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False, unit: str = ""):
-    """Raise :class:`ParameterError` unless ``lo <= value <= hi`` (open ends on request).
-
-    Returns ``float(value)`` so that callers can validate and convert in one line.
-    """
+def range_text(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
+    """Interval notation: ``[0, 1)``, ``(0, inf)``."""
     left = "(" if lo_open or lo is None else "["
     right = ")" if hi_open or hi is None else "]"
-    rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+    return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+
+
+def check_range(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False, unit: str = "",
+                strict: bool = False):
+    """Raise :class:`ParameterError` unless ``lo <= value <= hi`` (open ends on request).
+
+    Returns ``float(value)`` so that callers can validate and convert in one line. ``strict``: only int and
+    float are numbers (a string such as "50" or a bool from a file is refused, not converted).
+    """
+    rng = range_text(lo, hi, lo_open, hi_open)
     u = f" {unit}" if unit else ""
     try:
+        if strict and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise TypeError
         v = float(value)
     except (TypeError, ValueError):
         raise ParameterError(f"{name} must be a number in the allowed range {rng}{u}, got {value!r}") from None
