@@ -2,10 +2,13 @@
 
 Each segment ramps linearly, over ``steps`` load steps, from the state the previous segment left to the
 targets it names; quantities it does not name stay as they are. The paper's program (Fig. 3) is
-:func:`paper_program`. Programs load from TOML or JSON (:func:`load_program`).
+:func:`paper_program`. Programs load from TOML or JSON (:func:`load_program`), in the dimensionless units or
+with SI keys (``field_kA_m`` / ``field_mT``, ``field_angle_deg``, ``temperature_K``) converted by the model's
+:class:`~gripper_twin.units.Scales`.
 """
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import tomllib
@@ -13,6 +16,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from ..errors import ParameterError, check_range
+from ..units import MU0, PAPER_SCALES, Scales
 
 THETA_HOT = 313.0     # K, paper: field applied at Ms (austenite)
 THETA_COLD = 293.0    # K, paper: cooled to Mf (martensite)
@@ -158,11 +162,68 @@ def paper_program(H: float = 0.1, steps: int = 10, heat: bool = False, field_ang
     return Program(tuple(segs), LoadState(H=0.0, field_angle=field_angle, Theta=THETA_HOT))
 
 
-_SEG_KEYS = {f for f in Segment.__dataclass_fields__}
-_INIT_KEYS = {f for f in LoadState.__dataclass_fields__}
+# SI alternatives of the dimensionless keys (exactly one form per quantity): key -> (dimensionless key, unit)
+_SI_KEYS = {"field_kA_m": ("H", "kA/m"), "field_mT": ("H", "mT"), "field_angle_deg": ("field_angle", "deg"),
+            "temperature_K": ("Theta", "K"), "tip_displacement_mm": ("tip_displacement", "mm"),
+            "contact_length_mm": ("contact_length", "mm")}
+_NO_UNIT = {"field": "H", "temperature": "Theta"}  # a quantity named without its unit
+_SEG_KEYS = {f for f in Segment.__dataclass_fields__} | set(_SI_KEYS)
+_INIT_KEYS = {f for f in LoadState.__dataclass_fields__} | {k for k, (d, _) in _SI_KEYS.items()
+                                                              if d in LoadState.__dataclass_fields__}
 
 
-def program_from_dict(d: dict) -> Program:
+def _unknown(where: str, bad: set, allowed: set) -> ParameterError:
+    k = sorted(bad)[0]
+    if k in _NO_UNIT:
+        alts = [_NO_UNIT[k]] + [s for s, (d, _) in _SI_KEYS.items() if d == _NO_UNIT[k] and s in allowed]
+        return ParameterError(f"{where}: {k!r} has no unit; allowed: {', '.join(repr(a) for a in alts)} "
+                              f"(the first dimensionless)")
+    near = difflib.get_close_matches(k, sorted(allowed), n=1, cutoff=0.6)
+    hint = f"did you mean {near[0]!r}? " if near else ""
+    return ParameterError(f"unknown keys in {where}: {sorted(bad)}; {hint}allowed: {sorted(allowed)}")
+
+
+def _from_si(where: str, t: dict, scales: Scales) -> dict:
+    """``t`` with its SI keys replaced by the dimensionless ones (lengths / h, fields / sqrt(G/mu0))."""
+    out = {k: v for k, v in t.items() if k not in _SI_KEYS}
+    for dim in {d for d, _ in _SI_KEYS.values()}:
+        given = [k for k in (dim, *(s for s, (d, _) in _SI_KEYS.items() if d == dim)) if k in t]
+        if len(given) > 1:
+            raise ParameterError(f"{where}: {' and '.join(given)} given; give exactly one of them")
+    H1 = scales.field_A_per_m  # A/m
+    lim_kA = float(f"{10 * H1 / 1e3:.6g}")  # |H| <= 10 (Segment), rounded for the message
+    for k, v in t.items():
+        if k not in _SI_KEYS:
+            continue
+        name = f"{where}: {k}"
+        if k == "field_kA_m":
+            out["H"] = check_range(name, v, -lim_kA, lim_kA, unit="kA/m", strict=True) * 1e3 / H1
+        elif k == "field_mT":  # B = mu0 H
+            lim = float(f"{lim_kA * 1e3 * MU0 * 1e3:.6g}")
+            out["H"] = check_range(name, v, -lim, lim, unit="mT", strict=True) * 1e-3 / MU0 / H1
+        elif k == "field_angle_deg":  # from the finger axis (+x): the same number as field_angle
+            out["field_angle"] = check_range(name, v, -360, 360, unit="deg", strict=True)
+        elif k == "temperature_K":
+            out["Theta"] = check_range(name, v, 1.0, 2000.0, unit="K", strict=True)
+        elif k == "tip_displacement_mm":
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 2:
+                raise ParameterError(f"{name} must be a pair [x, y] in mm, got {v!r}")
+            lim = float(f"{scales.length_to_mm(1e6):.6g}")
+            out["tip_displacement"] = tuple(scales.length_from_mm(check_range(f"{name}_{c}", x, -lim, lim, unit="mm", strict=True))
+                                            for c, x in zip("xy", v))
+        elif k == "contact_length_mm":
+            lim = float(f"{scales.length_to_mm(1000.0):.6g}")
+            out["contact_length"] = scales.length_from_mm(check_range(name, v, 0.0, lim, lo_open=True, unit="mm", strict=True))
+    return out
+
+
+def program_from_dict(d: dict, scales: Scales = PAPER_SCALES) -> Program:
+    """A :class:`Program` from parsed TOML/JSON: keys of :class:`Segment` / :class:`LoadState`, or SI ones.
+
+    SI keys (converted with ``scales``): ``field_kA_m`` or ``field_mT`` (B = mu0 H) for H, ``field_angle_deg``
+    (from the finger axis) for field_angle, ``temperature_K`` for Theta, and in segments
+    ``tip_displacement_mm`` and ``contact_length_mm``. Exactly one form per quantity.
+    """
     if not isinstance(d, dict):
         raise ParameterError(f"a program must be a table with keys 'initial', 'segments', got {type(d).__name__}")
     unknown = set(d) - {"initial", "segments"}
@@ -175,28 +236,30 @@ def program_from_dict(d: dict) -> Program:
         raise ParameterError(f"'segments' must be a list of tables ([[segments]] in TOML), got {d.get('segments')!r}")
     bad = set(init) - _INIT_KEYS
     if bad:
-        raise ParameterError(f"unknown keys in 'initial': {sorted(bad)}; allowed: {sorted(_INIT_KEYS)}")
+        raise _unknown("'initial'", bad, _INIT_KEYS)
     segs = []
     for i, s in enumerate(d.get("segments", [])):
+        where = f"segment {s['name']!r} ({i})" if isinstance(s.get("name"), str) else f"segment {i}"
         bad = set(s) - _SEG_KEYS
         if bad:
-            raise ParameterError(f"unknown keys in segment {i}: {sorted(bad)}; allowed: {sorted(_SEG_KEYS)}")
+            raise _unknown(where, bad, _SEG_KEYS)
         if "name" not in s:
             raise ParameterError(f"segment {i} has no 'name'")
-        s = dict(s)
+        s = _from_si(where, s, scales)
         for k in ("tip_force", "tip_displacement"):
             if isinstance(s.get(k), list):
                 s[k] = tuple(s[k])
         if "hold" in s:
             s["hold"] = (s["hold"],) if isinstance(s["hold"], str) else tuple(s["hold"]) if isinstance(s["hold"], list) else s["hold"]
         segs.append(Segment(**s))
+    init = _from_si("initial", init, scales)
     if isinstance(init.get("tip_force"), list):
         init = dict(init, tip_force=tuple(init["tip_force"]))
     return Program(tuple(segs), LoadState(**init))
 
 
-def load_program(path) -> Program:
-    """Read a program from a .toml or .json file (keys as in :class:`Segment` and :class:`LoadState`)."""
+def load_program(path, scales: Scales = PAPER_SCALES) -> Program:
+    """Read a program from a .toml or .json file (keys as in :func:`program_from_dict`; SI keys use ``scales``)."""
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"program file {str(p)!r} does not exist")
@@ -205,4 +268,4 @@ def load_program(path) -> Program:
         d = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
         raise ParameterError(f"cannot parse program file {str(p)!r}: {e}") from None
-    return program_from_dict(d)
+    return program_from_dict(d, scales)

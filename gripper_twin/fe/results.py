@@ -69,13 +69,22 @@ class ProgramResult:
     def max_phase_strain_xx(self) -> float:
         return max((r.max_phase_strain_xx for r in self.history), default=0.0)
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary in the paper's dimensionless units."""
+    def to_dict(self, scales: Scales | None = PAPER_SCALES) -> dict:
+        """JSON-ready summary in the paper's dimensionless units; stages also in SI for ``scales``.
+
+        With ``scales`` (the model's: h and G_MAE, e.g. ``ModelFile.scales``) every stage carries ``tip_ux_mm``,
+        ``tip_uy_mm``, ``tip_rotation_deg`` and ``H_kA_m`` next to the dimensionless values; None: dimensionless only.
+        """
+        si = {d["name"]: d for d in self.stages_si(scales)} if scales is not None else {}
         return {
-            "units": "dimensionless (h = 1, G_MAE = 1, H in sqrt(G_MAE/mu0))",
+            "units": "dimensionless (h = 1, G_MAE = 1, H in sqrt(G_MAE/mu0)); *_mm, *_deg, *_kA_m: SI at 'scales'",
+            "scales": None if scales is None else {"h_mm": scales.h_m * 1e3, "G_MAE_kPa": scales.G_MAE_Pa / 1e3,
+                                                   "field_unit_kA_m": scales.field_A_per_m / 1e3},
             "stages": [{"name": k, "tip_ux": v.tip_ux, "tip_uy": v.tip_uy, "tip_rotation": v.tip_rotation,
                         "H": v.H, "Theta": v.Theta, "max_phase_strain_xx": v.max_phase_strain_xx,
-                        "max_stress_intensity": v.max_stress_intensity} for k, v in self.stages.items()],
+                        "max_stress_intensity": v.max_stress_intensity,
+                        **{f: si[k][f] for f in ("tip_ux_mm", "tip_uy_mm", "tip_rotation_deg", "H_kA_m") if k in si}}
+                       for k, v in self.stages.items()],
             "history": [r.to_dict() for r in self.history],
             "reactions": self.reactions,
             "max_phase_strain_xx": self.max_phase_strain_xx,

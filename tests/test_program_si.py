@@ -1,0 +1,168 @@
+"""SI keys of program files and SI fields of result JSON.
+
+An SI program file must give the same Program as its dimensionless twin; the twin's numbers are computed here
+from the paper's eq. (8) scaling (H̄ = H·sqrt(mu0/G), x̄ = x/h) and B = mu0·H, independently of units.py.
+"""
+from __future__ import annotations
+
+import math
+import textwrap
+
+import pytest
+
+from gripper_twin.errors import ParameterError
+from gripper_twin.fe.program import load_program, paper_program, program_from_dict
+from gripper_twin.units import PAPER_SCALES, Scales
+
+MU0 = 4e-7 * math.pi
+G, H_M = 5e5, 2e-3          # a non-paper finger: G_MAE = 0.5 MPa, h = 2 mm
+SCALES = Scales(G_MAE_Pa=G, h_m=H_M)
+
+SI = textwrap.dedent("""\
+    [initial]
+    field_kA_m = 0.0
+    field_angle_deg = 90.0
+    temperature_K = 313.0
+
+    [[segments]]
+    name = "field_on"
+    steps = 3
+    field_kA_m = 60.0
+
+    [[segments]]
+    name = "cooled"
+    steps = 4
+    temperature_K = 293.0
+    field_angle_deg = 80.0
+
+    [[segments]]
+    name = "push"
+    steps = 2
+    field_mT = 50.0
+    tip_displacement_mm = [0.0, -1.5]
+    contact_length_mm = 3.0
+    hold = ["contact"]
+    """)
+
+
+def _twin() -> str:
+    Hbar = lambda H_A_m: H_A_m * math.sqrt(MU0 / G)  # noqa: E731
+    return textwrap.dedent(f"""\
+        [initial]
+        H = 0.0
+        field_angle = 90.0
+        Theta = 313.0
+
+        [[segments]]
+        name = "field_on"
+        steps = 3
+        H = {Hbar(60e3)!r}
+
+        [[segments]]
+        name = "cooled"
+        steps = 4
+        Theta = 293.0
+        field_angle = 80.0
+
+        [[segments]]
+        name = "push"
+        steps = 2
+        H = {Hbar(50e-3 / MU0)!r}
+        tip_displacement = [0.0, {-1.5e-3 / H_M!r}]
+        contact_length = {3e-3 / H_M!r}
+        hold = ["contact"]
+        """)
+
+
+def _close(a, b):
+    """Equal: strings, ints and tuples of names exactly, floats to 1e-12 relative."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            _close(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            _close(x, y)
+    elif isinstance(a, float) or isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+    else:
+        assert a == b
+
+
+def _same(a, b):
+    _close(a.to_dict(), b.to_dict())
+
+
+def test_si_program_equals_its_dimensionless_twin(tmp_path):
+    si, twin = tmp_path / "si.toml", tmp_path / "twin.toml"
+    si.write_text(SI)
+    twin.write_text(_twin())
+    _same(load_program(si, scales=SCALES), load_program(twin))
+
+
+def test_paper_program_in_si_at_the_paper_scales():
+    """The Fig. 3 program written in kA/m and K (H̄0 = 0.1 ↔ 89.206 kA/m at G = 1 MPa) is paper_program()."""
+    H = 0.1 * math.sqrt(1e6 / MU0) / 1e3
+    d = {"initial": {"field_kA_m": 0.0, "temperature_K": 313.0, "field_angle_deg": 90.0},
+         "segments": [{"name": "field_on", "steps": 10, "field_kA_m": H, "field_angle_deg": 90.0},
+                      {"name": "cooled", "steps": 10, "temperature_K": 293.0},
+                      {"name": "field_off", "steps": 10, "field_kA_m": 0.0}]}
+    _same(program_from_dict(d), paper_program(H=0.1, steps=10))  # default scales: PAPER_SCALES
+
+
+BAD = [
+    ("field twice", {"name": "a", "H": 0.1, "field_kA_m": 50.0}, ("segment 'a' (0)", "H and field_kA_m", "exactly one")),
+    ("kA/m and mT", {"name": "a", "field_mT": 10.0, "field_kA_m": 50.0}, ("field_kA_m and field_mT", "exactly one")),
+    ("temperature twice", {"name": "a", "Theta": 300.0, "temperature_K": 300.0}, ("Theta and temperature_K", "exactly one")),
+    ("angle twice", {"name": "a", "field_angle": 90.0, "field_angle_deg": 90.0}, ("field_angle and field_angle_deg",)),
+    ("field without unit", {"name": "a", "field": 50.0}, ("'field' has no unit", "'H'", "'field_kA_m'", "'field_mT'")),
+    ("temperature without unit", {"name": "a", "temperature": 300.0}, ("'temperature' has no unit", "'temperature_K'")),
+    ("misspelt key", {"name": "a", "feild_kA_m": 50.0}, ("feild_kA_m", "did you mean 'field_kA_m'", "allowed")),
+    ("field non-numeric", {"name": "a", "field_kA_m": "strong"}, ("field_kA_m", "[-6307.83, 6307.83] kA/m", "'strong'")),
+    ("field a numeric string", {"name": "a", "field_mT": "50"}, ("field_mT", "mT", "number")),
+    ("field NaN", {"name": "a", "field_kA_m": math.nan}, ("field_kA_m", "finite", "kA/m")),
+    ("field too strong", {"name": "a", "field_kA_m": 7000.0}, ("field_kA_m", "[-6307.83, 6307.83] kA/m")),
+    ("temperature zero", {"name": "a", "temperature_K": 0.0}, ("temperature_K", "[1.0, 2000.0] K")),
+    ("angle out of range", {"name": "a", "field_angle_deg": 720.0}, ("field_angle_deg", "[-360, 360] deg")),
+    ("tip displacement not a pair", {"name": "a", "tip_displacement_mm": 1.0}, ("tip_displacement_mm", "pair")),
+    ("contact length zero", {"name": "a", "contact_length_mm": 0.0}, ("contact_length_mm", "(0.0, 2000.0] mm")),
+]
+
+
+@pytest.mark.parametrize("seg,needles", [c[1:] for c in BAD], ids=[c[0] for c in BAD])
+def test_bad_si_segment_one_line(seg, needles):
+    with pytest.raises(ParameterError) as ei:
+        program_from_dict({"segments": [seg]}, SCALES)
+    msg = str(ei.value)
+    assert "\n" not in msg
+    for n in needles:
+        assert n in msg, f"{n!r} not in {msg!r}"
+
+
+def test_bad_si_initial_one_line():
+    with pytest.raises(ParameterError, match=r"initial: H and field_mT given"):
+        program_from_dict({"initial": {"H": 0.0, "field_mT": 1.0}, "segments": [{"name": "a"}]})
+    with pytest.raises(ParameterError, match=r"'initial'.*tip_displacement_mm"):  # segments only
+        program_from_dict({"initial": {"tip_displacement_mm": [0.0, 1.0]}, "segments": [{"name": "a"}]})
+
+
+def test_result_json_stages_in_si():
+    """Stage tip displacements in mm (x h) and rotation in degrees, next to the dimensionless values."""
+    from gripper_twin.fe.params import Model
+    from gripper_twin.fe.results import ProgramResult, StepRecord
+
+    rec = StepRecord(stage="cooled", step=3, H=0.1, field_angle=90.0, Theta=293.0, tip_ux=-0.5, tip_uy=2.0,
+                     tip_rotation=0.3, max_phase_strain_xx=0.01, max_stress_intensity=10.0, mean_phase_fraction=0.5,
+                     newton_iterations=4, residual=1e-10, cuts=0, min_detF=0.9, min_stretch_mae=0.8)
+    res = ProgramResult(model=Model(), program=paper_program(), history=[rec], stages={"cooled": rec}, reactions={},
+                        fields=None, final_state=None)
+    st = res.to_dict(scales=SCALES)["stages"][0]
+    assert (st["tip_ux"], st["tip_uy"], st["tip_rotation"]) == (-0.5, 2.0, 0.3)
+    assert st["tip_ux_mm"] == pytest.approx(-0.5 * 2.0) and st["tip_uy_mm"] == pytest.approx(2.0 * 2.0)
+    assert st["tip_rotation_deg"] == pytest.approx(0.3 * 180 / math.pi)
+    assert st["H_kA_m"] == pytest.approx(0.1 * math.sqrt(G / MU0) / 1e3)
+    assert res.to_dict()["stages"][0]["tip_uy_mm"] == pytest.approx(2.0 * 5.0)  # default: the paper's h = 5 mm
+    plain = res.to_dict(scales=None)
+    assert "tip_uy_mm" not in plain["stages"][0] and plain["scales"] is None
+    assert res.to_dict(scales=PAPER_SCALES)["scales"]["h_mm"] == pytest.approx(5.0)
