@@ -69,7 +69,7 @@ SCHEMA: dict[str, list] = {
     "solver": ["dimension", "accuracy", "mesh", "order", "steps", "field_steps", "linear_solver", *_SOLVER_EXTRA],
 }
 TOP_LEVEL = ("name", "description")      # optional strings
-FREE_TABLES = ("provenance",)            # free-form tables, returned as given (calibration writes one)
+FREE_TABLES = ("provenance", "bounds")  # [provenance]: free-form, as given; [bounds]: fit ranges of numeric keys
 REQUIRED = ("geometry.length_mm", "geometry.thickness_mm", "geometry.niti_thickness_mm", "mae.shear_modulus_kPa",
             "mae.bulk_modulus_kPa", "mae.remanent_magnetization_kA_m")  # each stands for its group
 _UNITS = ("_kA_m", "_K_per_MPa", "_per_MPa", "_mm", "_kPa", "_MPa", "_mT", "_deg", "_K")
@@ -89,6 +89,9 @@ def _group_of(section: str, key: str) -> tuple[str, ...]:
 
 MODEL_KEYS: tuple[str, ...] = tuple(f"{s}.{k}" for s in SCHEMA for k in _keys(s))
 """Every valid ``table.key`` of a model file."""
+NUMERIC_KEYS: tuple[str, ...] = tuple(k for k in MODEL_KEYS if k.startswith(("geometry.", "mae.", "niti."))
+                                      and k not in ("mae.law", "mae.magnetization"))
+"""The real-valued material and geometry keys (those a calibration can fit, see :func:`si_values`)."""
 
 
 def _base(key: str) -> str:
@@ -155,7 +158,9 @@ class ModelFile:
     model: :class:`gripper_twin.fe.params.Model` (paper units); scales: h = total thickness, G = MAE shear
     modulus; steps / field_steps: load steps of the temperature stages / field ramps (from ``solver.accuracy``
     or explicit); si: the file's tables as given (after overrides), for provenance and echo; provenance: the
-    free-form ``[provenance]`` table; path: the file read (None when built from a dict).
+    free-form ``[provenance]`` table; bounds: ``{"mae.shear_modulus_kPa": (lo, hi), ...}`` from the
+    ``[bounds]`` table (e.g. ``mae.shear_modulus_kPa = [500.0, 2000.0]``), each containing the model's value;
+    path: the file read (None when built from a dict).
     """
 
     model: Model
@@ -164,6 +169,7 @@ class ModelFile:
     field_steps: int
     si: dict = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
+    bounds: dict = field(default_factory=dict)
     name: str = ""
     description: str = ""
     path: str | None = None
@@ -341,9 +347,50 @@ def model_from_tables(tables: dict, overrides: dict | None = None, *, path: str 
     solver, steps, field_steps = _solver(d.get("solver", {}), geometry)
     model = Model(geometry=geometry, niti=niti, mae=mae, solver=solver)
     si = {s: dict(d[s]) for s in SCHEMA if s in d}
+    bounds = _bounds(d["bounds"], si_values(model, scales)) if d.get("bounds") else {}
     return ModelFile(model=model, scales=scales, steps=steps, field_steps=field_steps, si=si,
-                     provenance=copy.deepcopy(d.get("provenance", {})), name=d.get("name", ""),
+                     provenance=copy.deepcopy(d.get("provenance", {})), bounds=bounds, name=d.get("name", ""),
                      description=d.get("description", ""), path=path)
+
+
+def _bounds(b: dict, values: dict) -> dict:
+    """``[bounds]`` ({table: {key: [lo, hi]}}) as {"table.key": (lo, hi)}; each must contain the model's value."""
+    out = {}
+    for sec, t in b.items():
+        if sec not in SCHEMA or not isinstance(t, dict):
+            raise ParameterError(f"bounds.{sec}: expected bounds of numeric keys, e.g. bounds.mae.shear_modulus_kPa "
+                                 f"= [lo, hi]; allowed tables: geometry, mae, niti")
+        for k, v in t.items():
+            dotted = f"{sec}.{k}"
+            if dotted not in NUMERIC_KEYS:
+                if k not in _keys(sec):
+                    raise ParameterError(f"bounds.{_unknown_key(sec, k)}")
+                raise ParameterError(f"bounds.{dotted}: not a number that can be fitted; allowed: numeric keys of "
+                                     "[geometry], [mae], [niti]")
+            if not isinstance(v, list) or len(v) != 2:
+                raise ParameterError(f"bounds.{dotted} must be a pair [lo, hi], got {v!r}")
+            lo = _number(f"bounds.{dotted} lower", v[0])
+            hi = _number(f"bounds.{dotted} upper", v[1])
+            if not lo < hi:
+                raise ParameterError(f"bounds.{dotted} = {v!r}: the lower bound must be below the upper one")
+            if not lo <= values[dotted] <= hi:
+                raise ParameterError(f"bounds.{dotted} = {v!r} excludes the model's value {values[dotted]:.6g}")
+            out[dotted] = (lo, hi)
+    return out
+
+
+def si_values(model: Model, scales: Scales) -> dict:
+    """Every numeric key (:data:`NUMERIC_KEYS`, all alternatives) of ``model`` at ``scales``, as {"table.key": value}."""
+    t = model_to_tables(model, scales)
+    out = {f"{s}.{k}": v for s in ("geometry", "mae", "niti") for k, v in t[s].items() if f"{s}.{k}" in NUMERIC_KEYS}
+    G_kPa, lam = scales.G_MAE_Pa / 1e3, model.mae.lam
+    out.update({"mae.shear_modulus_MPa": G_kPa / 1e3, "mae.bulk_modulus_kPa": (lam + 2 / 3) * G_kPa,
+                "mae.bulk_modulus_MPa": (lam + 2 / 3) * G_kPa / 1e3, "mae.lame_MPa": lam * G_kPa / 1e3,
+                "mae.poisson": lam / (2 * (lam + 1)),  # nu = lambda / (2 (lambda + G)), G = 1
+                "mae.remanent_flux_density_mT": MU0 * scales.field_to_kA_m(model.mae.Mr) * 1e6})
+    if "geometry.width_mm" not in out:
+        out["geometry.width_mm"] = math.inf  # plane strain: infinitely wide
+    return {k: out[k] for k in NUMERIC_KEYS}
 
 
 def load_model_file(path, overrides: dict | None = None) -> ModelFile:
@@ -407,14 +454,24 @@ _COMMENTS = {
 
 
 def model_file_text(model: Model, scales: Scales, *, steps: int | None = None, field_steps: int | None = None,
-                    name: str = "", description: str = "", provenance: dict | None = None, header: str = "") -> str:
-    """TOML text of a model file (see :func:`model_to_tables`); ``header`` becomes leading comment lines."""
+                    name: str = "", description: str = "", provenance: dict | None = None, bounds: dict | None = None,
+                    header: str = "") -> str:
+    """TOML text of a model file (see :func:`model_to_tables`); ``header`` becomes leading comment lines.
+
+    ``bounds``: {"table.key": (lo, hi)} as in :attr:`ModelFile.bounds`; ``provenance``: a table of strings,
+    numbers and sub-tables (e.g. data file hashes, residual, date).
+    """
     d = {}
     if name:
         d["name"] = name
     if description:
         d["description"] = description
     d.update(model_to_tables(model, scales, steps=steps, field_steps=field_steps))
+    if bounds:
+        d["bounds"] = {}
+        for dotted, (lo, hi) in bounds.items():
+            sec, _, k = dotted.partition(".")
+            d["bounds"].setdefault(sec, {})[k] = [float(lo), float(hi)]
     if provenance:
         d["provenance"] = provenance
     text = toml_dumps(d, comments=_COMMENTS, header=header)
@@ -425,7 +482,8 @@ def model_file_text(model: Model, scales: Scales, *, steps: int | None = None, f
 def write_model_file(path, model: Model, scales: Scales, **kw) -> Path:
     """Write a model file atomically (temporary file + rename: never half-written); returns the path.
 
-    Keyword arguments as :func:`model_file_text` (steps, field_steps, name, description, provenance, header).
+    Keyword arguments as :func:`model_file_text` (steps, field_steps, name, description, provenance, bounds,
+    header).
     """
     from .io import atomic_write_text
 
@@ -436,4 +494,4 @@ def write_model_file(path, model: Model, scales: Scales, **kw) -> Path:
 
 
 __all__ = ["ModelFile", "load_model_file", "model_from_tables", "apply_overrides", "model_to_tables",
-           "model_file_text", "write_model_file", "niti_to_si", "PAPER_NITI_SI", "MODEL_KEYS", "SCHEMA"]
+           "model_file_text", "write_model_file", "niti_to_si", "PAPER_NITI_SI", "MODEL_KEYS", "NUMERIC_KEYS", "SCHEMA", "si_values"]

@@ -17,8 +17,8 @@ import pytest
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.fe.params import Geometry, MAEParams, Model, NiTiParams, SolverSettings
-from gripper_twin.model_file import (MODEL_KEYS, load_model_file, model_file_text, model_from_tables,
-                                     write_model_file)
+from gripper_twin.model_file import (MODEL_KEYS, NUMERIC_KEYS, load_model_file, model_file_text, model_from_tables,
+                                     si_values, write_model_file)
 from gripper_twin.units import PAPER_SCALES, Scales
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -120,18 +120,39 @@ def test_round_trip_file_model_file_model(tmp_path):
                 niti__a0=0.5, niti__kappa_K_per_MPa=2.0, niti__Af_K=350.0, solver__mesh=[30, 2, 5], solver__steps=6,
                 solver__dimension=3, solver__max_newton=40, solver__line_search=True)
     d["provenance"] = {"date": "2026-12-18", "residual": 0.012, "data": {"sweep.csv": "ab12"}}
+    d["bounds"] = {"mae": {"shear_modulus_kPa": [200.0, 900.0]}, "niti": {"a0": [0.1, 2.0]}}
     first = model_from_tables(d)
+    assert first.bounds == {"mae.shear_modulus_kPa": (200.0, 900.0), "niti.a0": (0.1, 2.0)}
     p = write_model_file(tmp_path / "m.toml", first.model, first.scales, steps=first.steps,
-                         field_steps=first.field_steps, provenance=first.provenance, header="round trip")
+                         field_steps=first.field_steps, provenance=first.provenance, bounds=first.bounds,
+                         header="round trip")
     second = load_model_file(p)
     _close(asdict(second.model), asdict(first.model))
     assert second.scales.h_m == pytest.approx(first.scales.h_m, rel=1e-15)
     assert second.scales.G_MAE_Pa == pytest.approx(first.scales.G_MAE_Pa, rel=1e-15)
     assert (second.steps, second.field_steps, second.provenance) == (6, 2, d["provenance"])
+    assert second.bounds == first.bounds
     assert p.read_text().startswith("# round trip\n")
     # the paper's default model, written from Python and read back
     third = load_model_file(write_model_file(tmp_path / "paper.toml", Model(), PAPER_SCALES))
     _close(asdict(third.model), asdict(Model()))
+
+
+def test_si_values_of_every_alternative():
+    """All numeric keys of a model, each alternative by its textbook relation (G = 0.5 MPa, nu = 0.45)."""
+    mf = model_from_tables(_tables())
+    v = si_values(mf.model, mf.scales)
+    assert tuple(v) == NUMERIC_KEYS
+    G, nu = 500e3, 0.45
+    lam = 2 * G * nu / (1 - 2 * nu)
+    assert v["mae.poisson"] == pytest.approx(nu, rel=1e-12)
+    assert v["mae.bulk_modulus_kPa"] == pytest.approx(2 * G * (1 + nu) / (3 * (1 - 2 * nu)) / 1e3, rel=1e-12)
+    assert v["mae.lame_MPa"] == pytest.approx(lam / 1e6, rel=1e-12)
+    assert v["mae.remanent_flux_density_mT"] == pytest.approx(MU0 * 100e3 * 1e3, rel=1e-12)
+    assert (v["geometry.width_mm"], v["niti.E_A_MPa"]) == pytest.approx((6.0, 8.4e4), rel=1e-12)
+    d = _tables()
+    del d["geometry"]["width_mm"]
+    assert si_values(model_from_tables(d).model, mf.scales)["geometry.width_mm"] == math.inf  # plane strain
 
 
 def test_overrides():
@@ -210,6 +231,13 @@ BAD = [
     ("bad solver extra", [_set("solver", "max_newton", 1)], ("solver.max_newton", "[2, 1000]")),
     ("unknown table", [lambda d: d.__setitem__("geometri", {"length_mm": 1.0})], ("geometri", "did you mean geometry")),
     ("table not a table", [lambda d: d.__setitem__("niti", 3)], ("niti", "table")),
+    ("bounds exclude the value", [lambda d: d.__setitem__("bounds", {"mae": {"shear_modulus_kPa": [600.0, 900.0]}})],
+     ("bounds.mae.shear_modulus_kPa", "excludes the model's value 500")),
+    ("bounds inverted", [lambda d: d.__setitem__("bounds", {"niti": {"a0": [2.0, 0.1]}})], ("bounds.niti.a0", "lower bound")),
+    ("bounds of a choice", [lambda d: d.__setitem__("bounds", {"mae": {"law": [0.0, 1.0]}})], ("bounds.mae.law", "numeric keys")),
+    ("bounds of a misspelt key", [lambda d: d.__setitem__("bounds", {"mae": {"shear_modulus_kpa": [1.0, 1e3]}})],
+     ("bounds.mae.shear_modulus_kpa", "write it as shear_modulus_kPa")),
+    ("bounds not a pair", [lambda d: d.__setitem__("bounds", {"niti": {"a0": 0.5}})], ("bounds.niti.a0", "pair [lo, hi]")),
 ]
 
 
