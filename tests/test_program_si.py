@@ -166,3 +166,43 @@ def test_result_json_stages_in_si():
     plain = res.to_dict(scales=None)
     assert "tip_uy_mm" not in plain["stages"][0] and plain["scales"] is None
     assert res.to_dict(scales=PAPER_SCALES)["scales"]["h_mm"] == pytest.approx(5.0)
+
+
+def test_si_chain_end_to_end_against_euler_bernoulli(tmp_path):
+    """A pure-MAE finger from an SI model file, a small field from an SI program file, the tip in mm from the
+    result JSON, against Euler–Bernoulli in SI: a uniform body couple c = mu0 M_r H (N/m²) on a plane-strain
+    strip of thickness t bends it like a distributed moment m = c t per unit length: w(L) = m L³ / (3 E' I),
+    I = t³/12, E' = 2G / (1 − ν) (plane strain). FE is stiffer by the clamp boundary layer, O(t/L)
+    (tests/test_fe_physics.py: −0.67 % at L/t = 30; measured here −0.52 %), so the bound is −3 % … 0."""
+    from gripper_twin.fe import Cantilever
+    from gripper_twin.model_file import load_model_file
+
+    G_Pa, nu, t, L, M, H = 5e5, 0.45, 2e-3, 40e-3, 100e3, 40.0   # Pa, -, m, m, A/m, A/m
+    (tmp_path / "finger.toml").write_text(textwrap.dedent(f"""\
+        [geometry]
+        length_mm = {L * 1e3}
+        thickness_mm = {t * 1e3}
+        niti_thickness_mm = 0.0
+        [mae]
+        shear_modulus_kPa = {G_Pa / 1e3}
+        poisson = {nu}
+        remanent_magnetization_kA_m = {M / 1e3}
+        [solver]
+        mesh = [80, 2, 4]
+        """))
+    (tmp_path / "prog.toml").write_text(textwrap.dedent(f"""\
+        [initial]
+        field_angle_deg = 90.0
+        [[segments]]
+        name = "field_on"
+        steps = 1
+        field_kA_m = {H / 1e3}
+        """))
+    mf = load_model_file(tmp_path / "finger.toml")
+    prog = load_program(tmp_path / "prog.toml", scales=mf.scales)
+    stage = Cantilever(mf.model).run(prog).to_dict(scales=mf.scales)["stages"][0]
+    c = MU0 * M * H
+    w_mm = 4 * c * L ** 3 / (2 * G_Pa / (1 - nu) * t ** 2) * 1e3
+    assert 0.002 < w_mm / (L * 1e3) < 0.02  # small deflection: geometric nonlinearity < 0.1 %
+    err = stage["tip_uy_mm"] / w_mm - 1.0
+    assert -0.03 < err < 0.0, err
