@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,7 @@ from gripper_twin.fe.program import load_program, paper_program, program_from_di
 from gripper_twin.units import PAPER_SCALES, Scales
 
 MU0 = 4e-7 * math.pi
+ROOT = Path(__file__).resolve().parents[1]
 G, H_M = 5e5, 2e-3          # a non-paper finger: G_MAE = 0.5 MPa, h = 2 mm
 SCALES = Scales(G_MAE_Pa=G, h_m=H_M)
 
@@ -74,18 +76,18 @@ def _twin() -> str:
         """)
 
 
-def _close(a, b):
-    """Equal: strings, ints and tuples of names exactly, floats to 1e-12 relative."""
+def _close(a, b, rel=1e-12):
+    """Equal: strings, ints and tuples of names exactly, floats to ``rel``."""
     if isinstance(a, dict):
         assert a.keys() == b.keys()
         for k in a:
-            _close(a[k], b[k])
+            _close(a[k], b[k], rel)
     elif isinstance(a, (list, tuple)):
         assert len(a) == len(b)
         for x, y in zip(a, b):
-            _close(x, y)
+            _close(x, y, rel)
     elif isinstance(a, float) or isinstance(b, float):
-        assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+        assert a == pytest.approx(b, rel=rel, abs=1e-15), (a, b)
     else:
         assert a == b
 
@@ -101,14 +103,12 @@ def test_si_program_equals_its_dimensionless_twin(tmp_path):
     _same(load_program(si, scales=SCALES), load_program(twin))
 
 
-def test_paper_program_in_si_at_the_paper_scales():
-    """The Fig. 3 program written in kA/m and K (H̄0 = 0.1 ↔ 89.206 kA/m at G = 1 MPa) is paper_program()."""
-    H = 0.1 * math.sqrt(1e6 / MU0) / 1e3
-    d = {"initial": {"field_kA_m": 0.0, "temperature_K": 313.0, "field_angle_deg": 90.0},
-         "segments": [{"name": "field_on", "steps": 10, "field_kA_m": H, "field_angle_deg": 90.0},
-                      {"name": "cooled", "steps": 10, "temperature_K": 293.0},
-                      {"name": "field_off", "steps": 10, "field_kA_m": 0.0}]}
-    _same(program_from_dict(d), paper_program(H=0.1, steps=10))  # default scales: PAPER_SCALES
+def test_shipped_si_program_is_the_paper_program():
+    """envs/programs/paper_heat_si.toml (89.2062 kA/m, K) at the paper's scales is its dimensionless twin
+    paper_heat.toml (H = 0.1: 0.1 sqrt(G/mu0) = 89.20621 kA/m at G = 1 MPa, written to 6 digits)."""
+    assert 0.1 * math.sqrt(1e6 / MU0) / 1e3 == pytest.approx(89.2062, abs=1e-4)
+    si = load_program(ROOT / "envs" / "programs" / "paper_heat_si.toml")  # default scales: PAPER_SCALES
+    _close(si.to_dict(), load_program(ROOT / "envs" / "programs" / "paper_heat.toml").to_dict(), rel=1e-6)
 
 
 BAD = [
