@@ -174,6 +174,12 @@ class ModelFile:
     description: str = ""
     path: str | None = None
 
+    @property
+    def width_m(self) -> float | None:
+        """The finger's width in m (None: plane strain), e.g. for ``load_program(..., width_m=mf.width_m)``."""
+        w = self.model.geometry.width
+        return None if w is None else w * self.scales.h_m
+
 
 def _check_tables(d: dict, required: bool = True) -> None:
     if not isinstance(d, dict):

@@ -19,6 +19,7 @@ MU0 = 4e-7 * math.pi
 ROOT = Path(__file__).resolve().parents[1]
 G, H_M = 5e5, 2e-3          # a non-paper finger: G_MAE = 0.5 MPa, h = 2 mm
 SCALES = Scales(G_MAE_Pa=G, h_m=H_M)
+WIDTH = 6e-3                # m, for total tip forces in N
 
 SI = textwrap.dedent("""\
     [initial]
@@ -44,6 +45,11 @@ SI = textwrap.dedent("""\
     tip_displacement_mm = [0.0, -1.5]
     contact_length_mm = 3.0
     hold = ["contact"]
+
+    [[segments]]
+    name = "load"
+    tip_force_N = [0.0, 0.02]
+    tip_moment_N_m_per_m = 0.1
     """)
 
 
@@ -73,6 +79,11 @@ def _twin() -> str:
         tip_displacement = [0.0, {-1.5e-3 / H_M!r}]
         contact_length = {3e-3 / H_M!r}
         hold = ["contact"]
+
+        [[segments]]
+        name = "load"
+        tip_force = [0.0, {0.02 / WIDTH / (G * H_M)!r}]
+        tip_moment = {0.1 / (G * H_M ** 2)!r}
         """)
 
 
@@ -100,7 +111,10 @@ def test_si_program_equals_its_dimensionless_twin(tmp_path):
     si, twin = tmp_path / "si.toml", tmp_path / "twin.toml"
     si.write_text(SI)
     twin.write_text(_twin())
-    _same(load_program(si, scales=SCALES), load_program(twin))
+    _same(load_program(si, scales=SCALES, width_m=WIDTH), load_program(twin))
+    # the width comes with the model file; a total force without one is refused
+    with pytest.raises(ParameterError, match=r"segment 'load' \(3\): tip_force_N: .* needs the finger's width"):
+        load_program(si, scales=SCALES)
 
 
 def test_shipped_si_program_is_the_paper_program():
@@ -126,6 +140,11 @@ BAD = [
     ("temperature zero", {"name": "a", "temperature_K": 0.0}, ("temperature_K", "[1.0, 2000.0] K")),
     ("angle out of range", {"name": "a", "field_angle_deg": 720.0}, ("field_angle_deg", "[-360, 360] deg")),
     ("tip displacement not a pair", {"name": "a", "tip_displacement_mm": 1.0}, ("tip_displacement_mm", "pair")),
+    ("force both ways", {"name": "a", "tip_force": [0.0, 1.0], "tip_force_N_per_m": [0.0, 1.0]},
+     ("tip_force and tip_force_N_per_m", "exactly one")),
+    ("force not a pair", {"name": "a", "tip_force_N_per_m": 3.0}, ("tip_force_N_per_m", "pair [x, y] in N/m")),
+    ("force non-numeric", {"name": "a", "tip_force_N_per_m": [0.0, "x"]}, ("tip_force_N_per_m_y", "[-1000000000.0, 1000000000.0] N/m")),
+    ("moment NaN", {"name": "a", "tip_moment_N_m_per_m": math.nan}, ("tip_moment_N_m_per_m", "finite", "N m/m")),
     ("contact length zero", {"name": "a", "contact_length_mm": 0.0}, ("contact_length_mm", "(0.0, 2000.0] mm")),
 ]
 

@@ -165,7 +165,9 @@ def paper_program(H: float = 0.1, steps: int = 10, heat: bool = False, field_ang
 # SI alternatives of the dimensionless keys (exactly one form per quantity): key -> (dimensionless key, unit)
 _SI_KEYS = {"field_kA_m": ("H", "kA/m"), "field_mT": ("H", "mT"), "field_angle_deg": ("field_angle", "deg"),
             "temperature_K": ("Theta", "K"), "tip_displacement_mm": ("tip_displacement", "mm"),
-            "contact_length_mm": ("contact_length", "mm")}
+            "contact_length_mm": ("contact_length", "mm"),
+            "tip_force_N_per_m": ("tip_force", "N/m"), "tip_force_N": ("tip_force", "N"),
+            "tip_moment_N_m_per_m": ("tip_moment", "N m/m"), "tip_moment_N_m": ("tip_moment", "N m")}
 _NO_UNIT = {"field": "H", "temperature": "Theta"}  # a quantity named without its unit
 _SEG_KEYS = {f for f in Segment.__dataclass_fields__} | set(_SI_KEYS)
 _INIT_KEYS = {f for f in LoadState.__dataclass_fields__} | {k for k, (d, _) in _SI_KEYS.items()
@@ -183,8 +185,9 @@ def _unknown(where: str, bad: set, allowed: set) -> ParameterError:
     return ParameterError(f"unknown keys in {where}: {sorted(bad)}; {hint}allowed: {sorted(allowed)}")
 
 
-def _from_si(where: str, t: dict, scales: Scales) -> dict:
-    """``t`` with its SI keys replaced by the dimensionless ones (lengths / h, fields / sqrt(G/mu0))."""
+def _from_si(where: str, t: dict, scales: Scales, width_m: float | None) -> dict:
+    """``t`` with its SI keys replaced by the dimensionless ones (lengths / h, fields / sqrt(G/mu0), forces per
+    unit width / (G h), moments per unit width / (G h²); a total force or moment is divided by ``width_m``)."""
     out = {k: v for k, v in t.items() if k not in _SI_KEYS}
     for dim in {d for d, _ in _SI_KEYS.values()}:
         given = [k for k in (dim, *(s for s, (d, _) in _SI_KEYS.items() if d == dim)) if k in t]
@@ -214,15 +217,35 @@ def _from_si(where: str, t: dict, scales: Scales) -> dict:
         elif k == "contact_length_mm":
             lim = float(f"{scales.length_to_mm(1000.0):.6g}")
             out["contact_length"] = scales.length_from_mm(check_range(name, v, 0.0, lim, lo_open=True, unit="mm", strict=True))
+        elif k.startswith(("tip_force_", "tip_moment_")):
+            per_width = k.endswith("_per_m")
+            if not per_width and width_m is None:
+                raise ParameterError(f"{name}: a total force or moment needs the finger's width (geometry.width_mm "
+                                     f"of the model file); for plane strain give {k}_per_m (per unit width)")
+            w = 1.0 if per_width else width_m
+            unit = _SI_KEYS[k][1]
+            if k.startswith("tip_moment_"):
+                one = scales.G_MAE_Pa * scales.h_m ** 2 * w   # N m/m (or N m) of one dimensionless moment
+                lim = float(f"{1e6 * one:.6g}")
+                out["tip_moment"] = check_range(name, v, -lim, lim, unit=unit, strict=True) / one
+                continue
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 2:
+                raise ParameterError(f"{name} must be a pair [x, y] in {unit}, got {v!r}")
+            one = scales.G_MAE_Pa * scales.h_m * w            # N/m (or N) of one dimensionless force per width
+            lim = float(f"{1e6 * one:.6g}")
+            out["tip_force"] = tuple(check_range(f"{name}_{c}", x, -lim, lim, unit=unit, strict=True) / one
+                                     for c, x in zip("xy", v))
     return out
 
 
-def program_from_dict(d: dict, scales: Scales = PAPER_SCALES) -> Program:
+def program_from_dict(d: dict, scales: Scales = PAPER_SCALES, width_m: float | None = None) -> Program:
     """A :class:`Program` from parsed TOML/JSON: keys of :class:`Segment` / :class:`LoadState`, or SI ones.
 
     SI keys (converted with ``scales``): ``field_kA_m`` or ``field_mT`` (B = mu0 H) for H, ``field_angle_deg``
-    (from the finger axis) for field_angle, ``temperature_K`` for Theta, and in segments
-    ``tip_displacement_mm`` and ``contact_length_mm``. Exactly one form per quantity.
+    (from the finger axis) for field_angle, ``temperature_K`` for Theta, ``tip_force_N_per_m`` /
+    ``tip_moment_N_m_per_m`` (per unit width) or ``tip_force_N`` / ``tip_moment_N_m`` (the finger's total: needs
+    ``width_m``) for tip_force / tip_moment, and in segments ``tip_displacement_mm`` and ``contact_length_mm``.
+    Exactly one form per quantity.
     """
     if not isinstance(d, dict):
         raise ParameterError(f"a program must be a table with keys 'initial', 'segments', got {type(d).__name__}")
@@ -245,21 +268,22 @@ def program_from_dict(d: dict, scales: Scales = PAPER_SCALES) -> Program:
             raise _unknown(where, bad, _SEG_KEYS)
         if "name" not in s:
             raise ParameterError(f"segment {i} has no 'name'")
-        s = _from_si(where, s, scales)
+        s = _from_si(where, s, scales, width_m)
         for k in ("tip_force", "tip_displacement"):
             if isinstance(s.get(k), list):
                 s[k] = tuple(s[k])
         if "hold" in s:
             s["hold"] = (s["hold"],) if isinstance(s["hold"], str) else tuple(s["hold"]) if isinstance(s["hold"], list) else s["hold"]
         segs.append(Segment(**s))
-    init = _from_si("initial", init, scales)
+    init = _from_si("initial", init, scales, width_m)
     if isinstance(init.get("tip_force"), list):
         init = dict(init, tip_force=tuple(init["tip_force"]))
     return Program(tuple(segs), LoadState(**init))
 
 
-def load_program(path, scales: Scales = PAPER_SCALES) -> Program:
-    """Read a program from a .toml or .json file (keys as in :func:`program_from_dict`; SI keys use ``scales``)."""
+def load_program(path, scales: Scales = PAPER_SCALES, width_m: float | None = None) -> Program:
+    """Read a program from a .toml or .json file (keys as in :func:`program_from_dict`; SI keys use ``scales``
+    and, for total tip forces and moments in N and N m, the finger's width ``width_m``)."""
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"program file {str(p)!r} does not exist")
@@ -268,4 +292,4 @@ def load_program(path, scales: Scales = PAPER_SCALES) -> Program:
         d = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
         raise ParameterError(f"cannot parse program file {str(p)!r}: {e}") from None
-    return program_from_dict(d, scales)
+    return program_from_dict(d, scales, width_m)
