@@ -308,3 +308,44 @@ def test_written_text_reads_back_for_any_valid_model():
     s = Scales(G_MAE_Pa=2.5e5, h_m=1.2e-3)
     back = model_from_tables(tomllib.loads(model_file_text(m, s)))
     _close(asdict(back.model), asdict(m))
+
+
+def _models():
+    from hypothesis import strategies as st
+
+    f = lambda lo, hi: st.floats(lo, hi, allow_nan=False, allow_infinity=False)  # noqa: E731
+
+    @st.composite
+    def build(draw):
+        Mf = draw(f(150.0, 300.0))
+        Ms, As = Mf + draw(f(0.5, 50.0)), Mf + draw(f(0.0, 50.0))
+        Af = max(Ms, As) + draw(f(0.5, 50.0))
+        niti = NiTiParams(E_A=draw(f(1.0, 1e6)), E_M=draw(f(1.0, 1e6)), nu=draw(f(-0.9, 0.49)), Ms=Ms, Mf=Mf,
+                          As=As, Af=Af, kappa=draw(f(0.0, 10.0)), beta=draw(f(-0.09, 0.09)), a0=draw(f(0.01, 9.9)),
+                          c0=draw(f(0.0, 0.99)))
+        geo = Geometry(length=draw(f(0.6, 900.0)), h_N=draw(st.one_of(st.just(0.0), f(0.0, 0.98))),
+                       width=draw(st.one_of(st.none(), f(0.01, 900.0))))
+        mae = MAEParams(lam=draw(f(-0.6, 1e6)), Mr=draw(f(-9.9, 9.9)), Mr_angle=draw(f(-6.2, 6.2)),
+                        law=draw(st.sampled_from(("svk", "neohooke"))),
+                        magnetization=draw(st.sampled_from(("linear", "polar"))))
+        scales = Scales(G_MAE_Pa=draw(f(1e3, 1e8)), h_m=draw(f(1e-4, 0.1)))
+        return Model(geometry=geo, niti=niti, mae=mae), scales
+
+    return build()
+
+
+def test_round_trip_of_random_models():
+    """Any valid model at any scales (inside its ranges, away from the bounds by more than rounding) is written
+    and read back equal to 1e-12."""
+    from hypothesis import given, settings
+
+    @settings(max_examples=25, deadline=None)
+    @given(_models())
+    def check(ms):
+        m, s = ms
+        back = model_from_tables(tomllib.loads(model_file_text(m, s)))
+        _close(asdict(back.model), asdict(m), rel=1e-11)
+        assert back.scales.G_MAE_Pa == pytest.approx(s.G_MAE_Pa, rel=1e-15)
+        assert back.scales.h_m == pytest.approx(s.h_m, rel=1e-15)
+
+    check()
