@@ -174,6 +174,15 @@ class ModelFile:
     description: str = ""
     path: str | None = None
 
+    def summary(self) -> str:
+        """One line for a command's echo, in SI: name, length, thickness, NiTi, width, G_MAE, M_r, dimension."""
+        g, h_mm = self.model.geometry, self.scales.h_m * 1e3
+        width = "plane strain" if g.width is None else f"width {g.width * h_mm:.4g} mm"
+        dim = f"{self.model.solver.dimension}-D" + (" plane strain" if self.model.solver.dimension == 2 else "")
+        return (f"{self.name or self.path or 'model'}: length {g.length * h_mm:.4g} mm, thickness {h_mm:.4g} mm "
+                f"(NiTi {g.h_N * h_mm:.4g} mm), {width}, G_MAE {self.scales.G_MAE_Pa / 1e3:.4g} kPa, "
+                f"M_r {self.scales.field_to_kA_m(self.model.mae.Mr):.4g} kA/m, {self.model.mae.law}, {dim}")
+
     @property
     def width_m(self) -> float | None:
         """The finger's width in m (None: plane strain), e.g. for ``load_program(..., width_m=mf.width_m)``."""

@@ -72,6 +72,9 @@ def test_paper_file_is_the_default_model_at_the_paper_scales():
     assert mf.si["mae"]["remanent_magnetization_kA_m"] == pytest.approx(0.275 * math.sqrt(1e6 / MU0) / 1e3, rel=1e-6)
     assert (mf.steps, mf.field_steps) == (10, 2)  # accuracy "default" (fe/presets.py)
     assert mf.name == "paper_finger"
+    assert mf.width_m == pytest.approx(0.010)
+    assert mf.summary() == ("paper_finger: length 50 mm, thickness 5 mm (NiTi 0.5 mm), width 10 mm, G_MAE 1000 kPa, "
+                            "M_r 245.3 kA/m, svk, 2-D plane strain")
 
 
 def test_si_conversion_against_closed_forms():
