@@ -470,11 +470,12 @@ _COMMENTS = {
 
 def model_file_text(model: Model, scales: Scales, *, steps: int | None = None, field_steps: int | None = None,
                     name: str = "", description: str = "", provenance: dict | None = None, bounds: dict | None = None,
-                    header: str = "") -> str:
+                    header: str = "", like: dict | None = None) -> str:
     """TOML text of a model file (see :func:`model_to_tables`); ``header`` becomes leading comment lines.
 
     ``bounds``: {"table.key": (lo, hi)} as in :attr:`ModelFile.bounds`; ``provenance``: a table of strings,
-    numbers and sub-tables (e.g. data file hashes, residual, date).
+    numbers and sub-tables (e.g. data file hashes, residual, date); ``like``: the SI tables of a file
+    (:attr:`ModelFile.si`) whose forms to keep (``poisson`` rather than ``lame_kPa``, MPa rather than kPa).
     """
     d = {}
     if name:
@@ -482,6 +483,16 @@ def model_file_text(model: Model, scales: Scales, *, steps: int | None = None, f
     if description:
         d["description"] = description
     d.update(model_to_tables(model, scales, steps=steps, field_steps=field_steps))
+    if like:
+        values = si_values(model, scales)
+        for g in _groups("mae"):
+            used = [k for k in g if k in like.get("mae", {})]
+            if len(g) > 1 and used:
+                t = d["mae"]
+                at = next(i for i, k in enumerate(t) if k in g)
+                items = [(k, v) for k, v in t.items() if k not in g]
+                items.insert(at, (used[0], values[f"mae.{used[0]}"]))
+                d["mae"] = dict(items)
     if bounds:
         d["bounds"] = {}
         for dotted, (lo, hi) in bounds.items():
@@ -498,7 +509,7 @@ def write_model_file(path, model: Model, scales: Scales, **kw) -> Path:
     """Write a model file atomically (temporary file + rename: never half-written); returns the path.
 
     Keyword arguments as :func:`model_file_text` (steps, field_steps, name, description, provenance, bounds,
-    header).
+    header, like).
     """
     from .io import atomic_write_text
 

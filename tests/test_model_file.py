@@ -141,6 +141,19 @@ def test_round_trip_file_model_file_model(tmp_path):
     _close(asdict(third.model), asdict(Model()))
 
 
+def test_writer_keeps_the_forms_of_the_source_file():
+    d = _tables()
+    del d["mae"]["shear_modulus_kPa"], d["mae"]["remanent_magnetization_kA_m"]
+    d["mae"].update(shear_modulus_MPa=0.5, remanent_flux_density_mT=120.0)
+    mf = model_from_tables(d)
+    back = tomllib.loads(model_file_text(mf.model, mf.scales, like=mf.si))
+    assert back["mae"]["poisson"] == pytest.approx(0.45, rel=1e-12)
+    assert back["mae"]["shear_modulus_MPa"] == pytest.approx(0.5, rel=1e-15)
+    assert back["mae"]["remanent_flux_density_mT"] == pytest.approx(120.0, rel=1e-12)
+    assert not {"lame_kPa", "shear_modulus_kPa", "remanent_magnetization_kA_m"} & set(back["mae"])
+    _close(asdict(model_from_tables(back).model), asdict(mf.model))
+
+
 def test_si_values_of_every_alternative():
     """All numeric keys of a model, each alternative by its textbook relation (G = 0.5 MPa, nu = 0.45)."""
     mf = model_from_tables(_tables())
