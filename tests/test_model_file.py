@@ -8,10 +8,10 @@ independently of gripper_twin.model_file.
 from __future__ import annotations
 
 import math
+import os
 import textwrap
 import tomllib
 from dataclasses import asdict, replace
-from pathlib import Path
 
 import pytest
 
@@ -19,10 +19,10 @@ from gripper_twin.errors import ParameterError
 from gripper_twin.fe.params import Geometry, MAEParams, Model, NiTiParams, SolverSettings
 from gripper_twin.model_file import (MODEL_KEYS, NUMERIC_KEYS, load_model_file, model_file_text, model_from_tables,
                                      si_values, write_model_file)
+from gripper_twin.io import data_path
 from gripper_twin.units import PAPER_SCALES, Scales
 
-ROOT = Path(__file__).resolve().parents[1]
-PAPER_FILE = ROOT / "models" / "paper_finger" / "model.toml"
+PAPER_FILE = data_path("models", "paper_finger", "model.toml")
 MU0 = 4e-7 * math.pi
 
 BASE = textwrap.dedent("""\
@@ -316,6 +316,12 @@ def test_nothing_half_written(tmp_path, monkeypatch):
         write_model_file(p, Model(), PAPER_SCALES)
     assert p.read_text() == "old contents\n"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["m.toml"]
+    monkeypatch.undo()
+    # a normal write gives a normal file: mode 0o666 filtered by the umask, like open(path, "w")
+    umask = os.umask(0o022)
+    os.umask(umask)
+    q = write_model_file(tmp_path / "new.toml", Model(), PAPER_SCALES)
+    assert q.stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_written_text_reads_back_for_any_valid_model():

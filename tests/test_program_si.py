@@ -7,16 +7,15 @@ from __future__ import annotations
 
 import math
 import textwrap
-from pathlib import Path
 
 import pytest
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.fe.program import load_program, paper_program, program_from_dict
+from gripper_twin.io import data_path
 from gripper_twin.units import PAPER_SCALES, Scales
 
 MU0 = 4e-7 * math.pi
-ROOT = Path(__file__).resolve().parents[1]
 G, H_M = 5e5, 2e-3          # a non-paper finger: G_MAE = 0.5 MPa, h = 2 mm
 SCALES = Scales(G_MAE_Pa=G, h_m=H_M)
 WIDTH = 6e-3                # m, for total tip forces in N
@@ -121,8 +120,8 @@ def test_shipped_si_program_is_the_paper_program():
     """envs/programs/paper_heat_si.toml (89.2062 kA/m, K) at the paper's scales is its dimensionless twin
     paper_heat.toml (H = 0.1: 0.1 sqrt(G/mu0) = 89.20621 kA/m at G = 1 MPa, written to 6 digits)."""
     assert 0.1 * math.sqrt(1e6 / MU0) / 1e3 == pytest.approx(89.2062, abs=1e-4)
-    si = load_program(ROOT / "envs" / "programs" / "paper_heat_si.toml")  # default scales: PAPER_SCALES
-    _close(si.to_dict(), load_program(ROOT / "envs" / "programs" / "paper_heat.toml").to_dict(), rel=1e-6)
+    si = load_program(data_path("envs", "programs", "paper_heat_si.toml"))  # default scales: PAPER_SCALES
+    _close(si.to_dict(), load_program(data_path("envs", "programs", "paper_heat.toml")).to_dict(), rel=1e-6)
 
 
 BAD = [
