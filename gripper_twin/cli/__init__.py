@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import bench, common, design, env, fe, paper, replay, scenes, sim, surrogate
+from . import bench, calibrate, common, design, env, fe, paper, replay, scenes, sim, surrogate
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,7 @@ COMMANDS = (
     Command("evaluate", env.EVALUATE_HELP, env.add_evaluate_args, env.run_evaluate),
     Command("train", env.TRAIN_HELP, env.add_train_args, env.run_train),
     Command("env", env.ENV_HELP, env.add_env_args, env.run_env),
+    Command("calibrate", calibrate.CALIBRATE_HELP, calibrate.add_calibrate_args, calibrate.run_calibrate),
 )
 
 

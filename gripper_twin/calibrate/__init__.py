@@ -1,0 +1,47 @@
+"""Calibration: fit a model file's parameters to a real finger's measurements, with uncertainty (issue 19).
+
+:func:`calibrate` reads the data (:mod:`.data`), sets up the experiments (:mod:`.experiment`), fits with the FE
+forward model (:mod:`.forward`, :mod:`.fit`), analyses intervals and identifiability (:mod:`.report`);
+:func:`write_calibrated` writes the calibrated model file with its provenance (:mod:`.output`).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from ..model_file import ModelFile, load_model_file
+from .data import Dataset, read_csv
+from .experiment import Experiment, experiment_for
+from .fit import LOSSES, FitResult, fit
+from .forward import ForwardModel
+from .parameters import held_with, parameters
+from .report import Report, analyse, hold_unidentified
+
+
+@dataclass
+class Calibration:
+    model_file: ModelFile          # the input
+    experiments: list
+    fit: FitResult
+    report: Report
+    values: dict                   # what the calibrated model file gets (unidentified directions held at the start)
+    forward: ForwardModel
+    wall_s: float
+
+
+def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: int = 2) -> Calibration:
+    """Calibrate ``model`` (a path or :class:`ModelFile`) against ``data`` (paths or :class:`Dataset`) by
+    fitting the model-file keys ``fit_keys``; ``program``: a program file for every data set (None: the
+    default experiment of each, see :mod:`.experiment`); ``loss``: least_squares' loss."""
+    t0 = time.perf_counter()
+    mf = model if isinstance(model, ModelFile) else load_model_file(model)
+    sets = [d if isinstance(d, Dataset) else read_csv(d) for d in data]
+    exps = [experiment_for(d, program, steps) for d in sets]
+    params = parameters(mf, list(fit_keys))
+    fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)))
+    fr = fit(fm, params, loss)
+    rep = analyse(fr)
+    return Calibration(mf, exps, fr, rep, hold_unidentified(fr, rep), fm, time.perf_counter() - t0)
+
+
+__all__ = ["Calibration", "calibrate", "read_csv", "Dataset", "Experiment", "LOSSES"]

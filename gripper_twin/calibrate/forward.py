@@ -1,0 +1,87 @@
+"""The forward model: SI parameter values -> predicted responses of every experiment, by FE runs.
+
+A parameter set is applied to the model file's SI tables (``apply_overrides``), read back into a dimensionless
+model and its scales (a fitted shear modulus changes the stress and field units), and every experiment's
+program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
+solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
+the previous solution. ``model.solver.dimension`` selects the solver (the 2-D :class:`~gripper_twin.fe.Cantilever`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model_file import ModelFile, model_from_tables
+from .experiment import Experiment, build_program
+
+
+def _solver_class(dimension: int):
+    if dimension == 2:
+        from ..fe import Cantilever
+
+        return Cantilever
+    try:  # the 3-D finger, once it lands (same Cantilever interface: run(program) -> ProgramResult)
+        from ..fe3d import Cantilever3D  # type: ignore
+    except ImportError:
+        raise ParameterError("solver.dimension = 3: the 3-D solver is not available in this version; "
+                             "use dimension = 2") from None
+    return Cantilever3D
+
+
+def response_of(result, exp: Experiment, scales, model) -> np.ndarray:
+    """The predicted response of every data row (rows in the file's order), in the response's unit."""
+    names = [s.name for s in result.program.segments]
+    r = exp.data.response
+    out = np.empty(len(names))
+    for i, nm in enumerate(names):
+        rec = result.stages[nm]
+        if r == "tip_deflection_mm":
+            out[i] = scales.length_to_mm(rec.tip_uy)
+        elif r == "deflection_over_length":
+            out[i] = rec.tip_uy / model.geometry.length
+        elif r == "tip_rotation_deg":
+            out[i] = math.degrees(rec.tip_rotation)
+        else:  # force_N: the finger pushes the object with minus the held face's reaction (fe.grip)
+            width = model.geometry.width
+            if width is None:
+                raise ParameterError("force_N data need the finger's width (geometry.width_mm of the model file)")
+            out[i] = scales.force_to_N(-result.reactions[nm]["held"][1], width * scales.h_m)
+    y = np.empty(len(names))
+    y[exp.order] = out
+    return y
+
+
+class ForwardModel:
+    """``predict(values)`` for ``values`` {"table.key": SI value} on top of the model file ``base``."""
+
+    def __init__(self, base: ModelFile, experiments: list[Experiment], fixed: dict | None = None):
+        self.base = base
+        self.experiments = experiments
+        self.fixed = dict(fixed or {})   # overrides held with every parameter set (e.g. the MAE Poisson ratio)
+        self._solvers: dict = {}
+        self.runs = 0
+
+    def model_file(self, values: dict) -> ModelFile:
+        tables = {k: v for k, v in self.base.si.items()}
+        return model_from_tables(tables, {**self.fixed, **{k: float(v) for k, v in values.items()}})
+
+    def _solver(self, model):
+        key = (model.geometry, model.solver)
+        s = self._solvers.get(key)
+        if s is None:
+            s = self._solvers[key] = _solver_class(model.solver.dimension)(model)
+        s.model = model   # materials change between evaluations; mesh and caches depend on geometry/solver only
+        return s
+
+    def predict(self, values: dict) -> list[np.ndarray]:
+        """Predicted responses, one array per experiment (rows in the file's order)."""
+        mf = self.model_file(values)
+        out = []
+        for exp in self.experiments:
+            prog = build_program(exp, mf.scales, mf.width_m)
+            res = self._solver(mf.model).run(prog)
+            self.runs += 1
+            out.append(response_of(res, exp, mf.scales, mf.model))
+        return out

@@ -1,0 +1,44 @@
+"""``gripper-twin calibrate``: fit model-file parameters to measured data (thin adapter over gripper_twin.calibrate)."""
+from __future__ import annotations
+
+from . import common
+
+CALIBRATE_HELP = "fit model-file parameters to measurements (CSV), with 95 % intervals and identifiability"
+
+
+def add_calibrate_args(p) -> None:
+    p.add_argument("--model", required=True, help="model file (TOML) to start from")
+    p.add_argument("--data", required=True, action="append", metavar="CSV",
+                   help="data file: header 'field_kA_m, tip_deflection_mm[, sigma]' etc.; repeat for more experiments")
+    p.add_argument("--program", default=None, help="program file (TOML/JSON, SI keys): what was done to the finger; "
+                                                    "default a quasi-static field sweep at 90 deg, 313 K")
+    p.add_argument("--fit", required=True, metavar="NAME[,NAME...]", help="model-file keys to fit, e.g. "
+                   "mae.shear_modulus_kPa,mae.remanent_magnetization_kA_m")
+    p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="least_squares loss")
+    p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
+    p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and 95 %% band")
+    common.add_json_arg(p)
+
+
+def run_calibrate(args) -> int:
+    from ..calibrate import calibrate
+    from ..calibrate.output import plot, summary, write_calibrated
+
+    keys = [k.strip() for k in args.fit.split(",") if k.strip()]
+    cal = calibrate(args.model, args.data, keys, program=args.program, loss=args.loss)
+    rep = cal.report
+    print(f"calibrated {', '.join(keys)} against {sum(len(e.data) for e in cal.experiments)} points "
+          f"({cal.fit.nfev} evaluations, {cal.wall_s:.1f} s); weighted RMS residual {rep.rms_weighted:.3g}")
+    for p in cal.fit.params:
+        ci = rep.intervals[p.key]
+        print(f"  {p.key} = {cal.values[p.key]:.6g}" + (f"  (95 % {ci[0]:.6g} .. {ci[1]:.6g})" if ci else
+                                                        "  (not identifiable alone: held at the start's direction)"))
+    for c in rep.combinations:
+        print(f"  identifiable: {c.name} = {c.value:.6g}  (95 % {c.lo:.6g} .. {c.hi:.6g})")
+    if args.out:
+        print(f"wrote {write_calibrated(cal, args.out)}")
+    if args.plot:
+        print(f"wrote {plot(cal, args.plot)}")
+    if args.json:
+        common.write_json(args.json, summary(cal))
+    return 0
