@@ -1,0 +1,245 @@
+"""Calibration (issue 19): recovery of known parameters, identifiability, bad input, the CLI round trip.
+
+Expected values come from the parameters that generated the synthetic data (and, for the many-trial
+recovery, from the Euler–Bernoulli closed form of a magnetised beam), never from the calibration's output.
+"""
+from __future__ import annotations
+
+import math
+import numpy as np
+import pytest
+
+from gripper_twin.calibrate import calibrate
+from gripper_twin.calibrate.data import Dataset, read_csv, write_csv
+from gripper_twin.calibrate.experiment import experiment_for
+from gripper_twin.calibrate.fit import fit
+from gripper_twin.calibrate.forward import ForwardModel
+from gripper_twin.calibrate.parameters import Parameter, parameters
+from gripper_twin.calibrate.report import analyse
+from gripper_twin.errors import ParameterError
+from gripper_twin.io import data_path
+from gripper_twin.model_file import load_model_file, write_model_file
+from gripper_twin.units import MU0
+
+PAPER = str(data_path("models", "paper_finger", "model.toml"))
+TINY = {"geometry.niti_thickness_mm": 0.0, "solver.mesh": "10,1,2", "solver.order": 2}   # pure MAE, P2, 20 cells
+G_TRUE, MR_TRUE = 1000.0, 245.3171      # kPa, kA/m: the paper finger's (model.toml)
+FIELDS = np.array([2.0, 4.0, 6.0, 8.0])  # kA/m
+
+
+def _pure_mae():
+    return load_model_file(PAPER, TINY)
+
+
+def _synthetic(mf, values, x, response="tip_deflection_mm", noise=0.02, seed=0, program=None):
+    d = Dataset("synthetic.csv", "field", response, np.asarray(x, float), np.ones(len(x)), None, "0")
+    y = ForwardModel(mf, [experiment_for(d, program)]).predict(values)[0]
+    s = noise * np.abs(y) + 1e-12
+    rng = np.random.default_rng(seed)
+    return Dataset("synthetic.csv", "field", response, d.x, y + s * rng.standard_normal(len(y)), s, "0")
+
+
+# ------------------------------------------------------------------ closed form: many trials are affordable
+
+
+class _EulerBernoulli:
+    """Plane-strain Euler–Bernoulli pure-MAE cantilever (linear regime): a uniform magnetic couple
+    c = mu0 M_r H per volume gives w = c h L³ / (3 E'I) = 4 c L³ / (E' h²); a tip force per width f gives
+    w = f L³ / (3 E'I) = 4 f L³ / (E' h³); E' = 2 G / (1 - nu) (plane strain, E = 2 G (1 + nu))."""
+
+    L, h, nu = 0.05, 0.005, 0.495
+
+    def __init__(self, experiments):
+        self.experiments = experiments   # [(data, kind)] with kind "field" (x in kA/m) or "force" (x in N/m)
+        self.runs = 0
+
+    def predict(self, values):
+        G = values["mae.shear_modulus_kPa"] * 1e3
+        Mr = values["mae.remanent_magnetization_kA_m"] * 1e3
+        Ep = 2 * G / (1 - self.nu)
+        out = []
+        for e in self.experiments:
+            if e.kind == "field":
+                out.append(4 * MU0 * Mr * e.data.x * 1e3 * self.L ** 3 / (Ep * self.h ** 2) * 1e3)
+            else:
+                out.append(4 * e.data.x * self.L ** 3 / (Ep * self.h ** 3) * 1e3)
+        return out
+
+
+class _Exp:
+    def __init__(self, data, kind):
+        self.data, self.kind = data, kind
+
+
+def _eb_trial(seed, noise=0.03):
+    rng = np.random.default_rng(seed)
+    truth = {"mae.shear_modulus_kPa": G_TRUE, "mae.remanent_magnetization_kA_m": MR_TRUE}
+    xs = {"field": np.linspace(1, 12, 12), "force": np.array([0.5, 1.0, 1.5])}
+    exps = [_Exp(Dataset(k, "field", "tip_deflection_mm", x, np.ones(len(x)), None, ""), k) for k, x in xs.items()]
+    ys = _EulerBernoulli(exps).predict(truth)
+    exps = [_Exp(Dataset(e.kind, "field", "tip_deflection_mm", e.data.x, y * (1 + noise * rng.standard_normal(len(y))),
+                         noise * np.abs(y), ""), e.kind) for e, y in zip(exps, ys)]
+    params = [Parameter("mae.shear_modulus_kPa", 700.0, 300.0, 3000.0),
+              Parameter("mae.remanent_magnetization_kA_m", 300.0, 80.0, 800.0)]
+    rep = analyse(fit(_EulerBernoulli(exps), params))
+    return truth, rep
+
+
+def test_recovery_closed_form_trials():
+    """100 seeded trials, 3 % noise: each true value inside its 95 % interval in >= 90 % of the trials.
+    (100 rather than 50: with an exact 95 % coverage, 50 trials fall below 90 % with probability 0.12 and
+    100 with 0.03; seeds 0-49 alone give 44/50 and 45/50, 300 trials 95.3 % and 94.3 %.)"""
+    hits = {"mae.shear_modulus_kPa": 0, "mae.remanent_magnetization_kA_m": 0}
+    for seed in range(100):
+        truth, rep = _eb_trial(seed)
+        assert rep.identifiable
+        for k in hits:
+            lo, hi = rep.intervals[k]
+            hits[k] += lo <= truth[k] <= hi
+    assert min(hits.values()) >= 90, hits
+
+
+def test_field_sweep_alone_names_the_ratio_closed_form():
+    """Without the force data only M_r / G is identifiable: one combination with exponents (-1, +1)."""
+    truth = {"mae.shear_modulus_kPa": G_TRUE, "mae.remanent_magnetization_kA_m": MR_TRUE}
+    x = np.linspace(1, 12, 12)
+    e = _Exp(Dataset("f", "field", "tip_deflection_mm", x, np.ones(12), None, ""), "field")
+    y = _EulerBernoulli([e]).predict(truth)[0] * (1 + 0.02 * np.random.default_rng(1).standard_normal(12))
+    e = _Exp(Dataset("f", "field", "tip_deflection_mm", x, y, 0.02 * np.abs(y), ""), "field")
+    params = [Parameter("mae.shear_modulus_kPa", 700.0, 300.0, 3000.0),
+              Parameter("mae.remanent_magnetization_kA_m", 300.0, 80.0, 800.0)]
+    rep = analyse(fit(_EulerBernoulli([e]), params))
+    assert not rep.identifiable and len(rep.combinations) == 1
+    c = rep.combinations[0]
+    assert c.exponents == {"mae.shear_modulus_kPa": -1.0, "mae.remanent_magnetization_kA_m": 1.0}
+    assert c.lo <= MR_TRUE / G_TRUE <= c.hi and abs(c.value / (MR_TRUE / G_TRUE) - 1) < 0.03
+
+
+# ------------------------------------------------------------------ the FE forward model
+
+
+def test_fe_identifiability_pure_mae_sweep():
+    """FE, pure-MAE beam, field sweep, fitting (G, M_r) from a wrong start: only M_r / G, at its true value."""
+    mf = _pure_mae()
+    d = _synthetic(mf, {}, FIELDS, noise=0.01, seed=2)
+    mf0 = load_model_file(PAPER, {**TINY, "mae.shear_modulus_kPa": 800.0, "mae.remanent_magnetization_kA_m": 300.0})
+    cal = calibrate(mf0, [d], ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m"])
+    rep = cal.report
+    assert not rep.identifiable and rep.intervals["mae.shear_modulus_kPa"] is None
+    (c,) = rep.combinations
+    assert c.exponents == {"mae.shear_modulus_kPa": -1.0, "mae.remanent_magnetization_kA_m": 1.0}
+    assert c.lo <= MR_TRUE / G_TRUE <= c.hi
+    # the written values keep the start's unidentified direction (G M_r) and the fitted ratio
+    v = cal.values
+    assert math.isclose(v["mae.remanent_magnetization_kA_m"] / v["mae.shear_modulus_kPa"], c.value, rel_tol=1e-6)
+    assert math.isclose(v["mae.remanent_magnetization_kA_m"] * v["mae.shear_modulus_kPa"], 800.0 * 300.0, rel_tol=1e-3)
+
+
+def test_fe_mass_loaded_program_separates_G_and_Mr(tmp_path):
+    """A dead weight on the tip (zero field), then the field: G and M_r both identifiable, truth inside."""
+    prog = tmp_path / "loaded.toml"
+    prog.write_text('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
+                    '[[segments]]\nname = "weight"\nsteps = 1\ntip_force_N = [0.0, 0.05]\n'
+                    + "".join(f'[[segments]]\nname = "f{i}"\nsteps = 1\nfield_kA_m = {h}\n' for i, h in enumerate(FIELDS)))
+    mf = _pure_mae()
+    x = np.r_[0.0, FIELDS]
+    d = _synthetic(mf, {}, x, noise=0.01, seed=4, program=str(prog))
+    mf0 = load_model_file(PAPER, {**TINY, "mae.shear_modulus_kPa": 800.0, "mae.remanent_magnetization_kA_m": 300.0})
+    cal = calibrate(mf0, [d], ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m"], program=str(prog))
+    assert cal.report.identifiable
+    for k, t in (("mae.shear_modulus_kPa", G_TRUE), ("mae.remanent_magnetization_kA_m", MR_TRUE)):
+        lo, hi = cal.report.intervals[k]
+        assert lo <= t <= hi, (k, lo, hi)
+
+
+def test_fe_recovery_trials():
+    """FE, 5 seeded trials with 2 % noise, fitting M_r: the true value inside the 95 % interval in all but at most
+    one (binomial: P(>= 4 of 5 | 95 %) = 0.98)."""
+    mf = _pure_mae()
+    hits = 0
+    mf0 = load_model_file(PAPER, {**TINY, "mae.remanent_magnetization_kA_m": 180.0})
+    for seed in range(5):
+        d = _synthetic(mf, {}, FIELDS, noise=0.02, seed=10 + seed)
+        rep = calibrate(mf0, [d], ["mae.remanent_magnetization_kA_m"]).report
+        lo, hi = rep.intervals["mae.remanent_magnetization_kA_m"]
+        hits += lo <= MR_TRUE <= hi
+    assert hits >= 4
+
+
+# ------------------------------------------------------------------ data files and bad input
+
+
+def test_csv_units_and_mT(tmp_path):
+    p = tmp_path / "b.csv"
+    p.write_text("field_mT, tip_rotation_deg, sigma\n# comment\n1.2566370614359172, 3.0, 0.1\n")
+    d = read_csv(p)
+    assert d.input == "field" and d.response == "tip_rotation_deg"
+    assert math.isclose(d.x[0], 1.0, rel_tol=1e-12)   # B = mu0 H: 1.2566 mT <-> 1 kA/m
+    assert len(d.sha256) == 64
+
+
+class _Run:
+    def __init__(self, returncode, stderr):
+        self.returncode, self.stderr = returncode, stderr
+
+
+def _cli(capsys, *args):
+    """``gripper-twin calibrate ARGS`` in this process (the entry point main(); its exit status and stderr)."""
+    from gripper_twin.cli import main
+
+    capsys.readouterr()
+    rc = main(["calibrate", *args])
+    return _Run(rc, capsys.readouterr().err)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    t = tmp_path_factory.mktemp("cal")
+    mf = _pure_mae()
+    write_model_file(t / "m.toml", mf.model, mf.scales, steps=mf.steps, field_steps=mf.field_steps, name="mae")
+    write_model_file(t / "bad_bounds.toml", mf.model, mf.scales, name="mae")
+    txt = (t / "bad_bounds.toml").read_text() + "\n[bounds.mae]\nshear_modulus_kPa = [2000.0, 3000.0]\n"
+    (t / "bad_bounds.toml").write_text(txt)
+    good = t / "good.csv"
+    d = _synthetic(mf, {"mae.remanent_magnetization_kA_m": 200.0}, FIELDS, noise=0.02, seed=7)
+    write_csv(good, "field_kA_m", d.x, "tip_deflection_mm", d.y, d.sigma)
+    (t / "nounit.csv").write_text("field, tip_deflection_mm\n1, 2\n")
+    (t / "unknown.csv").write_text("field_kA_m, bend_mm\n1, 2\n")
+    (t / "nan.csv").write_text("field_kA_m, tip_deflection_mm\n1, 2\n2, nan\n")
+    return t
+
+
+@pytest.mark.parametrize("case, args, words", [
+    ("no unit", ["--data", "nounit.csv", "--fit", "mae.shear_modulus_kPa"], "has no unit"),
+    ("unknown column", ["--data", "unknown.csv", "--fit", "mae.shear_modulus_kPa"], "unknown column"),
+    ("nan row", ["--data", "nan.csv", "--fit", "mae.shear_modulus_kPa"], "NaN"),
+    ("unknown key", ["--data", "good.csv", "--fit", "mae.shear_modulus"], "not a model-file key"),
+    ("not numeric", ["--data", "good.csv", "--fit", "mae.law"], "not a finite number"),
+])
+def test_bad_input_one_line_exit_2(files, capsys, case, args, words):
+    args = [a if not a.endswith(".csv") else str(files / a) for a in args]
+    r = _cli(capsys, "--model", str(files / "m.toml"), *args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], r.stderr
+
+
+def test_bounds_excluding_start(files, capsys):
+    r = _cli(capsys, "--model", str(files / "bad_bounds.toml"), "--data", str(files / "good.csv"), "--fit", "mae.shear_modulus_kPa")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "excludes" in r.stderr
+    mf = _pure_mae()
+    with pytest.raises(ParameterError, match="exclude the start"):
+        parameters(mf, ["mae.shear_modulus_kPa"], {"mae.shear_modulus_kPa": (10.0, 20.0)})
+
+
+def test_cli_round_trip(files, tmp_path, capsys):
+    """Calibrate M_r (truth 200 kA/m) from the paper's 245; the written file reads back, other commands accept it."""
+    out, js = tmp_path / "cal.toml", tmp_path / "cal.json"
+    r = _cli(capsys, "--model", str(files / "m.toml"), "--data", str(files / "good.csv"), "--fit",
+             "mae.remanent_magnetization_kA_m", "--out", str(out), "--json", str(js))
+    assert r.returncode == 0, r.stderr
+    mf = load_model_file(out)
+    assert abs(mf.scales.field_to_kA_m(mf.model.mae.Mr) / 200.0 - 1) < 0.05
+    assert mf.provenance["data"]["good.csv"] == read_csv(files / "good.csv").sha256
+    lo, hi = mf.provenance["ci95"]["mae__remanent_magnetization_kA_m"]
+    assert lo <= 200.0 <= hi
