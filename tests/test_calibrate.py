@@ -243,3 +243,21 @@ def test_cli_round_trip(files, tmp_path, capsys):
     assert mf.provenance["data"]["good.csv"] == read_csv(files / "good.csv").sha256
     lo, hi = mf.provenance["ci95"]["mae__remanent_magnetization_kA_m"]
     assert lo <= 200.0 <= hi
+
+
+def test_fe_prediction_upper_half():
+    """Calibrate M_r on the lower half of a sweep (large, nonlinear deflections), predict the upper half: the
+    noise-free truth of the upper half lies between the predictions at the ends of the 95 % interval."""
+    mf = load_model_file(PAPER, {**TINY, "mae.remanent_magnetization_kA_m": 180.0})
+    truth = {"mae.remanent_magnetization_kA_m": MR_TRUE}
+    x = np.linspace(3.0, 18.0, 6)
+    full = _synthetic(mf, truth, x, noise=0.02, seed=21)
+    lower = Dataset("lower.csv", "field", full.response, x[:3], full.y[:3], full.sigma[:3], "0")
+    rep = calibrate(mf, [lower], ["mae.remanent_magnetization_kA_m"]).report
+    lo, hi = rep.intervals["mae.remanent_magnetization_kA_m"]
+    upper = Dataset("upper.csv", "field", full.response, x[3:], full.y[3:], None, "0")
+    fm = ForwardModel(mf, [experiment_for(upper)])
+    exact = fm.predict(truth)[0]
+    p_lo, p_hi = (fm.predict({"mae.remanent_magnetization_kA_m": v})[0] for v in (lo, hi))
+    assert np.all(p_lo <= exact) and np.all(exact <= p_hi)
+    assert exact[-1] / 50.0 > 0.3   # the upper half is well outside the linear regime (tip deflection > 0.3 L)
