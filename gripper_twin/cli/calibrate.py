@@ -1,7 +1,7 @@
 """``gripper-twin calibrate``: fit model-file parameters to measured data (thin adapter over gripper_twin.calibrate)."""
 from __future__ import annotations
 
-from . import common
+from .common import add_json_arg, write_json
 
 CALIBRATE_HELP = "fit model-file parameters to measurements (CSV), with 95 % intervals and identifiability"
 
@@ -17,7 +17,7 @@ def add_calibrate_args(p) -> None:
     p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="least_squares loss")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and 95 %% band")
-    common.add_json_arg(p)
+    add_json_arg(p)
 
 
 def run_calibrate(args) -> int:
@@ -40,5 +40,5 @@ def run_calibrate(args) -> int:
     if args.plot:
         print(f"wrote {plot(cal, args.plot)}")
     if args.json:
-        common.write_json(args.json, summary(cal))
+        write_json(args.json, summary(cal))
     return 0
