@@ -41,7 +41,20 @@ def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: 
     fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)))
     fr = fit(fm, params, loss)
     rep = analyse(fr)
-    return Calibration(mf, exps, fr, rep, hold_unidentified(fr, rep), fm, time.perf_counter() - t0)
+    values = hold_unidentified(fr, rep)
+    if values != fr.values and not _same_fit(fm, fr, values):
+        values = dict(fr.values)   # the direction was only nearly unidentifiable: moving along it changes the fit
+    return Calibration(mf, exps, fr, rep, values, fm, time.perf_counter() - t0)
+
+
+def _same_fit(fm, fr, values, rtol: float = 1e-3) -> bool:
+    """True if ``values`` fit the data as well as the optimum (weighted residual norm within ``rtol``)."""
+    import numpy as np
+
+    pred = np.concatenate(fm.predict(values))
+    y = np.concatenate([e.data.y for e in fm.experiments])
+    r = (pred - y) / np.concatenate(fr.sigma)
+    return float(np.linalg.norm(r)) <= (1 + rtol) * float(np.linalg.norm(fr.residuals)) + 1e-12
 
 
 __all__ = ["Calibration", "calibrate", "read_csv", "Dataset", "Experiment", "LOSSES"]

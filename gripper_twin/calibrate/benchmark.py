@@ -80,22 +80,32 @@ def prediction(overrides=None) -> dict:
 
 
 def example(out_png="docs/calibration.png", out_dir="docs/calibration_example") -> dict:
-    """The README example: the bi-layer paper finger, data at G = 1200 kPa, M_r = 220 kA/m, 2 % noise, calibrated
-    back from the file's 1000 kPa, 245 kA/m; writes the data CSV, the calibrated model file and the plot."""
+    """The README example: the pure-MAE paper finger (mesh draft) carrying a 0.05 N dead weight, then a field
+    sweep 10..60 kA/m (the program ``loaded.toml``); data at G = 1200 kPa, M_r = 220 kA/m with 2 % noise,
+    calibrated back from the file's 1000 kPa, 245 kA/m; writes the data CSV, the calibrated model file, the plot."""
     from .data import write_csv
     from .output import plot, write_calibrated
 
-    mf = load_model_file(PAPER, {"solver.accuracy": "draft"})
-    x = np.linspace(10, 120, 12)
-    d = synthetic(mf, TRUE, x, seed=5)
+    mf = load_model_file(PAPER, {"geometry.niti_thickness_mm": 0.0, "solver.mesh": "draft"})
     os.makedirs(out_dir, exist_ok=True)
-    csv = os.path.join(out_dir, "sweep.csv")
-    write_csv(csv, "field_kA_m", d.x, d.response, d.y, d.sigma)
-    cal = calibrate(mf, [csv], KEYS)
+    fields = np.linspace(10, 60, 11)
+    prog = os.path.join(out_dir, "loaded.toml")
+    with open(prog, "w") as f:
+        f.write('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
+                '[[segments]]\nname = "weight"\nsteps = 2\ntip_force_N = [0.0, 0.05]\n'
+                + "".join(f'[[segments]]\nname = "f{i}"\nsteps = 1\nfield_kA_m = {h:g}\n' for i, h in enumerate(fields)))
+    x = np.r_[0.0, fields]
+    d0 = Dataset("loaded.csv", "field", "tip_deflection_mm", x, np.ones(len(x)), None, "0")
+    y = ForwardModel(mf, [experiment_for(d0, prog)]).predict(TRUE)[0]
+    s = 0.02 * np.abs(y)
+    y = y + s * np.random.default_rng(5).standard_normal(len(y))
+    csv = os.path.join(out_dir, "loaded.csv")
+    write_csv(csv, "field_kA_m", x, "tip_deflection_mm", y, s)
+    cal = calibrate(mf, [csv], KEYS, program=prog)
     write_calibrated(cal, os.path.join(out_dir, "calibrated.toml"))
     plot(cal, out_png)
     return {"values": cal.values, "ci95": cal.report.intervals, "rms_weighted": cal.report.rms_weighted,
-            "wall_s": cal.wall_s, "correlation": cal.report.correlation.tolist()}
+            "wall_s": cal.wall_s, "correlation": cal.report.correlation.tolist(), "evaluations": cal.fit.nfev}
 
 
 if __name__ == "__main__":

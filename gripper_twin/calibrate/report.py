@@ -76,7 +76,7 @@ def analyse(fr: FitResult, rtol: float = RTOL) -> Report:
     null = Vt[~keep]
     intervals = {}
     for i, pa in enumerate(params):
-        alone = identifiable or np.all(np.abs(null[:, i]) < 1e-6)
+        alone = identifiable or np.all(np.abs(null[:, i]) < 1e-2)   # not in any null direction
         intervals[pa.key] = (pa.from_x(fr.x[i] - t * sd[i]), pa.from_x(fr.x[i] + t * sd[i])) if alone else None
     rep = Report(values=dict(fr.values), intervals=intervals, std_x={pa.key: float(s) for pa, s in zip(params, sd)},
                  correlation=corr, singular_values=S, identifiable=identifiable, residual_variance=s2, dof=dof,
