@@ -5,6 +5,7 @@ The physical set-up (lift carriage, table, per-episode object parameters) is :mo
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 import sys
@@ -517,6 +518,69 @@ class GraspEnv(gym.Env, utils.EzPickle):
                                                        unit="N"),
                              x_offset_m=check_range("x_offset_m", options.get("x_offset_m", x_off), -0.005, 0.005,
                                                     unit="m"))
+
+    # ------------------------------------------------------------------ state (replay, branching)
+    _MODEL_FIELDS = ("qpos_spring", "jnt_stiffness", "dof_damping", "geom_size", "geom_rbound", "geom_aabb",
+                     "geom_pos", "geom_friction", "body_mass", "body_inertia", "body_ipos", "body_iquat")
+    _ENV_FIELDS = ("_k", "_u", "_held_steps", "_frame_geoms")
+
+    def get_state(self) -> dict:
+        """The complete state after the last ``reset``/``step``, as a dict of copies (see :meth:`set_state`).
+
+        MuJoCo's full physics state (``mj_getState(mjSTATE_INTEGRATION)``: time, qpos, qvel, act, warm start,
+        ctrl, mocap, equality flags, …) and its warning counters; the model fields that reset and the field
+        coupling write (the fingers' rest angles, stiffness and damping, the object's size, mass, inertia,
+        friction, the table's height); the applied field; the env's own variables (step count, hence phase and
+        time, applied command, held-step count, last normal forces, the observation vector, the episode's
+        :class:`EpisodeParams`) and the state of ``self.np_random``."""
+        if self.params is None:
+            raise ParameterError("get_state() before reset(): the env has no episode yet")
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        phys = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, phys, spec)
+        return {"physics": phys, "warning_number": np.array([w.number for w in d.warning]),
+                "model": {f: getattr(m, f).copy() for f in self._MODEL_FIELDS if hasattr(m, f)},
+                "field_H": self.sim.H, "half_z": self.rig.half_z,
+                "env": {f: getattr(self, f) for f in self._ENV_FIELDS},
+                "normal_N": list(self._nf), "obs_state": self._state.copy(), "params": self.params,
+                "rng": copy.deepcopy(self.np_random.bit_generator.state),
+                "extra": self._extra_state()}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` snapshot: the following steps with the same actions reproduce the original
+        trajectory bit for bit (observations, rewards, info), and later resets draw the same episodes."""
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        try:
+            phys = np.asarray(state["physics"], dtype=np.float64)
+            model = state["model"]
+        except (TypeError, KeyError) as e:
+            raise ParameterError(f"set_state: not a GraspEnv.get_state() snapshot (missing {e})") from None
+        if phys.shape != (mujoco.mj_stateSize(m, spec),):
+            raise ParameterError(f"set_state: physics state has {phys.size} values, this model needs "
+                                 f"{mujoco.mj_stateSize(m, spec)} (a snapshot of another env?)")
+        self.sim.coupling.set_field(float(state["field_H"]), force=True)
+        for f, v in model.items():
+            getattr(m, f)[...] = v
+        self.rig.half_z = state["half_z"]
+        mujoco.mj_setState(m, d, phys, spec)
+        mujoco.mj_forward(m, d)
+        for w, n in zip(d.warning, state["warning_number"]):
+            w.number = int(n)
+        for f, v in state["env"].items():
+            setattr(self, f, v)
+        self._nf = list(state["normal_N"])
+        self._state[:] = state["obs_state"]
+        self.params = state["params"]
+        self.np_random.bit_generator.state = copy.deepcopy(state["rng"])
+        self._set_extra_state(state.get("extra", {}))
+
+    def _extra_state(self) -> dict:
+        return {}
+
+    def _set_extra_state(self, extra: dict) -> None:
+        pass
 
     @property
     def mj_time_s(self) -> float:
