@@ -96,12 +96,28 @@ class EvalResult:
     max_force_N: list = field(default_factory=list)
     outcomes: dict = field(default_factory=dict)     # crushed / dropped / released / timeout counts
     success_flags: list = field(default_factory=list)   # per episode, in seed order (paired comparisons)
+    feasible_flags: list = field(default_factory=list)  # per episode: the oracle's label (env.oracle.feasibility)
     steps: int = 0
     wall_s: float = 0.0
 
     @property
     def success_rate(self) -> float:
         return self.successes / max(self.episodes, 1)
+
+    def feasibility_summary(self) -> dict:
+        """Feasible fraction and success over all / feasible episodes, each with its binomial standard error
+        sqrt(p(1 − p)/n) (empty if the episodes were not labelled)."""
+        if not self.feasible_flags:
+            return {}
+        f = np.asarray(self.feasible_flags, dtype=bool)
+        ok = np.asarray(self.success_flags, dtype=bool)
+        se = lambda p, n: float(np.sqrt(p * (1.0 - p) / n)) if n else float("nan")  # noqa: E731
+        n, nf = f.size, int(f.sum())
+        pf, p = nf / n, float(ok.mean())
+        pk = float(ok[f].mean()) if nf else float("nan")
+        return {"feasible": nf, "feasible_fraction": pf, "feasible_fraction_se": se(pf, n),
+                "success_rate_se": se(p, n), "success_rate_feasible": pk, "success_rate_feasible_se": se(pk, nf),
+                "successes_infeasible": int(ok[~f].sum())}
 
     def summary(self) -> dict:
         r = np.asarray(self.returns, dtype=float)
@@ -110,7 +126,8 @@ class EvalResult:
                 "std_return": float(r.std()) if r.size else float("nan"),
                 "max_force_N": float(np.max(self.max_force_N)) if self.max_force_N else float("nan"),
                 "mean_max_force_N": float(np.mean(self.max_force_N)) if self.max_force_N else float("nan"),
-                "outcomes": dict(self.outcomes), "steps": self.steps, "wall_s": self.wall_s}
+                "outcomes": dict(self.outcomes), "steps": self.steps, "wall_s": self.wall_s,
+                **self.feasibility_summary()}
 
 
 def run_episode(env, policy, seed=None, options=None):
@@ -130,9 +147,12 @@ def run_episode(env, policy, seed=None, options=None):
 
 
 def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, seed: int = 1_000_000,
-             randomize: bool = True, env=None, progress: bool = False, env_kwargs=None) -> EvalResult:
+             randomize: bool = True, env=None, progress: bool = False, env_kwargs=None,
+             label: bool = True) -> EvalResult:
     """Run ``episodes`` episodes with seeds ``seed``, ``seed + 1``, …; randomisation on by default. The default
-    seeds (from 10⁶) are held out: :mod:`.train` draws its training seeds from [0, 10⁶)."""
+    seeds (from 10⁶) are held out: :mod:`.train` draws its training seeds from [0, 10⁶). With ``label`` each
+    episode is labelled feasible or not (:func:`gripper_twin.env.oracle.feasibility`, from its parameters) and
+    the summary reports success over all and over feasible episodes."""
     import gymnasium as gym
 
     from . import register_envs
@@ -142,6 +162,10 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
     if own:
         env = gym.make(env_id, randomize=randomize, **(env_kwargs or {}))
     res = EvalResult(episodes=int(episodes), successes=0)
+    if label:
+        from .oracle import feasibility, force_map_for
+
+        fmap = force_map_for(env)
     it = range(int(episodes))
     if progress:
         from tqdm import tqdm
@@ -155,6 +179,8 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
             res.max_force_N.append(peak)
             res.successes += ok
             res.success_flags.append(bool(ok))
+            if label:
+                res.feasible_flags.append(feasibility(env.unwrapped.params, env, fmap).feasible)
             res.steps += steps
             res.outcomes[outcome] = res.outcomes.get(outcome, 0) + 1
     finally:
@@ -172,10 +198,15 @@ def trained_policy_path():
 
 
 def load_policy(spec: str):
-    """``scripted``, ``random``, ``trained`` (the shipped CEM policy, :func:`trained_policy_path`) or a file
-    written by ``gripper-twin train`` (.npz: CEM, .zip: SB3)."""
+    """``scripted``, ``random``, ``oracle`` (privileged, :class:`gripper_twin.env.oracle.OracleController`),
+    ``trained`` (the shipped CEM policy, :func:`trained_policy_path`) or a file written by ``gripper-twin train``
+    (.npz: CEM, .zip: SB3)."""
     from pathlib import Path
 
+    if spec == "oracle":
+        from .oracle import OracleController
+
+        return OracleController()
     if spec == "scripted":
         return ScriptedController()
     if spec == "random":

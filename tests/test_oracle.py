@@ -1,0 +1,126 @@
+"""Env state snapshots (get_state / set_state) and the privileged oracle's feasibility labels and plans."""
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gripper_twin.env  # noqa: F401  (registers the ids)
+from gripper_twin.env.baselines import EvalResult, ScriptedController, run_episode
+from gripper_twin.env.oracle import (OracleController, feasibility, force_map_for, lift_acceleration,
+                                     required_grip_N)
+from gripper_twin.errors import ParameterError
+
+ID = "GripperTwin/Grasp-v0"
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make(ID, randomize=True)
+    yield e.unwrapped
+    e.close()
+
+
+def _episode(env, seed, policy):
+    """Snapshots before every step, the actions and (obs, reward, terminated, truncated, max force) after it."""
+    obs, _ = env.reset(seed=seed)
+    policy.reset(env, seed)
+    snaps, acts, out = [], [], []
+    while True:
+        snaps.append(env.get_state())
+        a = policy(obs)
+        acts.append(a)
+        obs, r, te, tr, info = env.step(a)
+        out.append((obs, r, te, tr, info["max_normal_N"], info["normal_N"]))
+        if te or tr:
+            return snaps, acts, out
+
+
+def test_set_state_round_trip_is_bit_exact_after_randomised_resets(env):
+    """Branch an episode at its start, middle and last step, after another (randomised) episode has changed the
+    model's object and the env's rng: the replay is identical bit for bit, and so is the next reset's draw."""
+    snaps, acts, out = _episode(env, 1_000_003, ScriptedController())
+    assert len(acts) == env.n_steps      # a full (successful) episode, so the branches cover every phase
+    for k0 in (0, len(acts) // 2, len(acts) - 1):
+        env.reset(seed=17)                            # another object, calibration, rng state
+        env.step(np.array([0.7], np.float32))
+        env.set_state(snaps[k0])
+        for a, (o0, r0, te0, tr0, m0, n0) in zip(acts[k0:], out[k0:]):
+            o, r, te, tr, info = env.step(a)
+            assert np.array_equal(o, o0) and r == r0 and (te, tr) == (te0, tr0)
+            assert info["max_normal_N"] == m0 and np.array_equal(info["normal_N"], n0)
+    env.set_state(snaps[-1])
+    p1 = env.reset()[1]["params"]
+    env.reset(seed=5)
+    env.set_state(snaps[-1])
+    assert env.reset()[1]["params"] == p1
+
+
+def test_set_state_refuses_a_foreign_snapshot_with_one_line(env):
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match="set_state") as e:
+        env.set_state({"physics": np.zeros(3), "model": {}})
+    assert "\n" not in str(e.value)
+    with pytest.raises(ParameterError, match="set_state"):
+        env.set_state([1, 2])
+    fresh = gym.make(ID).unwrapped
+    with pytest.raises(ParameterError, match="before reset"):
+        fresh.get_state()
+
+
+def test_lift_acceleration_matches_the_schedules_second_derivative(env):
+    """Eq. (1)'s a_max = π²L/(2T²) against a central difference of Schedule.height (the base's motion)."""
+    s, h = env.schedule, 1e-5
+    t = np.linspace(s.edges[0] + 2 * h, s.edges[1] - 2 * h, 4001)
+    acc = np.array([(s.height(x + h) - 2 * s.height(x) + s.height(x - h)) / h ** 2 for x in t])
+    assert lift_acceleration(s) == pytest.approx(np.abs(acc).max(), rel=1e-3)
+    # 2 μ N = m (g + a): a 10 g object with μ = 0.5 needs 0.1 N per finger at rest
+    assert required_grip_N(0.01, 0.5, 0.0) == pytest.approx(0.0981)
+
+
+def test_obviously_infeasible_episode_is_labelled_so_and_no_policy_succeeds(env):
+    """50 g, μ = 0.3: 2μN ≥ m(g + a) needs 0.95 N per finger, above a 0.5 N force limit. Neither the oracle's
+    search over field schedules nor the scripted controller succeeds."""
+    opts = dict(randomize=False, mass_kg=0.05, friction=0.3, force_limit_N=0.5, object_scale=1.0, x_offset_m=0.0)
+    env.reset(seed=0, options=opts)
+    lab = feasibility(env.params, env, force_map_for(env))
+    assert not lab.feasible and lab.reason == "window"
+    assert lab.required_N == pytest.approx(0.05 * (9.81 + lift_acceleration(env.schedule)) / 0.6)
+    oracle = OracleController()
+    for policy in (oracle, ScriptedController()):
+        _, ok, *_ = run_episode(env, policy, seed=0, options=opts)
+        assert not ok
+    assert not oracle.found
+
+
+def test_obviously_feasible_episode_is_labelled_so_and_the_oracle_succeeds(env):
+    """10 g, μ = 0.8, 1.5 N limit: 0.07 N needed per finger, a twenty-fold window; the oracle's plan succeeds,
+    also with a 15 % calibration error it corrects for."""
+    for err in (0.0, -0.15):
+        opts = dict(randomize=False, mass_kg=0.01, friction=0.8, force_limit_N=1.5, field_error=err)
+        env.reset(seed=0, options=opts)
+        lab = feasibility(env.params, env, force_map_for(env))
+        assert lab.feasible and lab.reason == "ok" and lab.required_N < 0.1
+        oracle = OracleController(levels=np.arange(0.3, 0.81, 0.1))    # a coarse search keeps the test short
+        _, ok, peak, outcome, _ = run_episode(env, oracle, seed=0, options=opts)
+        assert ok and oracle.found and outcome == "released" and peak < 1.5
+
+
+def test_field_label_when_the_largest_field_grips_too_little(env):
+    """A field of 0.5 of a weak driver cannot reach a grip that a heavy object needs: reason 'field'."""
+    weak = gym.make(ID, max_field_kA_m=40.0).unwrapped
+    weak.reset(seed=0, options=dict(mass_kg=0.05, friction=0.5, force_limit_N=2.0))
+    lab = feasibility(weak.params, weak, force_map_for(weak))
+    assert lab.max_grip_N < lab.required_N < lab.limit_N and lab.reason == "field" and not lab.feasible
+    weak.close()
+
+
+def test_feasibility_summary_by_hand():
+    r = EvalResult(episodes=4, successes=2, success_flags=[True, True, False, False],
+                   feasible_flags=[True, True, True, False])
+    s = r.feasibility_summary()
+    assert s["feasible"] == 3 and s["feasible_fraction"] == 0.75
+    assert s["feasible_fraction_se"] == pytest.approx(math.sqrt(0.75 * 0.25 / 4))
+    assert s["success_rate_feasible"] == pytest.approx(2 / 3)
+    assert s["success_rate_feasible_se"] == pytest.approx(math.sqrt(2 / 3 * 1 / 3 / 3))
+    assert s["successes_infeasible"] == 0
