@@ -84,6 +84,13 @@ class Randomization:
     friction: tuple = (0.3, 1.0)
     field_error: tuple = (-0.15, 0.15)   # relative calibration error: applied field = (1 + e) · commanded
     force_limit_N: tuple = (0.5, 2.0)    # per-finger normal force that crushes the object
+    # sim-to-real ranges, None = not drawn (off; SIM_TO_REAL has the documented default ranges)
+    obs_noise: tuple | None = None               # × OBS_NOISE_STD (1)
+    force_latency_steps: tuple | None = None     # integers, inclusive (control steps)
+    action_delay_steps: tuple | None = None      # integers, inclusive (control steps)
+    field_slew_kA_m_s: tuple | None = None       # kA/m per s
+    finger_stiffness_error: tuple | None = None  # relative: k = (1 + e) · k_calibrated
+    object_shapes: tuple | None = None           # drawn uniformly from these names
 
     def __post_init__(self):
         bounds = {"object_scale": (0.3, 1.0), "mass_kg": (1e-5, 1.0), "friction": (0.05, 3.0),
@@ -97,6 +104,37 @@ class Randomization:
             if a > b:
                 raise ParameterError(f"randomization {name} = {v!r}: lo > hi")
             object.__setattr__(self, name, (a, b))
+        for name in SIM_TO_REAL_OPTIONS:
+            v = getattr(self, name if name != "object_shape" else "object_shapes")
+            if v is None:
+                continue
+            if name == "object_shape":
+                if isinstance(v, str) or not len(v):
+                    raise ParameterError(f"randomization object_shapes = {v!r} must be a non-empty tuple of "
+                                         f"{', '.join(OBJECT_SHAPES)}")
+                object.__setattr__(self, "object_shapes", tuple(check_sim_to_real("object_shape", x) for x in v))
+                continue
+            if not hasattr(v, "__len__") or len(v) != 2:
+                raise ParameterError(f"randomization {name} must be a (lo, hi) pair or None, got {v!r}")
+            a, b = (check_sim_to_real(name, x) for x in v)
+            if a > b:
+                raise ParameterError(f"randomization {name} = {v!r}: lo > hi")
+            object.__setattr__(self, name, (a, b))
+
+    def draw_sim_to_real(self, rng) -> dict:
+        """The sim-to-real values drawn from ``rng`` (only the ranges that are not None, in a fixed order)."""
+        out = {}
+        for name in ("obs_noise", "field_slew_kA_m_s", "finger_stiffness_error"):
+            r = getattr(self, name)
+            if r is not None:
+                out[name] = float(rng.uniform(*r))
+        for name in ("force_latency_steps", "action_delay_steps"):
+            r = getattr(self, name)
+            if r is not None:
+                out[name] = int(rng.integers(r[0], r[1] + 1))
+        if self.object_shapes is not None:
+            out["object_shape"] = self.object_shapes[int(rng.integers(len(self.object_shapes)))]
+        return out
 
 
 @dataclass(frozen=True)
@@ -109,10 +147,57 @@ class EpisodeParams:
     field_error: float
     force_limit_N: float
     x_offset_m: float
+    object_shape: str = "box"
+    obs_noise: float = 0.0                      # × OBS_NOISE_STD, or the per-channel std itself (a 16-tuple)
+    force_latency_steps: int = 0
+    action_delay_steps: int = 0
+    field_slew_kA_m_s: float | None = None
+    finger_stiffness_error: float = 0.0
 
 
+OBJECT_SHAPES = ("box", "cylinder", "sphere")
+SIM_TO_REAL_OPTIONS = ("obs_noise", "force_latency_steps", "action_delay_steps", "field_slew_kA_m_s",
+                       "finger_stiffness_error", "object_shape")
 RESET_OPTIONS = ("randomize", "object_scale", "object_size_m", "mass_kg", "friction", "field_error", "force_limit_N",
-                 "x_offset_m")
+                 "x_offset_m") + SIM_TO_REAL_OPTIONS
+# typical sensor noise, one standard deviation per observation channel (its unit): obs_noise = 1
+OBS_NOISE_STD = np.array([2e-4, 2e-4, 2e-4, 2e-4,      # fingertips (m): 0.2 mm
+                          0.02, 0.02,                  # normal forces (N)
+                          5e-4, 5e-4, 5e-4,            # object position (m): 0.5 mm
+                          0.02, 0.02, 0.02,            # object velocity (m/s)
+                          0.0, 1e-4, 0.0, 0.0])        # field command, base height (m), time, force limit: exact
+# the documented default ranges of the sim-to-real options (Randomization(**SIM_TO_REAL))
+SIM_TO_REAL = dict(obs_noise=(0.0, 1.0), force_latency_steps=(0, 2), action_delay_steps=(0, 2),
+                   field_slew_kA_m_s=(1000.0, 5000.0), finger_stiffness_error=(-0.1, 0.1),
+                   object_shapes=OBJECT_SHAPES)
+_MAX_DELAY_STEPS = 25
+
+
+def check_sim_to_real(name: str, v):
+    """One sim-to-real option's value, validated (ParameterError: one line naming the option and its range)."""
+    if name == "obs_noise":
+        if np.ndim(v) == 0:
+            return check_range("obs_noise", v, 0.0, 10.0, unit="× OBS_NOISE_STD")
+        a = np.asarray(v, dtype=float).reshape(-1)
+        span = np.array([b[2] - b[1] for b in _OBS_BOUNDS])
+        if a.shape != span.shape or not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(a > span):
+            raise ParameterError(f"obs_noise = {v!r}: a number in [0, 10] (× OBS_NOISE_STD) or {span.size} standard "
+                                 "deviations in [0, the channel's span] (the channels' units)")
+        return tuple(float(x) for x in a)
+    if name in ("force_latency_steps", "action_delay_steps"):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer, float)) or int(v) != v \
+                or not 0 <= v <= _MAX_DELAY_STEPS:
+            raise ParameterError(f"{name} = {v!r} must be an integer in [0, {_MAX_DELAY_STEPS}] (control steps)")
+        return int(v)
+    if name == "field_slew_kA_m_s":
+        return None if v is None else check_range(name, v, 0.0, 1e6, lo_open=True, unit="kA/m per s")
+    if name == "finger_stiffness_error":
+        return check_range(name, v, -0.5, 0.5)
+    if name == "object_shape":
+        if v not in OBJECT_SHAPES:
+            raise ParameterError(f"object_shape = {v!r}; allowed: {', '.join(OBJECT_SHAPES)}")
+        return v
+    raise ParameterError(f"unknown sim-to-real option {name!r}; allowed: {', '.join(SIM_TO_REAL_OPTIONS)}")
 _OBS_BOUNDS = (  # index: (name, low, high, unit)
     ("tip A x (relative to the base)", -0.1, 0.1, "m"),
     ("tip A z (relative to the base)", -0.1, 0.1, "m"),
@@ -300,6 +385,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
                  crush_penalty: float = 50.0, drop_penalty: float = 30.0, field_cost: float = 0.01,
                  grip_reward: float = 0.0,
                  field_rate: float | None = None,
+                 obs_noise=0.0, force_latency_steps: int = 0, action_delay_steps: int = 0,
+                 field_slew_kA_m_s: float | None = None, finger_stiffness_error: float = 0.0,
+                 object_shape: str | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera: str = "front",
                  **kwargs):
         utils.EzPickle.__init__(self, scene=scene, max_field_kA_m=max_field_kA_m, frame_skip=frame_skip,
@@ -309,7 +397,10 @@ class GraspEnv(gym.Env, utils.EzPickle):
                                 release_reward=release_reward, release_bonus=release_bonus,
                                 crush_penalty=crush_penalty, drop_penalty=drop_penalty, field_cost=field_cost,
                                 grip_reward=grip_reward,
-                                field_rate=field_rate, render_mode=render_mode, width=width, height=height,
+                                field_rate=field_rate, obs_noise=obs_noise, force_latency_steps=force_latency_steps,
+                                action_delay_steps=action_delay_steps, field_slew_kA_m_s=field_slew_kA_m_s,
+                                finger_stiffness_error=finger_stiffness_error, object_shape=object_shape,
+                                render_mode=render_mode, width=width, height=height,
                                 camera=camera, **kwargs)
         from .rig import GraspRig
 
@@ -322,6 +413,13 @@ class GraspEnv(gym.Env, utils.EzPickle):
                             crush=float(crush_penalty), drop=float(drop_penalty), field=float(field_cost),
                             grip=float(grip_reward))
         self.rig = GraspRig(_design_from_scene(scene))
+        given = dict(obs_noise=obs_noise, force_latency_steps=force_latency_steps,
+                     action_delay_steps=action_delay_steps, field_slew_kA_m_s=field_slew_kA_m_s,
+                     finger_stiffness_error=finger_stiffness_error,
+                     object_shape=self.rig.shape if object_shape is None else object_shape)
+        self.sim_to_real = {k: check_sim_to_real(k, v) for k, v in given.items()}   # defaults of the options
+        self._kscale, self._rate = 1.0, self.field_rate
+        self._perturb, self._fbuf, self._abuf, self._noise_rng, self._noise_std = False, None, None, None, None
         self.sim = self.rig.sim
         self.model, self.data = self.rig.model, self.rig.data
         d = self.data   # views of mjData's buffers (they do not move), read at every step
@@ -392,8 +490,15 @@ class GraspEnv(gym.Env, utils.EzPickle):
         super().reset(seed=seed)
         self.params = self._draw_params(options or {})
         p = self.params
-        self.rig.set_object(p.object_size_m, p.mass_kg, p.friction)
+        self.rig.set_object(p.object_size_m, p.mass_kg, p.friction, shape=p.object_shape)
+        ks = 1.0 + p.finger_stiffness_error
+        if ks != 1.0 or self._kscale != 1.0:     # back to the calibrated stiffness first (the coupling's values)
+            self.sim.coupling.set_field(0.0, force=True)
         self.rig.reset(p.x_offset_m)
+        self._kscale = ks
+        if ks != 1.0:
+            self._scale_fingers()
+        self._start_sim_to_real(p)
         self._k, self._u, self._held_steps, self._frame_geoms = 0, 0.0, 0, True
         self._nf = self.rig.normal_forces()
         self._fill_state()
@@ -402,7 +507,11 @@ class GraspEnv(gym.Env, utils.EzPickle):
         return self._get_obs(), {"params": asdict(p), "phase": "wait"}
 
     def step(self, action):
-        max_nf = self._simulate(self._command(action))
+        u = self._command(action)
+        if self._abuf is not None:       # action delay: apply the command of action_delay_steps steps ago
+            self._abuf.append(u)
+            u = self._abuf.popleft()
+        max_nf = self._simulate(u)
         self._fill_state()
         reward, terminated, truncated, info = self._outcome(max_nf)
         if self.render_mode == "human":
@@ -410,7 +519,41 @@ class GraspEnv(gym.Env, utils.EzPickle):
         return self._get_obs(), reward, terminated, truncated, info
 
     def _get_obs(self) -> np.ndarray:
-        return np.minimum(np.maximum(self._state, self._obs_lo), self._obs_hi).astype(np.float32)
+        x = self._state
+        if self._perturb:                # sim-to-real: what the controller sees, not what the tests use
+            x = x.copy()
+            if self._fbuf is not None:   # force-sensor latency
+                self._fbuf.append(x[4:6].copy())
+                x[4:6] = self._fbuf[0]
+            if self._noise_std is not None:
+                x += self._noise_rng.normal(0.0, 1.0, x.size) * self._noise_std
+        return np.minimum(np.maximum(x, self._obs_lo), self._obs_hi).astype(np.float32)
+
+    def _start_sim_to_real(self, p: EpisodeParams) -> None:
+        """Per-episode buffers and generators of the sim-to-real options (all None when they are off)."""
+        from collections import deque
+
+        self._rate = self.field_rate
+        if p.field_slew_kA_m_s is not None:
+            r = p.field_slew_kA_m_s / self.max_field_kA_m
+            self._rate = r if self._rate is None else min(self._rate, r)
+        self._abuf = deque([0.0] * p.action_delay_steps) if p.action_delay_steps else None
+        self._fbuf = deque(maxlen=p.force_latency_steps + 1) if p.force_latency_steps else None
+        if self._fbuf is not None:
+            self._fbuf.extend([np.zeros(2)] * p.force_latency_steps)   # zero force before the episode
+        std = OBS_NOISE_STD * p.obs_noise if np.ndim(p.obs_noise) == 0 else np.asarray(p.obs_noise, dtype=float)
+        self._noise_std = std if np.any(std > 0) else None
+        self._noise_rng = None
+        if self._noise_std is not None:   # its own stream, seeded from np_random (only when noise is on)
+            self._noise_rng = np.random.default_rng(int(self.np_random.integers(2 ** 63)))
+        self._perturb = self._fbuf is not None or self._noise_std is not None
+
+    def _scale_fingers(self) -> None:
+        """Finger parameter error: the coupling's stiffness and (stiffness-proportional) damping × (1 + e)."""
+        c, m = self.sim.coupling, self.model
+        for F in c.fingers:
+            m.jnt_stiffness[c.jid[F]] *= self._kscale
+            m.dof_damping[c.dadr[F]] *= self._kscale
 
     # ------------------------------------------------------------------ pieces of step / reset
     def _fill_state(self) -> None:
@@ -440,12 +583,13 @@ class GraspEnv(gym.Env, utils.EzPickle):
     def _simulate(self, u: float) -> float:
         """Apply field u for one step (base moving on schedule); returns the largest sampled normal force."""
         rig = self.rig
-        if self.field_rate is not None:   # slew-rate limited field driver
-            step = self.field_rate * self.dt
+        if self._rate is not None:   # slew-rate limited field driver (field_rate, field_slew_kA_m_s)
+            step = self._rate * self.dt
             u = min(max(u, self._u - step), self._u + step)
         self._u = u
         H = min(max(u * self.H_max * (1.0 + self.params.field_error), self.H_range[0]), self.H_range[1])
-        self.sim.set_field(H)
+        if self.sim.set_field(H) and self._kscale != 1.0:
+            self._scale_fingers()
         plan = self._plan[self._k] if self._k < self.n_steps else self._plan_rest
         max_nf, m, d, ctrl, lift, clock, spent = 0.0, self.model, self.data, self._ctrl, rig.lift, time.perf_counter, 0.0
         step, forces = mujoco.mj_step, rig.normal_forces
@@ -499,8 +643,11 @@ class GraspEnv(gym.Env, utils.EzPickle):
         draws = {k: float(rng.uniform(*getattr(r, k))) for k in
                  ("object_scale", "mass_kg", "friction", "field_error", "force_limit_N")}
         x_off = float(rng.uniform(-self.reset_noise_scale, self.reset_noise_scale))
+        randomize = options.get("randomize", self.randomize)
+        real = {**self.sim_to_real, **(r.draw_sim_to_real(rng) if randomize else {})}
+        real = {k: check_sim_to_real(k, options.get(k, v)) for k, v in real.items()}
         ob = self.rig.design.object
-        v = draws if options.get("randomize", self.randomize) else \
+        v = draws if randomize else \
             {"object_scale": 1.0, "mass_kg": ob.mass_kg, "friction": ob.friction, "field_error": 0.0,
              "force_limit_N": self.force_limit_N}
         v = {**v, **{k: options[k] for k in v if k in options}}
@@ -517,12 +664,12 @@ class GraspEnv(gym.Env, utils.EzPickle):
                              force_limit_N=check_range("force_limit_N", v["force_limit_N"], 0.0, 10.0, lo_open=True,
                                                        unit="N"),
                              x_offset_m=check_range("x_offset_m", options.get("x_offset_m", x_off), -0.005, 0.005,
-                                                    unit="m"))
+                                                    unit="m"), **real)
 
     # ------------------------------------------------------------------ state (replay, branching)
-    _MODEL_FIELDS = ("qpos_spring", "jnt_stiffness", "dof_damping", "geom_size", "geom_rbound", "geom_aabb",
+    _MODEL_FIELDS = ("geom_type", "geom_quat", "qpos_spring", "jnt_stiffness", "dof_damping", "geom_size", "geom_rbound", "geom_aabb",
                      "geom_pos", "geom_friction", "body_mass", "body_inertia", "body_ipos", "body_iquat")
-    _ENV_FIELDS = ("_k", "_u", "_held_steps", "_frame_geoms")
+    _ENV_FIELDS = ("_k", "_u", "_held_steps", "_frame_geoms", "_kscale", "_rate", "_perturb", "_noise_std")
 
     def get_state(self) -> dict:
         """The complete state after the last ``reset``/``step``, as a dict of copies (see :meth:`set_state`).
@@ -541,7 +688,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
         mujoco.mj_getState(m, d, phys, spec)
         return {"physics": phys, "warning_number": np.array([w.number for w in d.warning]),
                 "model": {f: getattr(m, f).copy() for f in self._MODEL_FIELDS if hasattr(m, f)},
-                "field_H": self.sim.H, "half_z": self.rig.half_z,
+                "field_H": self.sim.H, "half_z": self.rig.half_z, "shape": self.rig.shape,
                 "env": {f: getattr(self, f) for f in self._ENV_FIELDS},
                 "normal_N": list(self._nf), "obs_state": self._state.copy(), "params": self.params,
                 "rng": copy.deepcopy(self.np_random.bit_generator.state),
@@ -563,7 +710,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.sim.coupling.set_field(float(state["field_H"]), force=True)
         for f, v in model.items():
             getattr(m, f)[...] = v
-        self.rig.half_z = state["half_z"]
+        self.rig.half_z, self.rig.shape = state["half_z"], state["shape"]
         mujoco.mj_setState(m, d, phys, spec)
         mujoco.mj_forward(m, d)
         for w, n in zip(d.warning, state["warning_number"]):
@@ -577,10 +724,12 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self._set_extra_state(state.get("extra", {}))
 
     def _extra_state(self) -> dict:
-        return {}
+        """The sim-to-real buffers and noise generator (copies)."""
+        return copy.deepcopy({"fbuf": self._fbuf, "abuf": self._abuf, "noise_rng": self._noise_rng})
 
     def _set_extra_state(self, extra: dict) -> None:
-        pass
+        extra = copy.deepcopy(extra)
+        self._fbuf, self._abuf, self._noise_rng = extra["fbuf"], extra["abuf"], extra["noise_rng"]
 
     @property
     def mj_time_s(self) -> float:

@@ -42,6 +42,8 @@ _SURROGATES: dict = {}
 
 
 
+SHAPES = {"box": int(mujoco.mjtGeom.mjGEOM_BOX), "cylinder": int(mujoco.mjtGeom.mjGEOM_CYLINDER),
+          "sphere": int(mujoco.mjtGeom.mjGEOM_SPHERE)}
 GRIP_SENSOR_SLOTS = 16   # contacts a grip sensor reports (more found: GraspRig.normal_forces falls back to a loop)
 
 
@@ -171,11 +173,23 @@ class GraspRig:
         self.mj_time_s = 0.0      # wall time spent inside mj_step (for the env's overhead measurement)
 
     # ------------------------------------------------------------------ per-episode parameters
-    def set_object(self, size_m, mass_kg: float, friction: float) -> None:
+    def set_object(self, size_m, mass_kg: float, friction: float, shape: str | None = None) -> None:
         """Write the object's size (full extents, as :class:`ObjectSpec`), mass and friction into the model and
-        put the table under it."""
+        put the table under it. ``shape`` ("box", "cylinder" with its axis along y, "sphere"; None = keep the
+        current one) rewrites the geom's type and orientation (MuJoCo dispatches collisions on the type at run
+        time)."""
         m = self.model
         g, b = self.obj_geom, self.obj_body
+        if shape is not None and shape != self.shape:
+            if shape not in SHAPES:
+                raise ParameterError(f"object_shape = {shape!r}; allowed: {', '.join(SHAPES)}")
+            m.geom_type[g] = SHAPES[shape]
+            quat = np.array([1.0, 0.0, 0.0, 0.0])
+            if shape == "cylinder":
+                mujoco.mju_quatZ2Vec(quat, np.array([0.0, 1.0, 0.0]))
+            m.geom_quat[g] = quat
+            m.geom_size[g] = 0.0
+            self.shape = shape
         size = np.asarray(size_m, dtype=float)
         if self.shape == "box":
             half = size / 2
