@@ -323,7 +323,16 @@ class GraspEnv(gym.Env, utils.EzPickle):
     their normal force rises, by up to ≈ 2× for the heaviest objects). All draws come from `self.np_random`,
     always in the same order, so `reset(seed=s)` is reproducible. `reset(options=...)` overrides any of them for one episode:
     `{"randomize": bool, "object_scale": float, "object_size_m": (x, y, z), "mass_kg": float, "friction": float,
-    "field_error": float, "force_limit_N": float, "x_offset_m": float}`.
+    "field_error": float, "force_limit_N": float, "x_offset_m": float}`, and so does it for the sim-to-real options
+    (`obs_noise`, `force_latency_steps`, `action_delay_steps`, `field_slew_kA_m_s`, `finger_stiffness_error`,
+    `object_shape`; see Arguments). They are off by default (the env is then the same, bit for bit, as without
+    them); with `randomize=True` each is drawn from its range in `randomization` when that range is not None
+    (`Randomization(**SIM_TO_REAL)` has the documented default ranges of the Arguments table), after the other
+    draws. Observation noise and force latency change only what the controller sees: rewards and episode ends
+    use the true state. `get_state()` / `set_state(state)` snapshot and restore everything (MuJoCo's state,
+    the model fields the episode wrote, the env's variables and buffers, the rng): an episode can be replayed
+    or branched from any step, bit for bit. :mod:`gripper_twin.env.oracle` labels episodes feasible or not and
+    has a privileged planner.
 
     ## Episode End
     ### Termination
@@ -367,6 +376,12 @@ class GraspEnv(gym.Env, utils.EzPickle):
     | `hold_reward`, `release_reward`, `release_bonus`, `crush_penalty`, `drop_penalty`, `field_cost` | float | 1, 1, 5, 50, 30, 0.01 | reward weights (see Rewards) |
     | `grip_reward`       | float                | `0.0`     | optional shaping weight for gripping before the lift (see Rewards) |
     | `field_rate`        | float or None        | `None`    | slew-rate limit of the field driver (fraction of the max field per s) |
+    | `obs_noise`         | float or 16 floats   | `0.0`     | sim-to-real: Gaussian observation noise, × `OBS_NOISE_STD` (per channel, its unit: tips 0.2 mm, forces 0.02 N, object position 0.5 mm, velocity 0.02 m/s, base height 0.1 mm, field/time/limit exact) in [0, 10], or the 16 standard deviations themselves (channel units, each in [0, the channel's span]); default range (0, 1) |
+    | `force_latency_steps` | int                | `0`       | sim-to-real: the force channels (4, 5) show the forces of n control steps ago (0 before the episode), n in [0, 25]; default range (0, 2) |
+    | `action_delay_steps` | int                 | `0`       | sim-to-real: the field driver applies the action of n control steps ago (field 0 before), n in [0, 25]; default range (0, 2) |
+    | `field_slew_kA_m_s` | float or None        | `None`    | sim-to-real: slew-rate limit of the field in kA/m per s, in (0, 10⁶] (combined with `field_rate`: the tighter wins); default range (1000, 5000) |
+    | `finger_stiffness_error` | float           | `0.0`     | sim-to-real: the fingers' joint stiffness (and its proportional damping) is (1 + e) × the model file's calibrated value, e in [−0.5, 0.5]; default range (−0.1, 0.1) |
+    | `object_shape`      | str or None          | `None`    | sim-to-real: "box", "cylinder" (axis along y) or "sphere", with the object's first extent as width/diameter (None = the design's shape); default range: all three |
     | `render_mode`       | str or None          | `None`    | "rgb_array" (offscreen: MUJOCO_GL=egl or osmesa) or "human" (needs a display) |
     | `width`, `height`   | int                  | 480, 480  | rgb_array image size                                                |
     | `camera`            | str                  | `"front"` | MJCF camera ("front", "perspective")                                |
