@@ -23,8 +23,9 @@ weight comes onto it), so the labels are checked against the planner below in th
 rig itself, by branching the env from its reset state (:meth:`GraspEnv.get_state` / ``set_state``) and rolling
 out a family of schedules: the *true* field (the command divided by 1 + e, so the calibration error is
 cancelled) ramped over ``ramp_steps`` to a level, held through lift, hold and lower, then reversed
-(``release_command``) from a release step. It tries the levels on a grid, the physics-informed window first,
-and keeps the middle of the longest run of successful levels (the largest margin on both sides). The env is
+(``release_command``) from a release step. It tries the levels on a grid, refines between a level that drops
+the object and the next that crushes it (a force window narrower than the grid step), and keeps the middle of
+the longest run of successful levels (the largest margin on both sides). The env is
 deterministic, so the executed episode is the planned one. If no candidate succeeds it falls back to level
 0.5 at the release phase (``found`` is False) and fails like any other policy would.
 """
@@ -127,12 +128,13 @@ class OracleController:
     steps before the release phase tried when no level succeeds with release at the phase start."""
 
     def __init__(self, levels=None, ramp_steps: int = 10, release_command: float = -0.3,
-                 release_offsets=(0, 4)):
+                 release_offsets=(0, 4), refine: int = 8):
         self.levels = np.round(np.arange(0.20, 1.001, 0.05), 4) if levels is None else np.asarray(levels, float)
         if ramp_steps < 1:
             raise ParameterError(f"ramp_steps = {ramp_steps!r} must be an integer >= 1")
         self.ramp_steps, self.release_command = int(ramp_steps), float(release_command)
         self.release_offsets = tuple(int(o) for o in release_offsets)
+        self.refine = int(refine)
         self.discrete = False
         self.rollouts = 0
 
@@ -146,44 +148,58 @@ class OracleController:
         return [self.release_command if k >= k_rel else cmd * min(1.0, (k + 1) / self.ramp_steps)
                 for k in range(u.n_steps)]
 
-    def _rollout(self, env, actions) -> bool:
+    def _rollout(self, env, actions) -> str:
+        """Outcome of an open-loop rollout: "success", "crushed", "dropped" or "failed"."""
         self.rollouts += 1
         for a in actions:
             _, _, terminated, truncated, info = env.step(np.array([a], dtype=np.float32))
             if terminated or truncated:
-                return bool(info.get("is_success", False))
-        return False
+                if info.get("is_success", False):
+                    return "success"
+                return "crushed" if info["crushed"] else "dropped" if info["dropped"] else "failed"
+        return "failed"
+
+    def _search(self, env, snap, levels, off):
+        """The middle of the longest run of successful levels (None if none), and the outcomes."""
+        out = []
+        for lv in levels:
+            env.set_state(snap)
+            out.append(self._rollout(env, self._actions(env, float(lv), off)))
+        best, i = None, 0
+        while i < len(out):
+            if out[i] == "success":
+                j = i
+                while j + 1 < len(out) and out[j + 1] == "success":
+                    j += 1
+                if best is None or j - i > best[1] - best[0]:
+                    best = (i, j)
+                i = j + 1
+            else:
+                i += 1
+        return (None if best is None else float(levels[(best[0] + best[1]) // 2])), out
 
     def plan(self, env):
-        """(actions, found): the planned schedule from the env's current (reset) state; the state is restored."""
+        """(actions, found): the planned schedule from the env's current (reset) state; the state is restored.
+
+        A coarse pass over ``levels``; where a level drops the object and the next one crushes it (a force
+        window narrower than the grid step), ``refine`` levels in between; then the earlier release steps."""
         u = env.unwrapped
         snap = u.get_state()
-        best = None
         try:
             for off in self.release_offsets:
-                ok = []
-                for lv in self.levels:
-                    u.set_state(snap)
-                    ok.append(self._rollout(u, self._actions(u, lv, off)))
-                runs, i = [], 0
-                while i < len(ok):
-                    if ok[i]:
-                        j = i
-                        while j + 1 < len(ok) and ok[j + 1]:
-                            j += 1
-                        runs.append((j - i, i, j))
-                        i = j + 1
-                    else:
-                        i += 1
-                if runs:
-                    _, i, j = max(runs)
-                    best = self._actions(u, float(self.levels[(i + j) // 2]), off)
-                    break
+                level, out = self._search(u, snap, self.levels, off)
+                if level is None:
+                    for i in range(len(out) - 1):
+                        if out[i] == "dropped" and out[i + 1] == "crushed":
+                            fine = np.linspace(self.levels[i], self.levels[i + 1], self.refine + 2)[1:-1]
+                            level, _ = self._search(u, snap, fine, off)
+                            if level is not None:
+                                break
+                if level is not None:
+                    return self._actions(u, level, off), True
         finally:
             u.set_state(snap)
-        if best is None:
-            return self._actions(u, 0.5, 0), False
-        return best, True
+        return self._actions(u, 0.5, 0), False
 
     # ------------------------------------------------------------------ policy protocol
     def reset(self, env, seed=None):
