@@ -86,7 +86,7 @@ def test_obviously_infeasible_episode_is_labelled_so_and_no_policy_succeeds(env)
     lab = feasibility(env.params, env, force_map_for(env))
     assert not lab.feasible and lab.reason == "window"
     assert lab.required_N == pytest.approx(0.05 * (9.81 + lift_acceleration(env.schedule)) / 0.6)
-    oracle = OracleController()
+    oracle = OracleController(levels=np.arange(0.3, 1.01, 0.1), release_offsets=(0, 4), refine=3)
     for policy in (oracle, ScriptedController()):
         _, ok, *_ = run_episode(env, policy, seed=0, options=opts)
         assert not ok
