@@ -217,7 +217,6 @@ def test_force_limit_holds_for_other_ramps_and_limits(ramp_s, limit_N, release_s
 def test_cli_scene_list_and_run(tmp_path, capsys):
     import json
 
-    import gripper_twin.scenes.commands  # noqa: F401  (registers "scene")
     from gripper_twin import cli
 
     assert cli.main(["scene", "list"]) == 0
