@@ -3,20 +3,23 @@ from __future__ import annotations
 
 from .common import add_json_arg, write_json
 
-EVALUATE_HELP = "grasp env: success rate, mean return, max force of a policy (scripted | random | trained | FILE)"
+EVALUATE_HELP = ("grasp env: success rate (over all and over feasible episodes), mean return, max force of a policy "
+                 "(scripted | random | trained | oracle | FILE)")
 TRAIN_HELP = "grasp env: train a policy (CEM, numpy only; or PPO with Stable-Baselines3)"
 ENV_HELP = "grasp env: throughput bench, gymnasium check_env, render an episode"
 
 
 # ---------------------------------------------------------------------------------------------- evaluate
 def add_evaluate_args(p) -> None:
-    p.add_argument("--policy", default="scripted", help="scripted | random | trained (the shipped CEM policy, models/grasp_cem) | FILE "
-                        "(.npz from train --algo cem, .zip from PPO)")
+    p.add_argument("--policy", default="scripted", help="scripted | random | trained (the shipped CEM policy, models/grasp_cem) | "
+                        "oracle (privileged planner, Grasp-v0 only) | FILE (.npz from train --algo cem, .zip from PPO)")
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
     p.add_argument("--seed", type=int, default=1_000_000,
                    help="first episode seed (default 1000000: held out, training uses seeds below it)")
     p.add_argument("--env", default="GripperTwin/Grasp-v0", choices=("GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"))
     p.add_argument("--no-randomize", action="store_true", help="nominal object and calibration (default: randomised)")
+    p.add_argument("--sim-to-real", action="store_true",
+                   help="also randomise the sim-to-real options over their documented ranges (gripper_twin.env.grasp.SIM_TO_REAL)")
     add_json_arg(p, help="write the summary as JSON")
 
 
@@ -26,18 +29,27 @@ def run_evaluate(args) -> int:
 
     check_range("--episodes", args.episodes, 1, 1e7)
     policy = load_policy(args.policy)
-    res = evaluate(policy, args.env, args.episodes, args.seed, randomize=not args.no_randomize, progress=True)
+    from ..env.grasp import SIM_TO_REAL
+
+    kw = dict(randomization=SIM_TO_REAL) if args.sim_to_real else None
+    res = evaluate(policy, args.env, args.episodes, args.seed, randomize=not args.no_randomize, progress=True,
+                   env_kwargs=kw)
     s = res.summary()
     print(f"gripper-twin evaluate: policy {args.policy}, {args.env}, {s['episodes']} episodes from seed {args.seed}, "
-          f"randomisation {'off' if args.no_randomize else 'on'}")
-    print(f"  success rate {s['success_rate'] * 100:.1f} % ({res.successes}/{res.episodes})")
+          f"randomisation {'off' if args.no_randomize else 'on'}{', sim-to-real on' if args.sim_to_real else ''}")
+    print(f"  success rate {s['success_rate'] * 100:.1f} % ± {s['success_rate_se'] * 100:.1f} ({res.successes}/{res.episodes})")
+    print(f"  feasible     {s['feasible_fraction'] * 100:.1f} % ± {s['feasible_fraction_se'] * 100:.1f} of the episodes "
+          f"(2μN ≥ m(g + a) within the force limit and the field's reach: gripper_twin.env.oracle)")
+    print(f"  on feasible  {s['success_rate_feasible'] * 100:.1f} % ± {s['success_rate_feasible_se'] * 100:.1f} "
+          f"({round(s['success_rate_feasible'] * s['feasible'])}/{s['feasible']}); successes on infeasible ones: "
+          f"{s['successes_infeasible']}")
     print(f"  mean return  {s['mean_return']:.2f} (std {s['std_return']:.2f})")
     print(f"  max force    {s['max_force_N']:.3f} N (mean of the episodes' maxima {s['mean_max_force_N']:.3f} N)")
     print("  outcomes     " + ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items())))
     print(f"  {s['steps']} env steps in {s['wall_s']:.1f} s ({s['steps'] / max(s['wall_s'], 1e-9):.0f} steps/s)")
     if args.json:
         write_json(args.json, {"policy": args.policy, "env": args.env, "seed": args.seed,
-                               "randomize": not args.no_randomize, **s})
+                               "randomize": not args.no_randomize, "sim_to_real": args.sim_to_real, **s})
     return 0
 
 
