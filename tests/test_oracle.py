@@ -124,3 +124,17 @@ def test_feasibility_summary_by_hand():
     assert s["success_rate_feasible"] == pytest.approx(2 / 3)
     assert s["success_rate_feasible_se"] == pytest.approx(math.sqrt(2 / 3 * 1 / 3 / 3))
     assert s["successes_infeasible"] == 0
+
+
+def test_evaluate_cli_reports_feasibility(capsys, tmp_path):
+    """The adapter prints the feasible fraction and the success over feasible episodes, and writes them."""
+    import json
+
+    from gripper_twin.cli import main
+
+    out = tmp_path / "s.json"
+    assert main(["evaluate", "--policy", "scripted", "--episodes", "2", "--no-randomize", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "feasible     100.0 %" in text and "on feasible  100.0 %" in text
+    s = json.loads(out.read_text())
+    assert s["feasible"] == 2 and s["success_rate_feasible"] == s["success_rate"] == 1.0
