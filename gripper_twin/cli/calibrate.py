@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .common import add_json_arg, write_json
 
-CALIBRATE_HELP = "fit model-file parameters to measurements (CSV), with 95 % intervals and identifiability"
+CALIBRATE_HELP = "fit model-file parameters to measurements (CSV), with 95-percent intervals and identifiability"
 
 
 def add_calibrate_args(p) -> None:
@@ -16,7 +16,7 @@ def add_calibrate_args(p) -> None:
                    "mae.shear_modulus_kPa,mae.remanent_magnetization_kA_m")
     p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="least_squares loss")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
-    p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and 95 %% band")
+    p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and the 95-percent band")
     add_json_arg(p)
 
 
