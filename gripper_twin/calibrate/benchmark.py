@@ -88,6 +88,10 @@ def example(out_png="docs/calibration.png", out_dir="docs/calibration_example") 
 
     mf = load_model_file(PAPER, {"geometry.niti_thickness_mm": 0.0, "solver.mesh": "draft"})
     os.makedirs(out_dir, exist_ok=True)
+    from ..model_file import write_model_file
+
+    write_model_file(os.path.join(out_dir, "model.toml"), mf.model, mf.scales, steps=mf.steps,
+                     field_steps=mf.field_steps, name="pure_mae_finger", description="the paper finger without NiTi")
     fields = np.linspace(10, 60, 11)
     prog = os.path.join(out_dir, "loaded.toml")
     with open(prog, "w") as f:
