@@ -72,7 +72,12 @@ class ForwardModel:
         s = self._solvers.get(key)
         if s is None:
             s = self._solvers[key] = _solver_class(model.solver.dimension)(model)
-        s.model = model   # materials change between evaluations; mesh and caches depend on geometry/solver only
+        elif s.model != model:
+            # materials change between evaluations; the mesh and bases depend on geometry/solver only. The linear
+            # solvers' factorisations are released (a fresh PARDISO analysis per parameter set: reusing it across
+            # parameter sets crashed MKL in the CLI run of the README example)
+            s.close()
+        s.model = model
         return s
 
     def predict(self, values: dict) -> list[np.ndarray]:
