@@ -1,0 +1,150 @@
+"""The 2-D cantilever with a rigid obstacle: Newton on the contact residual, Uzawa augmentations per load step.
+
+:class:`ContactCantilever` is a :class:`~.solver.Cantilever` whose assemble callback
+(:meth:`residual_and_tangent`) adds the contact residual and tangent of :mod:`.contact`, and whose
+:meth:`solve_step` wraps the plain step in the augmented-Lagrangian loop: solve with the multipliers held,
+update them (λ ← p, τ), repeat until the penetration tolerance is met (:mod:`.contact`, module doc). The
+load stepping (step cuts on failure) is the solver's own: a step whose augmentations do not converge is a
+:class:`~.solver.StepFailure` whose reason names the contact (obstacle, active points, penetration), so the
+solver's refusal (ConvergenceError) names it too. Contact is switched on and off with ``enabled`` (the
+finger is programmed without the object, then the object is placed).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contact import ContactHistory, ContactPoints, ContactSettings, ContactSurface, FaceContact
+from .solver import NOISE_FACTOR, Cantilever, SolverState, StepFailure
+
+
+@dataclass
+class ContactSolverState(SolverState):
+    """A converged state with the contact history of its face points and the contact law evaluated there."""
+
+    contact: ContactHistory | None = None
+    points: ContactPoints | None = None
+    uzawa: int = 0
+    active_changes: int = 0
+
+    def copy(self) -> "ContactSolverState":
+        return ContactSolverState(self.u.copy(), self.niti.copy(), self.load,
+                                  None if self.contact is None else self.contact.copy(), self.points,
+                                  self.uzawa, self.active_changes)
+
+
+class ContactCantilever(Cantilever):
+    """Cantilever + one rigid obstacle touching its top (MAE) face and end face."""
+
+    def __init__(self, model=None, obstacle=None, settings: ContactSettings | None = None):
+        super().__init__(model)
+        self.contact_settings = settings or ContactSettings()
+        surface = ContactSurface(self.mesh, self.model.solver.order, self.model.geometry.length,
+                                 self.contact_settings.faces, self.contact_settings.points)
+        self.contact = FaceContact(surface, obstacle, self.contact_settings)
+        self.enabled = obstacle is not None
+        self._ctx = None            # (history, λ_N, λ_T) held during one Newton solve
+        self.contact_log: list[dict] = []
+
+    def set_obstacle(self, obstacle):
+        self.contact.obstacle = obstacle
+        self.enabled = obstacle is not None
+
+    def initial_state(self) -> ContactSolverState:
+        s = super().initial_state()
+        return self.with_history(s)
+
+    def with_history(self, s: SolverState) -> ContactSolverState:
+        """``s`` as a ContactSolverState with an untouched contact history (x_prev = its current face positions)."""
+        h = self.contact.surface.initial_history()
+        h.x_prev = self.contact.surface.positions(s.u)
+        return ContactSolverState(s.u.copy(), s.niti.copy(), s.load, h)
+
+    # ------------------------------------------------------------------ the assemble callback
+    def residual_and_tangent(self, u, laws, f_ext, scatter, want_noise: bool = True):
+        r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
+        if r is None or not self.enabled or self._ctx is None:
+            return r, K, diag
+        hist, lam_n, lam_t = self._ctx
+        cp, absn = self.contact.add_to(u, hist, lam_n, lam_t, r, K, scatter, self.ndof)
+        if not np.all(np.isfinite(cp.g)):
+            return r * np.nan, K, diag  # Newton reports a non-finite residual
+        if want_noise:
+            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * absn
+        return r, K, diag
+
+    # ------------------------------------------------------------------ one load step
+    def solve_step(self, a, load, c, s, predictor=None):
+        if not self.enabled:
+            st, info = super().solve_step(a, load, c, s, predictor)
+            return self._wrap(st, a), info
+        cs = self.contact_settings
+        hist = a.contact if isinstance(a, ContactSolverState) and a.contact is not None else self.with_history(a).contact
+        lam_n, lam_t = hist.lam_n.copy(), hist.lam_t.copy()
+        pred, prev_active, changes, newton_its = predictor, hist.active, 0, 0
+        cp, pen = None, 0.0
+        for k in range(cs.max_uzawa):
+            self._ctx = (hist, lam_n, lam_t)
+            try:
+                base, info = super().solve_step(a, load, c, s, pred)
+            except StepFailure as f:
+                raise StepFailure(f"{f.reason} ({self._describe(cp, pen, k)})", f.history, f.where,
+                                  f.min_stretch) from None
+            finally:
+                self._ctx = None
+            newton_its += info["iterations"]
+            cp = self.contact.evaluate(base.u, hist, lam_n, lam_t)
+            pen = self.contact.penetration(cp)
+            changes += int(np.count_nonzero(cp.active != prev_active))
+            prev_active = cp.active
+            settled = True
+            if cs.mu > 0.0:  # the slip bound uses λ_N: the multipliers must have settled too
+                scale = max(float(cp.p.max(initial=0.0)), 1e-12)
+                dl = max(float(np.max(np.abs(cp.p - lam_n), initial=0.0)) * cs.mu,
+                         float(np.max(np.abs(cp.tau - lam_t), initial=0.0)))
+                settled = dl <= 1e-3 * scale
+            if pen <= cs.tol and settled:
+                info = dict(info, iterations=newton_its, uzawa=k + 1)
+                new_hist = ContactHistory(cp.p.copy(), cp.tau.copy(), cp.x.copy(), cp.active.copy())
+                return ContactSolverState(base.u, base.niti, base.load, new_hist, cp, k + 1, changes), info
+            lam_n, lam_t = cp.p.copy(), cp.tau.copy()
+            pred = base.u
+        raise StepFailure(f"contact with {self._obstacle_text()}: the augmented Lagrangian did not meet the "
+                          f"penetration tolerance {cs.tol:.3g} h in {cs.max_uzawa} augmentations "
+                          f"({self._describe(cp, pen, cs.max_uzawa)})", [], None)
+
+    def _wrap(self, st: SolverState, a) -> ContactSolverState:
+        h = a.contact if isinstance(a, ContactSolverState) and a.contact is not None else None
+        out = self.with_history(st)
+        if h is not None:  # contact off: no force, the points follow the finger
+            out.contact.lam_n[:] = 0.0
+            out.contact.lam_t[:] = 0.0
+        return out
+
+    def _obstacle_text(self) -> str:
+        o = self.contact.obstacle
+        return o.describe() if hasattr(o, "describe") else repr(o)
+
+    def _describe(self, cp, pen, k) -> str:
+        n_act = int(cp.active.sum()) if cp is not None else 0
+        return (f"contact with {self._obstacle_text()}: {n_act} active face points, penetration {pen:.3g} h "
+                f"after {k} augmentations")
+
+    def record(self, state, stage, step, info, cuts):
+        rec = super().record(state, stage, step, info, cuts)
+        cp = getattr(state, "points", None)
+        entry = {"stage": stage, "step": step, "H": state.load.H, "uzawa": getattr(state, "uzawa", 0),
+                 "newton_iterations": info["iterations"], "cuts": cuts,
+                 "active_changes": getattr(state, "active_changes", 0)}
+        if cp is not None and self.enabled:
+            fn, ft = self.contact.resultant(cp)
+            entry.update(force_normal=fn, force_tangential=ft, patch=self.contact.patch(cp),
+                         penetration=self.contact.penetration(cp), active_points=int(cp.active.sum()),
+                         sticking_points=int(cp.stick.sum()), profile=self.contact.pressure_profile(cp))
+        else:
+            z = np.zeros(2)
+            entry.update(force_normal=z, force_tangential=z, patch=None, penetration=0.0, active_points=0,
+                         sticking_points=0, profile=None)
+        self.contact_log.append(entry)
+        return rec
