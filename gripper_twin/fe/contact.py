@@ -7,11 +7,14 @@ Per load step the multipliers (nominal tractions, force per reference length) λ
 while Newton solves, and updated between solves (Uzawa, Alart & Curnier / Simo & Laursen 1992):
 
     p = max(0, λ_N − ε_N g)                                   (1) normal pressure
-    τ_trial = λ_T − ε_T t·(x − x_prev),  τ = τ_trial if |τ_trial| ≤ μ λ_N else μ λ_N sign(τ_trial)   (2)
+    τ_trial = λ_T − ε_T t·(x − x_prev),  τ = μ λ_N tanh(τ_trial / (μ λ_N))                     (2)
 
-(x_prev: the point's position at the last converged step). The traction on the finger p n + τ t enters
+(x_prev: the point's position at the last converged step). (2) is a smooth (regularised) return map:
+τ ≈ τ_trial (stick) well below the slip bound μ λ_N, τ → ±μ λ_N (slip) above it; being smooth, the
+stick/slip transition cannot make Newton cycle between two states, as a sharp return map did (measured:
+a two-state cycle in the end-face grip). "sticking" points are reported as those with |τ_trial| ≤ μ λ_N. The traction on the finger p n + τ t enters
 the residual as −∫ N (p n + τ t) ds and the tangent as ∫ N N D ds with D = ε_N n⊗n − p ∂n/∂x (active
-points) + ε_T t⊗t (sticking points): exact for the normal part, for the tangential part exact on flat faces
+points) + ε_T (dτ/dτ_trial) t⊗t: exact for the normal part, for the tangential part exact on flat faces
 (the derivative of t on a curved obstacle is left out). Friction uses the slip bound μ λ_N of the previous
 Uzawa iterate (a Tresca problem per solve, with a symmetric tangent); the Uzawa fixed point is Coulomb's law.
 
@@ -21,8 +24,9 @@ Chatter: p in (1) is a continuous, piecewise-linear function of u, so a point le
 force to zero continuously (semi-smooth Newton) instead of switching a constraint; the multipliers change
 only between converged solves, so one solve cannot cycle between active sets. At the kink p_trial = 0 either
 one-sided derivative is a valid (generalised) Jacobian; points within ``tol`` of touching (p_trial > −ε_N·tol)
-take the contact side, so that a Newton iterate arriving just outside the obstacle does not step through it
-with the contact-free tangent. Active-set changes per step are counted and reported.
+take the contact side in the first assembly of a solve, so that a predictor arriving just outside the
+obstacle does not step through it with the contact-free tangent (later iterations use the exact side, so
+quadratic convergence is kept). Active-set changes per step are counted and reported.
 """
 from __future__ import annotations
 
@@ -51,15 +55,17 @@ def lobatto_facet_rule(n: int):
 
 @dataclass(frozen=True)
 class ContactSettings:
-    """penalty ε_N and ε_T (in G_MAE/h per h: traction per unit gap), penetration tolerance ``tol`` (h),
+    """penalty ε_N and ε_T (traction per unit gap, in units of the shear modulus of the cell under the point per h:
+    ε = penalty·G_cell), penetration tolerance ``tol`` (h),
     Coulomb coefficient ``mu`` (0: frictionless), ``max_uzawa`` augmentations per step, contact ``faces``."""
 
-    penalty: float = 10.0            # ≈ 10 G_MAE/h: softer than the MAE cell so onsets need no step cuts
+    penalty: float = 10.0            # × G_cell / h: ≈ 10× the cell's own stiffness, onsets need no step cuts
     penalty_t: float | None = None   # None: = penalty
     tol: float = 1.0e-3
     mu: float = 0.0
     max_uzawa: int = 30
     faces: tuple[str, ...] = FACES
+    bonded: bool = False             # tied (bilateral, no slip): the held-patch limit of grip.py, for checks
     points: int = 5                  # Gauss–Lobatto points per facet (the ends included)
 
     def __post_init__(self):
@@ -90,9 +96,11 @@ class ContactHistory:
     lam_t: np.ndarray
     x_prev: np.ndarray
     active: np.ndarray
+    g0: np.ndarray | float = 0.0    # bonded: the gap at placement (the tie holds g = g0)
 
     def copy(self) -> "ContactHistory":
-        return ContactHistory(self.lam_n.copy(), self.lam_t.copy(), self.x_prev.copy(), self.active.copy())
+        g0 = self.g0.copy() if isinstance(self.g0, np.ndarray) else self.g0
+        return ContactHistory(self.lam_n.copy(), self.lam_t.copy(), self.x_prev.copy(), self.active.copy(), g0)
 
 
 class ContactSurface:
@@ -102,7 +110,7 @@ class ContactSurface:
     adjacent cell, W (nf, nq) weights × reference length, X (nf, nq, 2) reference positions, s (nf, nq) the
     arc length along the contact surface from the clamp (top face: s = x; end face: s = l + (1 − y))."""
 
-    def __init__(self, mesh, order: int, length: float, faces=FACES, points: int = 5):
+    def __init__(self, mesh, order: int, length: float, faces=FACES, points: int = 5, cell_modulus=None):
         element = ElementTriP2() if order == 2 else ElementTriP1()
         sel = []
         if "top" in faces:
@@ -121,6 +129,9 @@ class ContactSurface:
         on_tip = np.isclose(self.X[..., 0], length) & (self.X[..., 1] < 1.0 - 1e-12)
         self.s = np.where(on_tip, length + (1.0 - self.X[..., 1]), self.X[..., 0])
         self.length = length
+        #: shear modulus of the cell under each point (G_MAE = 1; NiTi ≈ 10⁴): the penalty scales with it
+        cm = np.ones(mesh.t.shape[1]) if cell_modulus is None else np.asarray(cell_modulus, float)
+        self.modulus = np.broadcast_to(cm[np.asarray(fb.tind)][:, None], self.W.shape).copy()
 
     def positions(self, u: np.ndarray) -> np.ndarray:
         ue = u[self.edofs].reshape(self.edofs.shape[0], -1, 2)  # (nf, nb, 2)
@@ -145,6 +156,7 @@ class ContactPoints:
     stick: np.ndarray
     Hn: np.ndarray = field(repr=False, default=None)
     near: np.ndarray = field(repr=False, default=None)
+    dtau: np.ndarray = field(repr=False, default=None)
 
 
 class FaceContact:
@@ -156,26 +168,41 @@ class FaceContact:
         self.settings = settings
         self._slots: dict = {}
 
-    def evaluate(self, u: np.ndarray, hist: ContactHistory, lam_n: np.ndarray, lam_t: np.ndarray) -> ContactPoints:
+    def evaluate(self, u: np.ndarray, hist: ContactHistory, lam_n: np.ndarray, lam_t: np.ndarray,
+                 first: bool = False) -> ContactPoints:
+        """The contact law at displacement u; ``first``: the first assembly of a solve (tangent band, module doc)."""
         st = self.settings
         x = self.surface.positions(u)
         g, n, Hn = self.obstacle.gap(x)
+        if st.bonded:
+            g = g - hist.g0
         t = np.stack([-n[..., 1], n[..., 0]], axis=-1)
-        p_trial = lam_n - st.penalty * g
-        active = p_trial > 0.0
+        eps_n = st.penalty * self.surface.modulus
+        eps_t = st.eps_t * self.surface.modulus
+        p_trial = lam_n - eps_n * g
+        active = p_trial > 0.0 if not st.bonded else np.ones(g.shape, dtype=bool)
         p = np.where(active, p_trial, 0.0)
-        near = p_trial > -st.penalty * st.tol  # within tol of touching: the tangent takes the contact side
-        if st.mu > 0.0:
+        near = (p_trial > -eps_n * st.tol) if first else active
+        if st.bonded:
             slip = np.einsum("fqi,fqi->fq", t, x - hist.x_prev)
-            tau_trial = np.where(active, lam_t - st.eps_t * slip, 0.0)
+            tau = lam_t - eps_t * slip
+            stick = active
+            dtau = np.ones(g.shape)
+        elif st.mu > 0.0:
+            slip = np.einsum("fqi,fqi->fq", t, x - hist.x_prev)
+            tau_trial = np.where(active, lam_t - eps_t * slip, 0.0)
             bound = st.mu * np.maximum(lam_n, 0.0)
+            has = active & (bound > 0.0)                          # no slip bound yet: frictionless
+            th = np.tanh(tau_trial / np.where(has, bound, 1.0))
+            tau = np.where(has, bound * th, 0.0)
+            dtau = np.where(has, 1.0 - th * th, 0.0)              # dτ/dτ_trial
             stick = active & (np.abs(tau_trial) <= bound)
-            tau = np.where(stick, tau_trial, np.sign(tau_trial) * bound)
-            tau = np.where(active, tau, 0.0)
         else:
             stick = np.zeros_like(active)
             tau = np.zeros_like(p)
-        return ContactPoints(x=x, g=g, n=n, t=t, p=p, tau=tau, active=active, stick=stick, Hn=Hn, near=near)
+            dtau = tau
+        return ContactPoints(x=x, g=g, n=n, t=t, p=p, tau=tau, active=active, stick=stick, Hn=Hn, near=near,
+                             dtau=dtau)
 
     def element_terms(self, cp: ContactPoints, want_tangent: bool):
         """Element residual vectors (nf, m), their |terms| and tangent matrices (nf, m, m) (or None)."""
@@ -189,19 +216,20 @@ class FaceContact:
             return re, re_abs, None
         st = self.settings
         nn = cp.n[..., :, None] * cp.n[..., None, :]
-        D = np.where(cp.near[..., None, None], st.penalty * nn - cp.p[..., None, None] * cp.Hn, 0.0)
-        if st.mu > 0.0:
+        eps_n = (st.penalty * S.modulus)[..., None, None]
+        D = np.where(cp.near[..., None, None], eps_n * nn - cp.p[..., None, None] * cp.Hn, 0.0)
+        if st.mu > 0.0 or st.bonded:
             tt = cp.t[..., :, None] * cp.t[..., None, :]
-            D = D + np.where(cp.stick[..., None, None], st.eps_t * tt, 0.0)
+            D = D + (st.eps_t * S.modulus * cp.dtau)[..., None, None] * tt
         # K[(a,i),(b,j)] = Σ_q W N_a N_b D_ij
         ke = np.einsum("fqa,fqb,fqij->faibj", NW, S.N, D).reshape(nf, 2 * nb, 2 * nb)
         return re, re_abs, ke
 
-    def add_to(self, u, hist, lam_n, lam_t, r: np.ndarray, K, scatter, ndof: int):
+    def add_to(self, u, hist, lam_n, lam_t, r: np.ndarray, K, scatter, ndof: int, first: bool = False):
         """Add the contact residual to r (in place) and the tangent to K (CSR on ``scatter.free``, in place).
 
         Returns (contact points, ‖|terms|‖ for the round-off floor)."""
-        cp = self.evaluate(u, hist, lam_n, lam_t)
+        cp = self.evaluate(u, hist, lam_n, lam_t, first)
         re, re_abs, ke = self.element_terms(cp, K is not None)
         ed = self.surface.edofs
         r += np.bincount(ed.ravel(), weights=re.ravel(), minlength=ndof)
@@ -239,8 +267,12 @@ class FaceContact:
         return keep, slot
 
     # ------------------------------------------------------------------ multipliers and outputs
-    def penetration(self, cp: ContactPoints) -> float:
-        """Largest penetration max(−g) over the active points (0 if none), in h."""
+    def penetration(self, cp: ContactPoints, hist: ContactHistory | None = None) -> float:
+        """Largest penetration max(−g) over the active points (0 if none), in h; bonded: the largest |g| and
+        tangential drift |t·(x − x_prev)| from ``hist``."""
+        if self.settings.bonded:
+            drift = 0.0 if hist is None else float(np.abs(np.einsum("fqi,fqi->fq", cp.t, cp.x - hist.x_prev)).max())
+            return max(float(np.abs(cp.g).max()), drift)
         return float(np.max(-cp.g[cp.active], initial=0.0))
 
     def resultant(self, cp: ContactPoints) -> tuple[np.ndarray, np.ndarray]:

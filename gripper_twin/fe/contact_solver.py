@@ -40,11 +40,15 @@ class ContactCantilever(Cantilever):
     def __init__(self, model=None, obstacle=None, settings: ContactSettings | None = None):
         super().__init__(model)
         self.contact_settings = settings or ContactSettings()
+        G_cell = np.ones(self.mesh.t.shape[1])
+        if self.g_niti.n_elements:  # the NiTi cells: martensite shear modulus (the softer phase)
+            p = self.model.niti
+            G_cell[self.g_niti.elements] = p.E_M / (2.0 * (1.0 + p.nu))
         surface = ContactSurface(self.mesh, self.model.solver.order, self.model.geometry.length,
-                                 self.contact_settings.faces, self.contact_settings.points)
+                                 self.contact_settings.faces, self.contact_settings.points, G_cell)
         self.contact = FaceContact(surface, obstacle, self.contact_settings)
         self.enabled = obstacle is not None
-        self._ctx = None            # (history, λ_N, λ_T) held during one Newton solve
+        self._ctx = None            # (history, λ_N, λ_T, assemblies so far) held during one Newton solve
         self.contact_log: list[dict] = []
 
     def set_obstacle(self, obstacle):
@@ -59,6 +63,8 @@ class ContactCantilever(Cantilever):
         """``s`` as a ContactSolverState with an untouched contact history (x_prev = its current face positions)."""
         h = self.contact.surface.initial_history()
         h.x_prev = self.contact.surface.positions(s.u)
+        if self.contact_settings.bonded and self.contact.obstacle is not None:
+            h.g0 = self.contact.obstacle.gap(h.x_prev)[0]
         return ContactSolverState(s.u.copy(), s.niti.copy(), s.load, h)
 
     # ------------------------------------------------------------------ the assemble callback
@@ -66,8 +72,9 @@ class ContactCantilever(Cantilever):
         r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
         if r is None or not self.enabled or self._ctx is None:
             return r, K, diag
-        hist, lam_n, lam_t = self._ctx
-        cp, absn = self.contact.add_to(u, hist, lam_n, lam_t, r, K, scatter, self.ndof)
+        hist, lam_n, lam_t, calls = self._ctx
+        self._ctx = (hist, lam_n, lam_t, calls + 1)
+        cp, absn = self.contact.add_to(u, hist, lam_n, lam_t, r, K, scatter, self.ndof, first=calls == 0)
         if not np.all(np.isfinite(cp.g)):
             return r * np.nan, K, diag  # Newton reports a non-finite residual
         if want_noise:
@@ -83,9 +90,10 @@ class ContactCantilever(Cantilever):
         hist = a.contact if isinstance(a, ContactSolverState) and a.contact is not None else self.with_history(a).contact
         lam_n, lam_t = hist.lam_n.copy(), hist.lam_t.copy()
         pred, prev_active, changes, newton_its = predictor, hist.active, 0, 0
+        touched = hist.active.copy()
         cp, pen = None, 0.0
         for k in range(cs.max_uzawa):
-            self._ctx = (hist, lam_n, lam_t)
+            self._ctx = (hist, lam_n, lam_t, 0)
             try:
                 base, info = super().solve_step(a, load, c, s, pred)
             except StepFailure as f:
@@ -95,7 +103,7 @@ class ContactCantilever(Cantilever):
                 self._ctx = None
             newton_its += info["iterations"]
             cp = self.contact.evaluate(base.u, hist, lam_n, lam_t)
-            pen = self.contact.penetration(cp)
+            pen = self.contact.penetration(cp, hist)
             changes += int(np.count_nonzero(cp.active != prev_active))
             prev_active = cp.active
             settled = True
@@ -106,9 +114,19 @@ class ContactCantilever(Cantilever):
                 settled = dl <= 1e-3 * scale
             if pen <= cs.tol and settled:
                 info = dict(info, iterations=newton_its, uzawa=k + 1)
-                new_hist = ContactHistory(cp.p.copy(), cp.tau.copy(), cp.x.copy(), cp.active.copy())
+                new_hist = ContactHistory(cp.p.copy(), cp.tau.copy(),
+                                          hist.x_prev if cs.bonded else cp.x.copy(),  # a tie holds its placement
+                                          cp.active.copy(), hist.g0)
                 return ContactSolverState(base.u, base.niti, base.load, new_hist, cp, k + 1, changes), info
             lam_n, lam_t = cp.p.copy(), cp.tau.copy()
+            if cs.mu > 0.0 and not cs.bonded:
+                # a point that first touches within this step sticks from where it touched (the solve
+                # without its friction let it slide), not from its position at the step start
+                new = cp.active & ~touched
+                if new.any():
+                    hist = ContactHistory(hist.lam_n, hist.lam_t, np.where(new[..., None], cp.x, hist.x_prev),
+                                          hist.active, hist.g0)
+                    touched = touched | new
             pred = base.u
         raise StepFailure(f"contact with {self._obstacle_text()}: the augmented Lagrangian did not meet the "
                           f"penetration tolerance {cs.tol:.3g} h in {cs.max_uzawa} augmentations "
