@@ -1,0 +1,192 @@
+"""FE contact with rigid obstacles (issue 18): geometry, consistent tangent, beam theory, held-patch limit, hard cases.
+
+Expected values come from closed forms (distance to a circle / box, Euler–Bernoulli cantilever with the
+plane-strain modulus E' = 4G(λ+G)/(λ+2G)), finite differences, equilibrium (clamp reaction = contact force)
+and the independent held-patch computation of fe/grip.py (fixed dofs instead of contact).
+"""
+import numpy as np
+import pytest
+
+from gripper_twin.errors import ConvergenceError, ParameterError
+from gripper_twin.fe.contact import ContactSettings
+from gripper_twin.fe.contact_solver import ContactCantilever
+from gripper_twin.fe.obstacles import Circle, Rectangle, box_mm, circle_mm
+from gripper_twin.fe.params import Geometry, Model, SolverSettings
+from gripper_twin.fe.program import LoadState, Program, Segment
+
+L = 20.0
+MR = 0.275
+EP = 4.0 * 101.0 / 102.0          # plane-strain E' of the MAE (λ = 100, G = 1)
+K_EB = 3.0 * EP / 12.0 / L ** 3   # 3E'I/L³ per unit width, I = h³/12
+
+
+def mae_beam():
+    return Model(geometry=Geometry(length=L, h_N=0.0), solver=SolverSettings(mesh="coarse"))
+
+
+# ---------------------------------------------------------------- obstacles
+def test_circle_gap_normal_curvature():
+    c = Circle(1.0, 2.0, 0.5)
+    x = np.array([[1.0, 3.0], [1.2, 2.0], [4.0, 6.0]])
+    g, n, H = c.gap(x)
+    assert np.allclose(g, [0.5, -0.3, 4.5])
+    assert np.allclose(n, [[0, 1], [1, 0], [0.6, 0.8]])
+    assert np.allclose(H[2], (np.eye(2) - np.outer([0.6, 0.8], [0.6, 0.8])) / 5.0)
+
+
+@pytest.mark.parametrize("ob", [Rectangle(0.5, -0.2, 1.0, 0.4, 0.3), Circle(0.1, 0.2, 0.7)])
+def test_normal_and_curvature_are_gradients(ob):
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-3, 3, (40, 2))
+    g, n, H = ob.gap(x)
+    h = 1e-6
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = h
+        gp, np_, _ = ob.gap(x + e)
+        gm, nm, _ = ob.gap(x - e)
+        smooth = np.abs(g) > 1e-3  # away from a box's inner medial lines
+        assert np.allclose(((gp - gm) / (2 * h))[smooth], n[smooth, j], atol=1e-6)
+        outside = g > 1e-3
+        assert np.allclose(((np_ - nm) / (2 * h))[outside], H[outside, :, j], atol=1e-5)
+
+
+def test_box_corner_distance_and_si_constructors():
+    r = Rectangle(0.0, 0.0, 1.0, 0.5)
+    g, n, _ = r.gap(np.array([[4.0, 4.5], [0.0, 0.2], [0.9, 0.0]]))
+    assert np.allclose(g, [5.0, -0.3, -0.1])
+    assert np.allclose(n, [[0.6, 0.8], [0, 1], [1, 0]])
+    c = circle_mm(10.0, (50.0, 10.0))  # h = 5 mm: D = 2 h
+    assert (c.cx, c.cy, c.r) == pytest.approx((10.0, 2.0, 1.0))
+    b = box_mm((20.0, 10.0), (0.0, 5.0))
+    assert (b.a, b.b, b.cy) == pytest.approx((2.0, 1.0, 1.0))
+    with pytest.raises(ParameterError, match="cylinder diameter"):
+        circle_mm(-1.0, (0.0, 0.0))
+    with pytest.raises(ParameterError, match="friction coefficient mu"):
+        ContactSettings(mu=-0.1)
+
+
+# ---------------------------------------------------------------- consistent tangent
+CIRCLE, FLAT = Circle(3.5, 1.9, 1.0), Rectangle(2.0, 1.95, 5.0, 1.0, 0.1)
+
+
+@pytest.mark.parametrize("kw,ob,exact", [(dict(), CIRCLE, True), (dict(), FLAT, True), (dict(bonded=True), FLAT, True),
+                                         (dict(mu=0.4), FLAT, True), (dict(mu=0.4), CIRCLE, False),
+                                         (dict(bonded=True), CIRCLE, False)])
+def test_contact_tangent_is_the_derivative_of_the_residual(kw, ob, exact):
+    """Face terms only, finite differences of the contact residual. Exact for the normal part (a circle: its
+    curvature term acts) and for friction / ties on a flat; on a curved obstacle the tangential part leaves out
+    dt/dx (module doc), so it is only close there."""
+    c = ContactCantilever(Model(geometry=Geometry(length=4.0, h_N=0.0), solver=SolverSettings(mesh=(8, 1, 2))),
+                          ob, ContactSettings(**kw))
+    fc = c.contact
+    rng = np.random.default_rng(0)
+    u = 0.05 * rng.standard_normal(c.ndof)
+    hist = fc.surface.initial_history()
+    lam_n = np.full(hist.lam_n.shape, 0.02)
+    lam_t = np.full(hist.lam_n.shape, 0.001)
+    cp = fc.evaluate(u, hist, lam_n, lam_t)
+    assert cp.active.any() and (kw.get("bonded") or not cp.active.all())
+    re, _, ke = fc.element_terms(cp, True)
+    ed = fc.surface.edofs
+    d = 1e-3 * rng.standard_normal(c.ndof)
+    h = 1e-6
+
+    def rvec(v):
+        r, _, _ = fc.element_terms(fc.evaluate(v, hist, lam_n, lam_t), False)
+        return np.bincount(ed.ravel(), r.ravel(), minlength=c.ndof)
+
+    fd = (rvec(u + h * d) - rvec(u - h * d)) / (2 * h)
+    Kd = np.bincount(ed.ravel(), np.einsum("fab,fb->fa", ke, d[ed]).ravel(), minlength=c.ndof)
+    if not exact:
+        assert np.linalg.norm(Kd - fd) <= 0.1 * np.linalg.norm(fd)
+    else:
+        assert np.linalg.norm(Kd - fd) <= 1e-6 * np.linalg.norm(fd)
+    assert np.allclose(ke, np.swapaxes(ke, 1, 2))  # symmetric: the symmetric solvers apply
+
+
+# ---------------------------------------------------------------- beam theory
+def _flat_push(gap: float, P: float, settings=None, model=None):
+    """Pure-MAE cantilever, magnetic load equivalent to a tip force P = M_r·H·h, flat plate above the tip."""
+    plate = Rectangle(cx=L, cy=1.0 + gap + 5.0, a=3.0, b=5.0)
+    c = ContactCantilever(model or mae_beam(), plate, settings or ContactSettings())
+    res = c.run(Program((Segment("grip", 4, H=P / MR),), LoadState(H=0.0)))
+    return c, res
+
+
+@pytest.mark.parametrize("gap_factor", [0.0, 0.25])
+def test_flat_at_the_tip_matches_euler_bernoulli(gap_factor):
+    """F = P − 3E'I δ/L³ (small deflection; at δ = 0 the force is the equivalent tip load, no stiffness in it)."""
+    P = 2.0 * K_EB * 0.5
+    delta = gap_factor * P / K_EB
+    c, res = _flat_push(delta, P)
+    e = c.contact_log[-1]
+    F = e["force_normal"][1]
+    assert F == pytest.approx(P - K_EB * delta, rel=0.015)
+    assert e["penetration"] <= c.contact_settings.tol
+    assert e["patch"][1] == pytest.approx(L, abs=0.2)  # the tip corner (s = l) touches
+    # equilibrium, independent of the contact bookkeeping: the clamp carries the contact force
+    assert res.reactions["grip"]["clamp"][1] == pytest.approx(F, rel=1e-6)
+    # frictionless on a flat: no tangential force, so the clamp's axial reaction vanishes to round-off
+    assert abs(res.reactions["grip"]["clamp"][0]) <= 1e-9 * F
+    assert np.all(e["force_tangential"] == 0.0)
+
+
+def test_penetration_tolerance_is_met_and_force_converges_with_it():
+    """A soft penalty violates a tight tolerance unless the multipliers are updated (Uzawa): the stated
+    tolerance is met, and the force converges as the tolerance shrinks (penalty fixed)."""
+    P = 2.0 * K_EB * 0.5
+    forces = []
+    for tol in (1e-5, 1e-7):
+        s = ContactSettings(tol=tol)  # the default penalty alone penetrates ≈ 4e-5 h here (> both tolerances)
+        c, _ = _flat_push(0.0, P, s)
+        e = c.contact_log[-1]
+        assert e["penetration"] <= tol
+        assert e["uzawa"] > 1
+        forces.append(e["force_normal"][1])
+    assert abs(forces[1] - P) < abs(forces[0] - P) + 1e-3 * P
+
+
+# ---------------------------------------------------------------- held-patch limit (paper §4)
+def test_bonded_end_face_reproduces_the_held_end_face_force():
+    """A box tied to the whole end face (bilateral, no slip) gives the §4 held-end-face force of grip.py
+    (fixed dofs there, penalty ties at Lobatto points here) within 2 %."""
+    from gripper_twin.fe.grip import grip_force
+    from gripper_twin.fe.grip_contact import contact_grip, end_face_box
+
+    m = Model(solver=SolverSettings(mesh="coarse"))
+    held = grip_force(m, 0.1, 0.1, steps=2)
+    r = contact_grip(m, end_face_box, H_grip=0.1, H_program=0.1, steps=2, grip_steps=2,
+                     settings=ContactSettings(faces=("tip",), bonded=True))
+    v = np.array(r.history[-1].force_vector_N)
+    per_width = v / (1e6 * 5e-3 * r.width_mm * 1e-3)
+    assert np.linalg.norm(per_width) == pytest.approx(held.magnitude, rel=0.02)
+    assert per_width[1] == pytest.approx(held.fy, rel=0.02)
+
+
+# ---------------------------------------------------------------- hard cases
+def test_object_touched_only_at_large_field_then_released_by_reversal():
+    """Contact starts late in the ramp (zero force before), and a field reversal opens the grip (force → 0)."""
+    P = 2.0 * K_EB * 0.5
+    delta = 0.5 * P / K_EB  # closed at about half of the ramp (step 3 of 5)
+    plate = Rectangle(cx=L, cy=1.0 + delta + 5.0, a=3.0, b=5.0)
+    c = ContactCantilever(mae_beam(), plate, ContactSettings())
+    c.run(Program((Segment("grip", 5, H=P / MR), Segment("open", 4, H=-P / MR)), LoadState(H=0.0)))
+    f = [e["force_normal"][1] for e in c.contact_log]
+    assert f[:2] == [0.0] * 2 and min(f[2:5]) > 0.0
+    assert f[4] == pytest.approx(P - K_EB * delta, rel=0.05)
+    assert all(np.isfinite(f)) and f[-1] == 0.0 and c.contact_log[-1]["patch"] is None
+
+
+def test_finger_slides_off_a_cylinder_or_refuses_clearly():
+    """A frictionless cylinder whose left flank overhangs the tip corner by 0.02 h: the rising tip pushes it,
+    slides along it and past it. Each step converges (force finite) or the refusal names the contact; never NaN."""
+    c = ContactCantilever(mae_beam(), Circle(L + 0.48, 1.3, 0.5), ContactSettings())
+    try:
+        c.run(Program((Segment("grip", 8, H=2.0 * K_EB / MR),), LoadState(H=0.0)))
+    except ConvergenceError as e:
+        assert "contact with cylinder" in str(e)
+        return
+    f = np.array([np.linalg.norm(e["force_normal"]) for e in c.contact_log])
+    assert np.all(np.isfinite(f))
+    assert f.max() > 0.0 and f[-1] == 0.0  # touched, then slid off
