@@ -4,6 +4,8 @@ Expected values come from closed forms (distance to a circle / box, Euler–Bern
 plane-strain modulus E' = 4G(λ+G)/(λ+2G)), finite differences, equilibrium (clamp reaction = contact force)
 and the independent held-patch computation of fe/grip.py (fixed dofs instead of contact).
 """
+import json
+
 import numpy as np
 import pytest
 
@@ -162,6 +164,8 @@ def test_bonded_end_face_reproduces_the_held_end_face_force():
     per_width = v / (1e6 * 5e-3 * r.width_mm * 1e-3)
     assert np.linalg.norm(per_width) == pytest.approx(held.magnitude, rel=0.02)
     assert per_width[1] == pytest.approx(held.fy, rel=0.02)
+    d = json.loads(json.dumps(r.to_dict()))  # JSON-ready, with the per-step history
+    assert d["force_N"] == pytest.approx(r.force_N) and len(d["history"]) == 2 and d["history"][-1]["patch_mm"]
 
 
 # ---------------------------------------------------------------- hard cases
@@ -190,3 +194,13 @@ def test_finger_slides_off_a_cylinder_or_refuses_clearly():
     f = np.array([np.linalg.norm(e["force_normal"]) for e in c.contact_log])
     assert np.all(np.isfinite(f))
     assert f.max() > 0.0 and f[-1] == 0.0  # touched, then slid off
+
+
+def test_contact_force_converges_with_the_mesh_toward_beam_theory():
+    """Refining the mesh by 2 brings the flat-at-the-tip force closer to Euler–Bernoulli (measured order ≈ 1.6,
+    gripper_twin/bench/contact.py), and the coarse mesh is already within 3 %."""
+    from gripper_twin.bench.contact import flat_push_force
+
+    e1 = flat_push_force((10, 1, 2))["rel_error_vs_eb"]
+    e2 = flat_push_force((20, 1, 4))["rel_error_vs_eb"]
+    assert abs(e1) < 0.03 and abs(e2) < 0.6 * abs(e1)
