@@ -12,14 +12,18 @@ while Newton solves, and updated between solves (Uzawa, Alart & Curnier / Simo &
 (x_prev: the point's position at the last converged step). (2) is a smooth (regularised) return map:
 τ ≈ τ_trial (stick) well below the slip bound μ λ_N, τ → ±μ λ_N (slip) above it; being smooth, the
 stick/slip transition cannot make Newton cycle between two states, as a sharp return map did (measured:
-a two-state cycle in the end-face grip). "sticking" points are reported as those with |τ_trial| ≤ μ λ_N. The traction on the finger p n + τ t enters
-the residual as −∫ N (p n + τ t) ds and the tangent as ∫ N N D ds with D = ε_N n⊗n − p ∂n/∂x (active
+a two-state cycle in the end-face grip). "Sticking" points are reported as those with |τ_trial| ≤ μ λ_N.
+Penalties are per point, ε = ``penalty``·G_cell (the shear modulus of the cell under the point: NiTi ≈ 10⁴
+MAE), so that the augmentations contract at the same rate on both layers. ``bonded``: a tie (g = g_0 of
+the placement, no slip from the placement; bilateral), the held-patch limit. The traction on the finger
+p n + τ t enters the residual as −∫ N (p n + τ t) ds and the tangent as ∫ N N D ds with D = ε_N n⊗n − p ∂n/∂x (active
 points) + ε_T (dτ/dτ_trial) t⊗t: exact for the normal part, for the tangential part exact on flat faces
 (the derivative of t on a curved obstacle is left out). Friction uses the slip bound μ λ_N of the previous
 Uzawa iterate (a Tresca problem per solve, with a symmetric tangent); the Uzawa fixed point is Coulomb's law.
 
 A step is accepted when the largest penetration max(−g) over the active points is ≤ ``tol`` (stated in h)
-and, with friction, the multipliers have settled (|Δλ| ≤ ``tol``·ε_N, i.e. the same sticking drift).
+(bonded: |g − g_0| and the slip from the placement ≤ ``tol``) and, with friction, the multipliers have
+settled (μ|Δλ_N| and |Δλ_T| ≤ 10⁻³ of the largest pressure).
 Chatter: p in (1) is a continuous, piecewise-linear function of u, so a point leaving the patch takes its
 force to zero continuously (semi-smooth Newton) instead of switching a constraint; the multipliers change
 only between converged solves, so one solve cannot cycle between active sets. At the kink p_trial = 0 either
