@@ -12,7 +12,7 @@ import pytest
 from gripper_twin.errors import ConvergenceError, ParameterError
 from gripper_twin.fe.contact import ContactSettings
 from gripper_twin.fe.contact_solver import ContactCantilever
-from gripper_twin.fe.obstacles import Circle, Rectangle, box_mm, circle_mm
+from gripper_twin.fe.obstacles import Circle, Rectangle, box_mm, circle_mm, obstacle_from_spec
 from gripper_twin.fe.params import Geometry, Model, SolverSettings
 from gripper_twin.fe.program import LoadState, Program, Segment
 
@@ -62,6 +62,10 @@ def test_box_corner_distance_and_si_constructors():
     assert (c.cx, c.cy, c.r) == pytest.approx((10.0, 2.0, 1.0))
     b = box_mm((20.0, 10.0), (0.0, 5.0))
     assert (b.a, b.b, b.cy) == pytest.approx((2.0, 1.0, 1.0))
+    ob, length = obstacle_from_spec("cylinder", (10.0, 20.0), (50.0, 10.0))
+    assert (ob, length) == (c, 20.0)
+    with pytest.raises(ParameterError, match="object = 'sphere'; allowed: cylinder, box"):
+        obstacle_from_spec("sphere", 10.0, (0.0, 0.0))
     with pytest.raises(ParameterError, match="cylinder diameter"):
         circle_mm(-1.0, (0.0, 0.0))
     with pytest.raises(ParameterError, match="friction coefficient mu"):

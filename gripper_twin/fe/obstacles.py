@@ -116,3 +116,24 @@ def _pair(name, v):
     for c, x in zip("xy", v):
         check_range(f"{name} {c}", x, -1e4, 1e4, unit="mm")
     return float(v[0]), float(v[1])
+
+
+OBJECT_KINDS = ("cylinder", "box")
+
+
+def obstacle_from_spec(kind: str, size_mm, at_mm, scales: Scales = PAPER_SCALES):
+    """The obstacle of a CLI / program-file spec: ``kind`` "cylinder" (size D[, length]: diameter, length
+    along the finger's width) or "box" (size D[, length]: a D × D cross-section, length along the width),
+    centred at ``at_mm`` (finger frame, mm). Returns (obstacle, length_mm or None)."""
+    if kind not in OBJECT_KINDS:
+        raise ParameterError(f"object = {kind!r}; allowed: {', '.join(OBJECT_KINDS)}")
+    size = [size_mm] if isinstance(size_mm, (int, float)) else list(size_mm)
+    if not 1 <= len(size) <= 2:
+        raise ParameterError(f"object size = {size_mm!r}: expected D or D,length in mm")
+    length = None
+    if len(size) == 2:
+        check_range("object length", size[1], 0.0, 1e4, lo_open=True, unit="mm")
+        length = float(size[1])
+    if kind == "cylinder":
+        return circle_mm(size[0], at_mm, scales), length
+    return box_mm((size[0], size[0]), at_mm, scales=scales), length
