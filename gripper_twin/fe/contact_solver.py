@@ -7,15 +7,17 @@ update them (λ ← p, τ), repeat until the penetration tolerance is met (:mod:
 load stepping (step cuts on failure) is the solver's own: a step whose augmentations do not converge is a
 :class:`~.solver.StepFailure` whose reason names the contact (obstacle, active points, penetration), so the
 solver's refusal (ConvergenceError) names it too. Contact is switched on and off with ``enabled`` (the
-finger is programmed without the object, then the object is placed).
+finger is programmed without the object, then the object is placed). The linear solver "auto" means SuperLU
+here: MKL PARDISO crashed (SIGSEGV in its numeric factorisation) in some contact runs, not reproducibly.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .contact import ContactHistory, ContactPoints, ContactSettings, ContactSurface, FaceContact
+from .params import Model
 from .solver import NOISE_FACTOR, Cantilever, SolverState, StepFailure
 
 
@@ -38,6 +40,11 @@ class ContactCantilever(Cantilever):
     """Cantilever + one rigid obstacle touching its top (MAE) face and end face."""
 
     def __init__(self, model=None, obstacle=None, settings: ContactSettings | None = None):
+        model = model or Model()
+        if model.solver.linear_solver == "auto":
+            # MKL PARDISO crashed (SIGSEGV in its numeric factorisation) in some contact grips, not
+            # reproducibly (the saved matrices factorise fine alone); SuperLU unless PARDISO is asked for
+            model = replace(model, solver=replace(model.solver, linear_solver="superlu"))
         super().__init__(model)
         self.contact_settings = settings or ContactSettings()
         G_cell = np.ones(self.mesh.t.shape[1])
