@@ -208,3 +208,18 @@ def test_contact_force_converges_with_the_mesh_toward_beam_theory():
     e1 = flat_push_force((10, 1, 2))["rel_error_vs_eb"]
     e2 = flat_push_force((20, 1, 4))["rel_error_vs_eb"]
     assert abs(e1) < 0.03 and abs(e2) < 0.6 * abs(e1)
+
+
+def test_cli_grip_force_contact_writes_force_patch_history(tmp_path, capsys):
+    """`grip-force --contact` (thin adapter in gripper_twin/cli/fe.py) writes force_N, tangential_N, patch_mm,
+    history; bad object input exits 2 with one line."""
+    from gripper_twin.cli import main
+
+    out = tmp_path / "cg.json"
+    rc = main(["grip-force", "--contact", "--object", "box", "--object-size-mm", "10", "--object-at-mm", "45,40",
+               "--object-gap-mm", "0", "--mesh", "coarse", "--steps", "2", "--json", str(out)])
+    assert rc == 0
+    d = json.loads(out.read_text())
+    assert d["force_N"] > 0.0 and d["tangential_N"] == 0.0 and d["patch_mm"] and len(d["history"]) == 2
+    assert main(["grip-force", "--contact", "--object-at-mm", "1"]) == 2
+    assert "--object-at-mm = '1'" in capsys.readouterr().err
