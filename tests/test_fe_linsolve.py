@@ -79,8 +79,8 @@ def test_pardiso_handle_lifetime(monkeypatch):
     A = _indefinite(seed=2)
     s = linsolve.make_solver("pardiso")
     calls = []
-    orig = s._h.analyse
-    monkeypatch.setattr(s._h, "analyse", lambda K: (calls.append(K.nnz), orig(K))[1])
+    orig = s._ldlt.analyse
+    monkeypatch.setattr(s._ldlt, "analyse", lambda K: (calls.append(K.nnz), orig(K))[1])
     b = np.ones(A.shape[0])
     for scale in (1.0, 2.0, 3.0):  # same pattern, new values
         s.factor(scale * A)
@@ -90,7 +90,7 @@ def test_pardiso_handle_lifetime(monkeypatch):
     s.factor(B.tocsr())
     assert len(calls) == 2 and np.abs(B @ s.solve(b) - b).max() < 1e-9
     s.close()
-    assert not s._h._analysed
+    assert not s._ldlt._analysed and not s._chol._analysed
     s.factor(A)  # usable again after close(): analyses anew
     assert len(calls) == 3 and np.abs(A @ s.solve(b) - b).max() < 1e-10
     assert linsolve.mkl_library() is linsolve.mkl_library()  # located once per process
@@ -101,3 +101,36 @@ def test_fallback_without_mkl(monkeypatch):
     assert isinstance(linsolve.make_solver("auto"), linsolve.SuperLUSolver)
     with pytest.raises(linsolve.LinearSolveError, match="superlu"):
         linsolve.make_solver("pardiso")
+
+
+@pytest.mark.skipif(not linsolve.pardiso_available(), reason="MKL (mkl_rt) not found: PARDISO not tested")
+def test_pardiso_cholesky_then_indefinite_then_cholesky():
+    """Positive definite → Cholesky; indefinite (same pattern) → the Cholesky fails and LDLᵀ reports the
+    negative eigenvalues numpy finds; positive definite again → Cholesky again. Solutions exact throughout."""
+    A = _indefinite(seed=3)
+    ev_min = float(np.linalg.eigvalsh(A.toarray()).min())
+    spd = (A + (0.5 - ev_min) * sp.eye(A.shape[0])).tocsr()     # smallest eigenvalue 0.5
+    s = linsolve.make_solver("pardiso")
+    b = np.random.default_rng(4).standard_normal(A.shape[0])
+    for M, kind in ((spd, "cholesky"), (A, "ldlt"), (A, "ldlt"), (spd, "ldlt"), (spd, "cholesky")):
+        s.factor(sp.triu(M, format="csr"), upper=True)
+        eig = np.linalg.eigvalsh(M.toarray())
+        assert s.last_type == kind
+        assert s.negative_pivots() == int((eig < 0).sum()) == s.inertia().negative
+        assert s.inertia().positive == int((eig > 0).sum())
+        assert np.abs(M @ s.solve(b) - b).max() < 1e-10
+    s.close()
+
+
+@pytest.mark.skipif(not linsolve.pardiso_available(), reason="MKL (mkl_rt) not found: PARDISO not tested")
+def test_pardiso_nearly_singular_positive_definite_is_refused():
+    """A positive definite matrix with eigenvalue 1e-13 × the largest: Cholesky would succeed; the pivot check
+    hands it to LDLᵀ, whose perturbed pivot refuses it (LinearSolveError), as for an indefinite singular K."""
+    rng = np.random.default_rng(5)
+    Q, _ = np.linalg.qr(rng.standard_normal((20, 20)))
+    ev = np.r_[1e-13, np.linspace(1.0, 2.0, 19)]
+    M = sp.csr_matrix(0.5 * ((Q * ev) @ Q.T + ((Q * ev) @ Q.T).T))
+    s = linsolve.make_solver("pardiso")
+    with pytest.raises(linsolve.LinearSolveError):
+        s.factor(M)
+        s.solve(np.ones(20))

@@ -14,12 +14,13 @@ Interface shared by every solver (also the one the 3-D solver uses)::
 ``solver.wants_upper`` says which storage the solver reads natively (the assembler then builds only that
 triangle). Reuse one solver per sparsity pattern: PARDISO's symbolic analysis is done once per pattern.
 
-"pardiso": Intel MKL PARDISO, real symmetric indefinite (mtype −2, Bunch–Kaufman pivoting), called through
-ctypes by :class:`PardisoHandle`. MKL's ``mkl_rt`` is located like pypardiso does it (``PYPARDISO_MKL_RT``,
+"pardiso": Intel MKL PARDISO, called through ctypes by :class:`PardisoHandle`: Cholesky (mtype 2) while the
+tangent is positive definite; when that fails (which proves it is not), real symmetric indefinite (mtype −2,
+Bunch–Kaufman pivoting) for the inertia (:class:`PardisoSolver`). MKL's ``mkl_rt`` is located like pypardiso does it (``PYPARDISO_MKL_RT``,
 then ``ctypes.util.find_library``, then a search under ``sys.prefix`` and the user site), once per process.
 PARDISO replaces pivots below 1e-8·‖K‖ by ±1e-8·‖K‖ ("perturbed pivots", iparm(14)): the factorisation is
 then that of a different matrix, so a perturbed pivot is reported as a singular tangent (LinearSolveError);
-the inertia comes from iparm(22), iparm(23).
+the inertia comes from iparm(22), iparm(23). A Cholesky pivot ≤ 1e-8 × max diag K sends K to LDLᵀ too.
 
 "superlu": SciPy's SuperLU (always available). First a symmetric-ordered LU *without* row pivoting
 (diagonal pivots): for a symmetric K that is K = L D Lᵀ up to a positive diagonal scaling, and each pivot
@@ -54,6 +55,7 @@ import scipy.sparse.linalg as spla
 BACKWARD_ERROR_TOL = 1e-8   # accepted ‖Kx − b‖ / (‖K‖‖x‖ + ‖b‖) of a solve
 PIVOT_RATIO_MIN = 1e-12     # SuperLU without row pivoting: smallest accepted |u_jj| / max |u_jj|
 GROWTH_MAX = 1e8            # SuperLU without row pivoting: largest accepted max|U| / max|K|
+CHOLESKY_PIVOT_MIN = 1e-8   # PARDISO Cholesky: a pivot ≤ this × max diag K is "not positive definite"
 
 
 class LinearSolveError(RuntimeError):
@@ -283,6 +285,20 @@ class PardisoHandle:
         self._call(33, self._n, *self._arrays, b=b, x=x, nrhs=1 if b.ndim == 1 else b.shape[1])
         return np.ascontiguousarray(x)
 
+    def diagonals(self):
+        """(pivots, diagonal of K), both in PARDISO's elimination order, of the last factorisation
+        (``pardiso_getdiag``; needs iparm(56) = 1 before :meth:`factorise`)."""
+        f = self._lib.pardiso_getdiag
+        f.restype = None
+        df = np.zeros(self._n)
+        da = np.zeros(self._n)
+        err = ctypes.c_int32(0)
+        f(self.pt.ctypes.data_as(ctypes.c_void_p), df.ctypes.data_as(ctypes.c_void_p), da.ctypes.data_as(ctypes.c_void_p),
+          ctypes.byref(ctypes.c_int32(1)), ctypes.byref(err))
+        if err.value != 0:
+            raise LinearSolveError(f"pardiso_getdiag failed with error {err.value} (iparm(56) must be 1)")
+        return df, da
+
     @property
     def perturbed_pivots(self) -> int:
         return int(self.iparm[13])   # iparm(14)
@@ -314,58 +330,94 @@ class PardisoHandle:
 
 
 class PardisoSolver:
-    """MKL PARDISO, real symmetric indefinite, on the upper triangle (:class:`PardisoHandle`).
+    """MKL PARDISO on the upper triangle: Cholesky first, symmetric indefinite when that fails.
 
-    The symbolic analysis is redone only when the sparsity pattern changes (compared exactly: shape,
-    indptr and indices); a perturbed pivot raises LinearSolveError (module doc)."""
+    Away from instability the tangent is positive definite, and its Cholesky factorisation (mtype 2) is
+    the cheaper one (measured at 10 050 dofs: factorisation 40 vs 46 ms, solve 2–5 vs 7 ms on the shared
+    machine). A Cholesky that breaks down (PARDISO error −4: a pivot ≤ 0) proves that K is not positive
+    definite, and so does one whose smallest pivot is ≤ ``CHOLESKY_PIVOT_MIN`` × the largest diagonal entry
+    (numerically singular); then K is refactorised by Bunch–Kaufman LDLᵀ (mtype −2, :class:`PardisoHandle`),
+    which gives the inertia (iparm(22), iparm(23)) and refuses perturbed pivots (LinearSolveError), exactly as
+    before. While K stays indefinite the next factorisation starts with LDLᵀ; once LDLᵀ finds no negative
+    pivot, Cholesky is tried again. A successful Cholesky means: inertia (n, 0), exact.
+
+    The symbolic analysis of each handle is redone only when the sparsity pattern changes (compared exactly:
+    shape, indptr and indices)."""
 
     name = "pardiso"
     wants_upper = True
 
     def __init__(self):
-        self._h = PardisoHandle(-2)
-        self._pattern = None
-        self._K = None
+        self._chol = PardisoHandle(2)
+        self._chol.iparm[9] = 13   # iparm(10): (pivot perturbation is not used by Cholesky; MKL's default)
+        self._chol.iparm[20] = 0   # iparm(21): no Bunch–Kaufman for mtype 2
+        self._chol.iparm[55] = 1   # iparm(56): keep the pivots for pardiso_getdiag (costs nothing measurable)
+        self._ldlt = PardisoHandle(-2)
+        self._patterns = {}        # handle id -> (shape, indptr, indices) it was analysed with
+        self._h = None             # handle of the last successful factorisation
+        self._prefer_ldlt = False
+        self.last_type = None      # "cholesky" | "ldlt": the factorisation in use (for profiles and tests)
 
-    def _same_pattern(self, K) -> bool:
-        p = self._pattern
+    def _same_pattern(self, h, K) -> bool:
+        p = self._patterns.get(id(h))
         return (p is not None and p[0] == K.shape and np.array_equal(p[1], K.indptr)
                 and np.array_equal(p[2], K.indices))
+
+    def _factorise(self, h, K):
+        if not self._same_pattern(h, K):
+            self._patterns.pop(id(h), None)
+            h.analyse(K)
+            self._patterns[id(h)] = (K.shape, K.indptr.copy(), K.indices.copy())
+        h.factorise(K)
+
+    def _cholesky(self, K) -> bool:
+        """True if K is (numerically) positive definite and now factorised by Cholesky."""
+        try:
+            self._factorise(self._chol, K)
+        except LinearSolveError:  # error −4: a pivot ≤ 0, K is not positive definite
+            return False
+        df, da = self._chol.diagonals()
+        return bool(df.size and df.min() > CHOLESKY_PIVOT_MIN * da.max())
 
     def factor(self, K: sp.csr_matrix, upper: bool = False):
         Ku = K if upper else sp.triu(K, format="csr")
         Ku.sort_indices()
-        if not self._same_pattern(Ku):
-            self._pattern = None
-            self._h.analyse(Ku)
-            self._pattern = (Ku.shape, Ku.indptr.copy(), Ku.indices.copy())
+        self._h = None
+        if not self._prefer_ldlt and self._cholesky(Ku):
+            self._h, self.last_type = self._chol, "cholesky"
+            return self
         try:
-            self._h.factorise(Ku)
+            self._factorise(self._ldlt, Ku)
         except LinearSolveError:
-            self._pattern = None
+            self._patterns.pop(id(self._ldlt), None)
             raise
-        self._K = Ku
-        if self._h.perturbed_pivots:
-            raise LinearSolveError(f"PARDISO perturbed {self._h.perturbed_pivots} pivot(s) below 1e-8·‖K‖ "
+        if self._ldlt.perturbed_pivots:
+            raise LinearSolveError(f"PARDISO perturbed {self._ldlt.perturbed_pivots} pivot(s) below 1e-8·‖K‖ "
                                    "(numerically singular tangent)")
+        self._prefer_ldlt = self._ldlt.negative > 0
+        self._h, self.last_type = self._ldlt, "ldlt"
         return self
 
     def solve(self, b):
-        b = np.asarray(b, dtype=float)
-        return self._h.solve(b)  # Bunch–Kaufman with a perturbed-pivot check: no backward-error matvec
+        if self._h is None:
+            raise LinearSolveError("PARDISO: no factorised matrix (factor() failed or was not called)")
+        return self._h.solve(b)  # Cholesky / Bunch–Kaufman with pivot checks: no backward-error matvec
 
     def inertia(self) -> Inertia:
-        neg = self._h.negative
-        return Inertia(self._h.positive, neg, self._h.perturbed_pivots, True, -1 if neg % 2 else 1)
+        if self._h is self._chol:
+            return Inertia(self._chol._n, 0, 0, True, 1)
+        neg = self._ldlt.negative
+        return Inertia(self._ldlt.positive, neg, self._ldlt.perturbed_pivots, True, -1 if neg % 2 else 1)
 
     def negative_pivots(self) -> int:
-        return self._h.negative
+        return 0 if self._h is self._chol else self._ldlt.negative
 
     def close(self):
-        self._h.release()
-        self._pattern = None
-        self._K = None
-
+        self._chol.release()
+        self._ldlt.release()
+        self._patterns.clear()
+        self._h = None
+        self._prefer_ldlt = False
 
 
 def thread_limit(threads: int | None):

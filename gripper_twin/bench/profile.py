@@ -1,0 +1,100 @@
+"""Profile of one Newton iteration of the 2-D solver, split into its parts (a benchmark, not a test).
+
+:func:`profile_iteration` builds the cantilever on a mesh, brings it to a deformed state (the field-on
+stage of the paper's program in ``prepare_steps`` steps), freezes the first cooling step's laws and then
+times, ``repeats`` times each and interleaved (so that a load change on a shared machine hits every part
+alike), the pieces of one Newton iteration at that state:
+
+* ``constitutive``: :func:`~gripper_twin.fe.niti.step_coefficients` (the NiTi law frozen for the step)
+* ``kinematics``: F, E, det F at all quadrature points
+* ``element``: element residuals and tangents (stress, Bᵀ D B, geometric part)
+* ``scatter``: element matrices → CSR (upper triangle for PARDISO) and the residual vector
+* ``factor``: numeric factorisation (the symbolic analysis is reused, as in Newton)
+* ``solve``: forward/back substitution
+* ``iteration``: one full Newton iteration as :func:`~gripper_twin.fe.solver.newton` does it
+  (``Cantilever.residual_and_tangent`` + factor + solve + update); ``overhead`` = iteration − the parts.
+
+Times are medians over the repeats, in seconds.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+
+def _median_time(fn, repeats: int) -> float:
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "auto", repeats: int = 15,
+                      prepare_steps: int = 2) -> dict:
+    """Split of one Newton iteration (medians of ``repeats`` interleaved rounds, s); see the module doc."""
+    from ..fe import Cantilever, Model, SolverSettings, paper_program
+    from ..fe import forms, niti
+    from ..fe.assembly import assemble_vector
+    from ..fe.linsolve import thread_limit
+    from ..fe.program import Program, ramp
+
+    model = Model(solver=SolverSettings(order=order, mesh=tuple(mesh) if not isinstance(mesh, str) else mesh,
+                                        linear_solver=linear_solver))
+    cant = Cantilever(model)
+    prog = paper_program(steps=1, field_steps=prepare_steps)
+    with thread_limit(model.solver.threads):
+        res = cant.run(Program(prog.segments[:1], prog.initial), keep_states=True)
+        state = res.final_state
+        seg = prog.segments[1]
+        load = ramp(state.load, seg, 1.0)
+        cons = cant.constraints(seg, state.u)
+        sc = cant.scatter(cons)
+        solver = cant.linear_solver(cons)
+        coeffs = niti.step_coefficients(model.niti, state.niti, load.Theta, model.solver.integrator)
+        laws = cant.laws(coeffs, load)
+        f_ext = cant.external_force(load)
+        u = state.u.copy()
+        ks = [forms.group_kinematics(g, u) for g, _, _ in laws]
+        mats = [forms.element_residual_tangent(g, k, law, mag, want_abs=False) for (g, law, mag), k in zip(laws, ks)]
+        K = sc.matrix([m[1] for m in mats])
+        solver.factor(K, upper=sc.upper)
+        b = -(assemble_vector(cant.groups, [m[0][0] for m in mats], cant.ndof) - f_ext)[sc.free]
+
+        def iteration():
+            v = u.copy()
+            r, Kt, _ = cant.residual_and_tangent(v, laws, f_ext, sc, want_noise=False)
+            solver.factor(Kt, upper=sc.upper)
+            v[sc.free] += solver.solve(-r[sc.free])
+
+        parts = {
+            "constitutive": lambda: niti.step_coefficients(model.niti, state.niti, load.Theta, model.solver.integrator),
+            "kinematics": lambda: [forms.group_kinematics(g, u) for g, _, _ in laws],
+            "element": lambda: [forms.element_residual_tangent(g, k, law, mag, want_abs=False)
+                                for (g, law, mag), k in zip(laws, ks)],
+            "scatter": lambda: (sc.matrix([m[1] for m in mats]),
+                                assemble_vector(cant.groups, [m[0][0] for m in mats], cant.ndof)),
+            "factor": lambda: solver.factor(K, upper=sc.upper),
+            "solve": lambda: solver.solve(b),
+            "iteration": iteration,
+        }
+        samples = {k: [] for k in parts}
+        for _ in range(repeats):
+            for k, fn in parts.items():
+                samples[k].append(_median_time(fn, 1))
+    out = {k: statistics.median(v) for k, v in samples.items()}
+    out["overhead"] = out["iteration"] - sum(out[k] for k in ("kinematics", "element", "scatter", "factor", "solve"))
+    out.update(dofs=int(cant.ndof), free_dofs=int(sc.nfree), nnz_upper=int(K.nnz), mesh=str(cant.mesh_spec),
+               linear_solver=solver.name, repeats=repeats,
+               negative_pivots=int(solver.negative_pivots()))
+    cant.close()
+    return out
+
+
+def format_profile(p: dict) -> str:
+    keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "overhead", "iteration")
+    head = f"{p['dofs']} dofs ({p['linear_solver']}, median of {p['repeats']}): "
+    return head + ", ".join(f"{k} {p[k] * 1e3:.1f} ms" for k in keys)
