@@ -114,7 +114,8 @@ class SolverSettings:
     max_cuts: int = 12          # step halvings before giving up
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
     line_search: bool = False   # regula-falsi line search on the slope of the energy when Newton overshoots
-    extrapolate: bool = True    # predictor: extrapolate the previous increment within a segment
+    extrapolate: bool = True    # with predictor = "extrapolate": extrapolate the previous increment
+    predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
 
@@ -127,6 +128,8 @@ class SolverSettings:
             raise ParameterError(f"pattern = {self.pattern!r}; allowed: 'diag', 'x'")
         if self.integrator not in ("exp-trapezoid", "exp-euler"):
             raise ParameterError(f"integrator = {self.integrator!r}; allowed: 'exp-trapezoid', 'exp-euler'")
+        if self.predictor not in ("tangent", "extrapolate", "none"):
+            raise ParameterError(f"predictor = {self.predictor!r}; allowed: 'tangent', 'extrapolate', 'none'")
         if self.linear_solver not in ("auto", "superlu", "pardiso"):
             raise ParameterError(f"linear_solver = {self.linear_solver!r}; allowed: 'auto', 'superlu', 'pardiso'")
         for name, lo, hi in (("max_newton", 2, 1000), ("max_cuts", 0, 40)):

@@ -9,9 +9,9 @@ Layers, each usable on its own (the 3-D solver shares the two lower ones):
 * :func:`newton`: Newton's method on the free dofs for any ``assemble(u, want_noise) -> (r, K, diag)``
   and :mod:`.linsolve` solver; raises :class:`StepFailure` (never returns an unconverged state).
   :meth:`Cantilever.solve_step` wraps it with the NiTi step law, the loads and the constraints.
-* :class:`StepControl` + :func:`extrapolate`: the adaptive load stepping of one segment (fractions
-  s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor;
-  they know nothing about the mesh.
+* :class:`StepControl` + :mod:`.predictor`: the adaptive load stepping of one segment (fractions
+  s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor
+  (Euler–Newton with the converged tangent by default); they know nothing about the mesh.
 * :meth:`Cantilever.run`: a program = segments of :class:`StepControl` loops calling ``solve_step``.
 
 Convergence of a Newton step (:func:`converged`): the last increment is small,
@@ -35,6 +35,7 @@ from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import principal_stretch_min, to4
 from .linsolve import LinearSolveError, make_solver, thread_limit
 from .mesh import make_mesh, niti_elements
+from .predictor import extrapolate, tangent_predictor  # noqa: F401  (extrapolate: re-exported)
 from .params import Model
 from .program import LoadState, Program, Segment, ramp
 from .results import NodalFields, ProgramResult, StepRecord
@@ -275,6 +276,7 @@ class Cantilever:
         self.tip_probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
+        self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K
         self.counters = Counters()
 
     # ------------------------------------------------------------------ dof sets and outputs
@@ -318,6 +320,7 @@ class Cantilever:
             solver.close()
         self._linsolvers.clear()
         self._scatter_cache.clear()
+        self._converged_tangent.clear()
 
     def factor_tangent(self, u: np.ndarray, laws, c: Constraints):
         """Assemble and factorise the tangent at ``u`` on the free dofs of ``c``.
@@ -326,6 +329,7 @@ class Cantilever:
         are the free dofs. Raises LinearSolveError on a singular tangent."""
         sc = self.scatter(c)
         _, K, _ = self.residual_and_tangent(u, laws, np.zeros(self.ndof), sc, want_noise=False)  # dead loads: no tangent
+        self._converged_tangent[c.key] = False   # K at an arbitrary u: not the predictor's converged tangent
         return self.linear_solver(c).factor(K, upper=sc.upper), sc
 
     def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
@@ -431,9 +435,18 @@ class Cantilever:
         free = scatter.free
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
+        solver = self.linear_solver(c)
+        if predictor is None and st.predictor == "tangent" and self._converged_tangent.get(c.key):
+            t1 = time.perf_counter()
+            up = tangent_predictor(u, free, lambda v: self.residual_and_tangent(v, laws, f_ext, None, False)[0], solver)
+            self.counters.timing["solve"] += time.perf_counter() - t1   # (its residual is timed as assembly)
+            if up is not None:
+                u = up
+        self._converged_tangent[c.key] = False
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
         u, info = newton(u, free, lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise),
-                         self.linear_solver(c), st, f_scale, upper=scatter.upper, counters=self.counters)
+                         solver, st, f_scale, upper=scatter.upper, counters=self.counters)
+        self._converged_tangent[c.key] = True   # the solver holds K near the converged u: the next predictor's
         t0 = time.perf_counter()
         new_niti = a.niti
         E4_niti = None
@@ -524,7 +537,7 @@ class Cantilever:
             while not sc.done:
                 s_next = sc.propose()
                 load = ramp(start.load, seg, s_next)
-                pred = extrapolate(past, s_next) if st.extrapolate else None
+                pred = extrapolate(past, s_next) if st.predictor == "extrapolate" and st.extrapolate else None
                 try:
                     state_new, info = self.solve_step(state, load, cons, s_next, pred)
                 except StepFailure as f:
@@ -565,22 +578,6 @@ class Cantilever:
                              cuts=self.counters.cuts - c0.cuts,
                              timing={k: v - c0.timing.get(k, 0.0) for k, v in self.counters.timing.items()},
                              mesh_spec=self.mesh_spec)
-
-
-def extrapolate(past, s_next):
-    """Predictor: the line through the last two converged (s, u) of the segment, at s_next (None at its start).
-
-    ``past``: [(s, u), ...], newest last. Two entries with the same s (no longer produced by
-    :class:`StepControl`, whose step has a floor) give the last u instead of a division by zero.
-    A quadratic through three was measured: 112 instead of 114 Newton iterations for the paper's program
-    (the cooling steps' iterations are not spent on the predictor's error) and a different refusal on the
-    fine SVK corner mesh, so it is not offered."""
-    if len(past) < 2:
-        return None
-    (s0, u0), (s1, u1) = past[-2], past[-1]
-    if not s1 > s0:
-        return u1.copy()
-    return u1 + (s_next - s1) / (s1 - s0) * (u1 - u0)
 
 
 def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cuts: int | None = None) -> ConvergenceError:
