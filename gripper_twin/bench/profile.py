@@ -1,8 +1,7 @@
 """Profile of one Newton iteration of the 2-D solver, split into its parts (a benchmark, not a test).
 
 :func:`profile_iteration` builds the cantilever on a mesh, brings it to a deformed state (the field-on
-stage of the paper's program in ``prepare_steps`` steps), freezes the first cooling step's laws and then
-times, ``repeats`` times each and interleaved (so that a load change on a shared machine hits every part
+stage of the paper's program in ``prepare_steps`` steps), freezes the laws there and then times, ``repeats`` times each and interleaved (so that a load change on a shared machine hits every part
 alike), the pieces of one Newton iteration at that state:
 
 * ``constitutive``: :func:`~gripper_twin.fe.niti.step_coefficients` (the NiTi law frozen for the step)
@@ -14,7 +13,8 @@ alike), the pieces of one Newton iteration at that state:
 * ``iteration``: one full Newton iteration as :func:`~gripper_twin.fe.solver.newton` does it
   (``Cantilever.residual_and_tangent`` + factor + solve + update); ``overhead`` = iteration − the parts.
 
-Times are medians over the repeats, in seconds.
+Times in seconds: the minimum over the repeats (the least disturbed by other processes on a shared
+machine), and under ``"median"`` the medians.
 """
 from __future__ import annotations
 
@@ -24,23 +24,20 @@ import time
 import numpy as np
 
 
-def _median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+def _elapsed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "auto", repeats: int = 15,
                       prepare_steps: int = 2) -> dict:
-    """Split of one Newton iteration (medians of ``repeats`` interleaved rounds, s); see the module doc."""
+    """Split of one Newton iteration (minima and medians of ``repeats`` interleaved rounds, s); module doc."""
     from ..fe import Cantilever, Model, SolverSettings, paper_program
     from ..fe import forms, niti
     from ..fe.assembly import assemble_vector
     from ..fe.linsolve import thread_limit
-    from ..fe.program import Program, ramp
+    from ..fe.program import Program
 
     model = Model(solver=SolverSettings(order=order, mesh=tuple(mesh) if not isinstance(mesh, str) else mesh,
                                         linear_solver=linear_solver))
@@ -49,8 +46,8 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
     with thread_limit(model.solver.threads):
         res = cant.run(Program(prog.segments[:1], prog.initial), keep_states=True)
         state = res.final_state
-        seg = prog.segments[1]
-        load = ramp(state.load, seg, 1.0)
+        seg = prog.segments[0]
+        load = state.load          # the converged state's own load: its tangent is the one Newton factorises
         cons = cant.constraints(seg, state.u)
         sc = cant.scatter(cons)
         solver = cant.linear_solver(cons)
@@ -84,17 +81,21 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
         samples = {k: [] for k in parts}
         for _ in range(repeats):
             for k, fn in parts.items():
-                samples[k].append(_median_time(fn, 1))
-    out = {k: statistics.median(v) for k, v in samples.items()}
-    out["overhead"] = out["iteration"] - sum(out[k] for k in ("kinematics", "element", "scatter", "factor", "solve"))
+                samples[k].append(_elapsed(fn))
+    out = {k: min(v) for k, v in samples.items()}
+    out["median"] = {k: statistics.median(v) for k, v in samples.items()}
+    parts_sum = ("kinematics", "element", "scatter", "factor", "solve")
+    out["overhead"] = out["iteration"] - sum(out[k] for k in parts_sum)
+    out["median"]["overhead"] = out["median"]["iteration"] - sum(out["median"][k] for k in parts_sum)
     out.update(dofs=int(cant.ndof), free_dofs=int(sc.nfree), nnz_upper=int(K.nnz), mesh=str(cant.mesh_spec),
                linear_solver=solver.name, repeats=repeats,
-               negative_pivots=int(solver.negative_pivots()))
+               negative_pivots=int(solver.negative_pivots()),
+               factorisation=getattr(solver, "last_type", solver.name))
     cant.close()
     return out
 
 
 def format_profile(p: dict) -> str:
     keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "overhead", "iteration")
-    head = f"{p['dofs']} dofs ({p['linear_solver']}, median of {p['repeats']}): "
-    return head + ", ".join(f"{k} {p[k] * 1e3:.1f} ms" for k in keys)
+    head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, min / median of {p['repeats']}): "
+    return head + ", ".join(f"{k} {p[k] * 1e3:.1f} / {p['median'][k] * 1e3:.1f} ms" for k in keys)
