@@ -134,3 +134,22 @@ def test_pardiso_nearly_singular_positive_definite_is_refused():
     with pytest.raises(linsolve.LinearSolveError):
         s.factor(M)
         s.solve(np.ones(20))
+
+
+@pytest.mark.skipif(not linsolve.pardiso_available(), reason="MKL (mkl_rt) not found: PARDISO not tested")
+def test_thread_limit_reaches_pardiso_created_inside_it(monkeypatch):
+    """A PARDISO solver made inside thread_limit(1) (as Cantilever.run does) runs MKL with one thread, and
+    the cap is lifted on leaving (threadpoolctl alone caps only libraries loaded before the context)."""
+    lib = linsolve.mkl_library()
+    seen = []
+    with linsolve.thread_limit(1):
+        s = linsolve.make_solver("pardiso")
+        for h in (s._chol, s._ldlt):
+            orig = h._call_mkl
+            monkeypatch.setattr(h, "_call_mkl", lambda *a, _o=orig: (seen.append(lib.MKL_Get_Max_Threads()), _o(*a))[1])
+        s.factor(_indefinite(seed=6))
+    assert seen and set(seen) == {1}
+    seen.clear()
+    s.factor(_indefinite(seed=7))
+    assert seen and set(seen) == {lib.MKL_Get_Max_Threads()}   # MKL's own setting again (2 on 2 cores)
+    s.close()

@@ -244,6 +244,16 @@ class PardisoHandle:
         self._analysed = False
 
     def _call(self, phase, n, data, indptr, indices, b=None, x=None, nrhs=1):
+        cap = _THREAD_CAP[-1]
+        if cap is None:
+            return self._call_mkl(phase, n, data, indptr, indices, b, x, nrhs)
+        prev = self._lib.MKL_Set_Num_Threads_Local(ctypes.c_int(cap))   # see thread_limit
+        try:
+            return self._call_mkl(phase, n, data, indptr, indices, b, x, nrhs)
+        finally:
+            self._lib.MKL_Set_Num_Threads_Local(ctypes.c_int(prev))
+
+    def _call_mkl(self, phase, n, data, indptr, indices, b=None, x=None, nrhs=1):
         err = ctypes.c_int32(0)
         i32 = lambda v: ctypes.byref(ctypes.c_int32(v))  # noqa: E731
         perm = np.zeros(1, dtype=np.int32)
@@ -420,20 +430,37 @@ class PardisoSolver:
         self._prefer_ldlt = False
 
 
+_THREAD_CAP: list = [None]   # innermost thread_limit(threads) in force (None: none), read by PardisoHandle
+
+
 def thread_limit(threads: int | None):
     """Context that caps the BLAS/MKL thread pools (OpenBLAS of numpy and SciPy, MKL of PARDISO) at
     ``threads`` (None: leave them). The FE loop alternates numpy work (small batched products) with MKL's
     factorisation; with both pools at their default (one thread per core) their idle threads spin against
     each other: on 2 cores that doubled the factorisation time (measured at 19 762 dofs: 0.124 → 0.067 s per
     Newton iteration with one thread each). The libraries are looked up at every call (≈ 0.4 ms), so that
-    one loaded since (SciPy's own OpenBLAS, say) is capped too."""
+    one loaded since (SciPy's own OpenBLAS, say) is capped too. threadpoolctl caps only libraries already
+    loaded when the context is entered, and MKL is usually loaded later (by the first PARDISO solver, inside
+    ``Cantilever.run``): measured there, MKL ran 2 threads and a 10k-dof factorisation took 30–300 ms on the
+    shared machine instead of 30–40 ms. So :class:`PardisoHandle` also sets MKL's thread-local count
+    (``MKL_Set_Num_Threads_Local``) around each call while a cap is in force."""
     if threads is None:
         return contextlib.nullcontext()
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=int(threads))
+        return _capped(int(threads), contextlib.nullcontext())
+    return _capped(int(threads), threadpool_limits(limits=int(threads)))
+
+
+@contextlib.contextmanager
+def _capped(threads: int, inner):
+    _THREAD_CAP.append(threads)
+    try:
+        with inner:
+            yield
+    finally:
+        _THREAD_CAP.pop()
 
 
 def make_solver(name: str = "auto"):
