@@ -138,18 +138,34 @@ def test_pardiso_nearly_singular_positive_definite_is_refused():
 
 @pytest.mark.skipif(not linsolve.pardiso_available(), reason="MKL (mkl_rt) not found: PARDISO not tested")
 def test_thread_limit_reaches_pardiso_created_inside_it(monkeypatch):
-    """A PARDISO solver made inside thread_limit(1) (as Cantilever.run does) runs MKL with one thread, and
-    the cap is lifted on leaving (threadpoolctl alone caps only libraries loaded before the context)."""
+    """A PARDISO solver analysed inside thread_limit(1) (as in Cantilever.run) runs MKL with one thread, also
+    when it factorises again outside; one analysed outside uses MKL's own count, also inside the context
+    (changing the count between the analysis and a factorisation crashed PARDISO: segmentation fault)."""
     lib = linsolve.mkl_library()
+    own = lib.MKL_Get_Max_Threads()
     seen = []
-    with linsolve.thread_limit(1):
-        s = linsolve.make_solver("pardiso")
+
+    def watch(s):
         for h in (s._chol, s._ldlt):
             orig = h._call_mkl
             monkeypatch.setattr(h, "_call_mkl", lambda *a, _o=orig: (seen.append(lib.MKL_Get_Max_Threads()), _o(*a))[1])
-        s.factor(_indefinite(seed=6))
+
+    A = _indefinite(seed=6)
+    b = np.ones(A.shape[0])
+    with linsolve.thread_limit(1):
+        inside = linsolve.make_solver("pardiso")
+        watch(inside)
+        inside.factor(A)
+    inside.factor(2.0 * A)
+    assert np.abs(2.0 * A @ inside.solve(b) - b).max() < 1e-10
     assert seen and set(seen) == {1}
     seen.clear()
-    s.factor(_indefinite(seed=7))
-    assert seen and set(seen) == {lib.MKL_Get_Max_Threads()}   # MKL's own setting again (2 on 2 cores)
-    s.close()
+    outside = linsolve.make_solver("pardiso")
+    watch(outside)
+    outside.factor(A)
+    with linsolve.thread_limit(1):
+        outside.factor(3.0 * A)
+        assert np.abs(3.0 * A @ outside.solve(b) - b).max() < 1e-10
+    assert seen and set(seen) == {own}
+    inside.close()
+    outside.close()

@@ -240,14 +240,18 @@ class PardisoHandle:
         ip[20] = 1   # iparm(21): Bunch–Kaufman 1×1 and 2×2 pivoting
         ip[34] = 1   # iparm(35): zero-based indices
         self._arrays = None   # (data, indptr, indices) of the last factorised matrix
+        self._threads = None  # MKL threads of the current analysis (all its phases use them)
         self._n = 0
         self._analysed = False
 
     def _call(self, phase, n, data, indptr, indices, b=None, x=None, nrhs=1):
-        cap = _THREAD_CAP[-1]
-        if cap is None:
-            return self._call_mkl(phase, n, data, indptr, indices, b, x, nrhs)
-        prev = self._lib.MKL_Set_Num_Threads_Local(ctypes.c_int(cap))   # see thread_limit
+        # MKL's thread count: the cap of thread_limit (see there) at the symbolic analysis, else MKL's own,
+        # and then the same one for every later phase of this analysis: PARDISO crashed (segmentation
+        # fault) when a factorisation ran with fewer threads than the analysis it reused
+        if phase == 11 or self._threads is None:
+            cap = _THREAD_CAP[-1]
+            self._threads = int(cap) if cap is not None else int(self._lib.MKL_Get_Max_Threads())
+        prev = self._lib.MKL_Set_Num_Threads_Local(ctypes.c_int(self._threads))
         try:
             return self._call_mkl(phase, n, data, indptr, indices, b, x, nrhs)
         finally:
@@ -331,6 +335,7 @@ class PardisoHandle:
             finally:
                 self._analysed = False
                 self._arrays = None
+                self._threads = None
 
     def __del__(self):  # pragma: no cover - at garbage collection
         try:
@@ -443,7 +448,8 @@ def thread_limit(threads: int | None):
     loaded when the context is entered, and MKL is usually loaded later (by the first PARDISO solver, inside
     ``Cantilever.run``): measured there, MKL ran 2 threads and a 10k-dof factorisation took 30–300 ms on the
     shared machine instead of 30–40 ms. So :class:`PardisoHandle` also sets MKL's thread-local count
-    (``MKL_Set_Num_Threads_Local``) around each call while a cap is in force."""
+    (``MKL_Set_Num_Threads_Local``) around each call: the cap in force at its symbolic analysis, kept for
+    the later phases of that analysis even outside the context."""
     if threads is None:
         return contextlib.nullcontext()
     try:
