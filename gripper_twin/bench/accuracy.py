@@ -35,8 +35,7 @@ iterations, peak RSS growth, and the assembly / constitutive / linear-solve spli
 
 from __future__ import annotations
 
-# The library lives in five modules; their public names are re-exported here, imported on first use (building
-# the CLI parser imports this module and must not import the FE code):
+# The library lives in five modules; their public names are re-exported here, imported on first use:
 #   accuracy_design   Config, Design, make_design, STAGES, PRESET_TARGETS (the targets of fe.presets)
 #   accuracy_numerics observed_order, richardson, pareto_front
 #   accuracy_run      Bench, run_benchmark
@@ -56,78 +55,3 @@ def __getattr__(name):
 
         return getattr(importlib.import_module(f".{_EXPORTS[name]}", __package__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def add_args(p):
-    p.add_argument("--quick", action="store_true", help="coarse levels, fewer configurations (< 2 min on 2 cores)")
-    p.add_argument("--json", default=None, help="write all results as JSON")
-    p.add_argument("--plot", default=None, help="write error vs time (log-log) as PNG")
-    p.add_argument("--linear-solver", default="superlu", choices=("superlu", "pardiso"),
-                   help="linear solver of the main sweeps (the other one is compared on the P2 levels; default superlu)")
-    p.add_argument("--timeout", type=float, default=None, help="per-configuration timeout in s (default 1800; quick 300)")
-    p.add_argument("--time-metric", default="wall", choices=("wall", "cpu"),
-                   help="time axis of the front: wall (default) or CPU time of each run (steadier on a loaded machine)")
-    p.add_argument("--extra-p2", action="append", metavar="MESH",
-                   help="append a P2 mesh (level or nx,nN,nM) to the P2 sweep, e.g. to probe where SVK fails (repeatable)")
-    p.add_argument("--extra-p1", action="append", metavar="MESH", help="append a P1 mesh to the P1 sweep (repeatable)")
-    p.add_argument("--from-json", default=None, metavar="JSON",
-                   help="do not run: print the report (and --plot) from a JSON written earlier by --json")
-    p.add_argument("--no-isolate", action="store_true", help="run configurations in this process (memory figures then meaningless)")
-
-
-def _parse_mesh(text: str):
-    from ..errors import ParameterError
-    from ..fe.mesh import MESH_LEVELS
-
-    if text in MESH_LEVELS:
-        return text
-    try:
-        nx, nN, nM = (int(v) for v in text.split(","))
-    except ValueError:
-        raise ParameterError(f"mesh {text!r}: expected a level name ({', '.join(MESH_LEVELS)}) or nx,nN,nM") from None
-    return (nx, nN, nM)
-
-
-def cmd_accuracy(args) -> int:
-    from ..fe.linsolve import HAVE_PARDISO
-    from .accuracy_design import make_design
-    from .accuracy_plot import plot
-    from .accuracy_report import format_report
-    from .accuracy_run import run_benchmark
-
-    if args.linear_solver == "pardiso" and not HAVE_PARDISO:
-        from ..errors import ParameterError
-
-        raise ParameterError("--linear-solver pardiso needs pypardiso (pip install pypardiso)")
-    if args.from_json:
-        import json
-        from pathlib import Path
-
-        src = Path(args.from_json)
-        if not src.is_file():
-            from ..errors import ParameterError
-
-            raise ParameterError(f"--from-json {args.from_json!r} does not exist")
-        res = json.loads(src.read_text())
-        print(format_report(res))
-        if args.plot:
-            plot(res, args.plot)
-            print(f"wrote {args.plot}")
-        return 0
-    design = make_design(args.quick, args.linear_solver, HAVE_PARDISO)
-    for attr, opt in (("p2_levels", args.extra_p2), ("p1_levels", args.extra_p1)):
-        for m in opt or ():
-            getattr(design, attr).append(_parse_mesh(m))
-    if args.timeout:
-        design.timeout_s = args.timeout
-    res = run_benchmark(design, isolate=not args.no_isolate, time_metric=args.time_metric)
-    print()
-    print(format_report(res))
-    if args.plot:
-        plot(res, args.plot)
-        print(f"wrote {args.plot}")
-    if args.json:
-        from ..cli import _write_json
-
-        _write_json(args.json, res)
-    return 0

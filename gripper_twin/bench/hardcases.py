@@ -9,7 +9,7 @@ the cases is :mod:`.hardcase_harness` (its names are re-exported here).
 Units are the model's (lengths in h, field in sqrt(G_MAE/mu0), temperatures in K). ``quick`` uses small meshes
 (seconds per case, for the test suite); ``full`` uses the paper mesh level ("default").
 
-CLI: ``gripper-twin bench hardcases [--quick] [--json OUT] [--only NAME ...]`` (:mod:`.hardcases_cmd`).
+CLI: ``gripper-twin bench hardcases [--quick] [--json OUT] [--only NAME ...]`` (:mod:`gripper_twin.cli.bench`).
 """
 from __future__ import annotations
 
