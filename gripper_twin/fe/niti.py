@@ -1,7 +1,9 @@
 """Titanium nickelide constitutive law, eq. (1)–(5), as pure functions of arrays at quadrature points.
 
-Tensors are 3×3 in plane strain and stored as 4 components ``[xx, yy, zz, xy]`` (symmetric, xz = yz = 0):
-the out-of-plane phase strain and stress exist (the phase strain follows the 3D stress deviator, eq. 3).
+Tensors are symmetric 3×3, stored by components along the last axis: 6 components ``[xx, yy, zz, xy, yz, xz]``
+in 3-D, or their plane-strain subset of 4, ``[xx, yy, zz, xy]`` (xz = yz = 0; the out-of-plane phase strain and
+stress exist: the phase strain follows the 3D stress deviator, eq. 3). Every function takes either layout and
+derives the identity and the double-dot weights from the size of the last axis.
 
 Time integration of eq. (3) over a step with Δφ > 0 is *exponential*: the linear ODE
     de/dφ = a0·e + f(φ),   f = β·g + c0·S
@@ -22,23 +24,42 @@ import numpy as np
 
 from .params import NiTiParams
 
-# component layout [xx, yy, zz, xy]
+# component layouts: [xx, yy, zz, xy] (plane strain) and [xx, yy, zz, xy, yz, xz] (3-D)
 IDENTITY4 = np.array([1.0, 1.0, 1.0, 0.0])
-_DOUBLE_DOT_W = np.array([1.0, 1.0, 1.0, 2.0])  # weights for A:B with xy counted twice
+IDENTITY6 = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+_IDENTITY = {4: IDENTITY4, 6: IDENTITY6}
+_DOUBLE_DOT_W = {4: np.array([1.0, 1.0, 1.0, 2.0]), 6: np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])}  # shears twice
 
 
-def trace4(a):
+def identity(ncomp: int) -> np.ndarray:
+    """The identity g in the layout of ``ncomp`` (4 or 6) components."""
+    try:
+        return _IDENTITY[ncomp]
+    except KeyError:
+        raise ValueError(f"a symmetric tensor has 4 (plane strain) or 6 (3-D) components, not {ncomp}") from None
+
+
+def double_dot(a, b):
+    """A:B of two symmetric tensors in the same layout (4 or 6 components; off-diagonal terms counted twice)."""
+    return np.sum(_DOUBLE_DOT_W[a.shape[-1]] * a * b, axis=-1)
+
+
+def trace(a):
     return a[..., 0] + a[..., 1] + a[..., 2]
 
 
-def deviator4(a):
-    return a - trace4(a)[..., None] / 3.0 * IDENTITY4
+def deviator(a):
+    return a - trace(a)[..., None] / 3.0 * identity(a.shape[-1])
 
 
-def stress_intensity4(t):
-    """Von Mises stress intensity σ_i = sqrt(3/2 · S:S) of a 4-component stress."""
-    s = deviator4(t)
-    return np.sqrt(1.5 * np.sum(_DOUBLE_DOT_W * s * s, axis=-1))
+def stress_intensity(t):
+    """Von Mises stress intensity σ_i = sqrt(3/2 · S:S) of a stress (4 or 6 components)."""
+    s = deviator(t)
+    return np.sqrt(1.5 * double_dot(s, s))
+
+
+# the names of the plane-strain version: the same functions (they take either layout)
+trace4, deviator4, stress_intensity4 = trace, deviator, stress_intensity
 
 
 # ----------------------------------------------------------------------------------------- eq. (1), (2)
@@ -94,7 +115,7 @@ def reuss_moduli(p: NiTiParams, phi):
 
 @dataclass
 class NiTiState:
-    """Internal state per quadrature point (arrays of shape ``shape`` or ``shape + (4,)``).
+    """Internal state per quadrature point (arrays of shape ``shape`` or ``shape + (ncomp,)``, ncomp 4 or 6).
 
     phi: martensite fraction; e_ph: phase strain; S: stress deviator at the last converged step;
     sigma_i: stress intensity there; phi0, e0: values at the start of the current reverse transformation
@@ -110,9 +131,11 @@ class NiTiState:
     reversing: np.ndarray
 
     @classmethod
-    def initial(cls, shape, phi=0.0):
+    def initial(cls, shape, phi=0.0, ncomp: int = 4):
+        """Austenite at rest (φ = ``phi``, no phase strain), tensors with ``ncomp`` = 4 (plane strain) or 6 (3-D)."""
+        identity(ncomp)  # validates the layout
         z = np.zeros(shape)
-        z4 = np.zeros(tuple(shape) + (4,))
+        z4 = np.zeros(tuple(shape) + (ncomp,))
         return cls(phi=np.full(shape, float(phi)), e_ph=z4.copy(), S=z4.copy(), sigma_i=z.copy(),
                    phi0=z.copy(), e0=z4.copy(), reversing=np.zeros(shape, dtype=bool))
 
@@ -122,14 +145,14 @@ class NiTiState:
 
 @dataclass
 class StepCoefficients:
-    """The NiTi law frozen over one step: T = λ*·tr(E)·g + 2G*·E + T0 (4-component, plane strain).
+    """The NiTi law frozen over one step: T = λ*·tr(E)·g + 2G*·E + T0 (4 or 6 components, as the state).
 
     Also carries what :func:`finish_step` needs to update the state once the step has converged.
     """
 
     lam: np.ndarray      # λ* (effective Lamé parameter)
     G: np.ndarray        # G* (effective shear modulus)
-    T0: np.ndarray       # prestress, 4 components
+    T0: np.ndarray       # prestress, in the layout of the state
     phi: np.ndarray      # φ at the step end
     d_hat: np.ndarray    # deviatoric phase-strain predictor (forward branch)
     w1: np.ndarray       # weight of S_{n+1} in the deviatoric update (0 off the forward branch)
@@ -137,6 +160,8 @@ class StepCoefficients:
     e_fixed: np.ndarray  # phase strain at the step end where it does not depend on S (reverse / frozen)
     forward: np.ndarray  # bool: forward transformation in this step
     reverse: np.ndarray  # bool: reverse transformation in this step
+    phi0: np.ndarray     # φ at the start of the current reverse transformation (eq. 4), for finish_step
+    e0: np.ndarray       # phase strain there
 
 
 def exp_weights(a0, dphi, integrator="exp-trapezoid"):
@@ -153,7 +178,7 @@ def exp_weights(a0, dphi, integrator="exp-trapezoid"):
     x = a0 * dphi
     small = np.abs(x) < 1e-4
     xs = np.where(small, 1.0, x)
-    # w1 = (1/a0)·[ (e^x − 1 − x)/x ] ... written stably; series for small x: Δφ·(1/2 + x/3 + x²/8)
+    # w1 = (e^x − 1 − x)/(a0·x) with x = a0·Δφ; for small x its series Δφ·(1/2 + x/6 + x²/24) (error O(x³·Δφ))
     w1_big = (np.expm1(xs) - xs) / (a0 * xs)
     w1_small = dphi * (0.5 + x / 6.0 + x * x / 24.0)
     w1 = np.where(small, w1_small, w1_big)
@@ -175,8 +200,9 @@ def step_coefficients(p: NiTiParams, state: NiTiState, theta, integrator="exp-tr
 
     # forward branch, eq. (3)
     A, B, w1 = exp_weights(p.a0, np.where(forward, dphi, 0.0), integrator)
-    tr_fwd = A * trace4(state.e_ph) + 3.0 * p.beta * B
-    d_hat = A[..., None] * deviator4(state.e_ph) + (p.c0 * (B - w1))[..., None] * state.S
+    I = identity(state.e_ph.shape[-1])
+    tr_fwd = A * trace(state.e_ph) + 3.0 * p.beta * B
+    d_hat = A[..., None] * deviator(state.e_ph) + (p.c0 * (B - w1))[..., None] * state.S
     w1 = np.where(forward, w1, 0.0)
 
     # reverse branch, eq. (4), exact; starts a new reverse process where none is under way
@@ -188,33 +214,34 @@ def step_coefficients(p: NiTiParams, state: NiTiState, theta, integrator="exp-tr
     e_rev = ratio[..., None] * e0
     e_fixed = np.where(reverse[..., None], e_rev, state.e_ph)
 
-    tr_e = np.where(forward, tr_fwd, trace4(e_fixed))
+    tr_e = np.where(forward, tr_fwd, trace(e_fixed))
     Gs = G / (1.0 + 2.0 * G * p.c0 * w1)
     lam_s = K - 2.0 * Gs / 3.0
     # T0 = −K·tr(e)·g − 2G*·(deviatoric phase strain part)
-    dev_part = np.where(forward[..., None], d_hat, deviator4(e_fixed))
-    T0 = -(K * tr_e)[..., None] * IDENTITY4 - 2.0 * Gs[..., None] * dev_part
-    # store reverse-start values on the coefficients via e0/phi0 through finish_step
-    c = StepCoefficients(lam=lam_s, G=Gs, T0=T0, phi=phi1, d_hat=d_hat, w1=w1, tr_e=tr_e,
-                         e_fixed=e_fixed, forward=forward, reverse=reverse)
-    c._phi0, c._e0 = phi0, e0  # noqa: SLF001  (kept private: only finish_step reads them)
-    return c
+    dev_part = np.where(forward[..., None], d_hat, deviator(e_fixed))
+    T0 = -(K * tr_e)[..., None] * I - 2.0 * Gs[..., None] * dev_part
+    return StepCoefficients(lam=lam_s, G=Gs, T0=T0, phi=phi1, d_hat=d_hat, w1=w1, tr_e=tr_e,
+                            e_fixed=e_fixed, forward=forward, reverse=reverse, phi0=phi0, e0=e0)
 
 
-def stress4(c: StepCoefficients, E4):
-    """NiTi stress T (4 components) for a Green–Lagrange strain E4 (E_zz = 0) under frozen coefficients."""
-    return (c.lam * trace4(E4))[..., None] * IDENTITY4 + 2.0 * c.G[..., None] * E4 + c.T0
+def stress(c: StepCoefficients, E):
+    """NiTi stress T for a Green–Lagrange strain E (4 components with E_zz = 0 in plane strain, or 6 in 3-D)
+    under frozen coefficients (eq. 5 with the step's λ*, G*, prestress)."""
+    return (c.lam * trace(E))[..., None] * identity(E.shape[-1]) + 2.0 * c.G[..., None] * E + c.T0
+
+
+stress4 = stress
 
 
 def finish_step(p: NiTiParams, state: NiTiState, c: StepCoefficients, E4) -> NiTiState:
-    """Update the state once the step has converged with strain E4 (returns a new state)."""
-    T = stress4(c, E4)
-    S = deviator4(T)
-    e_fwd = c.d_hat + (p.c0 * c.w1)[..., None] * S + (c.tr_e / 3.0)[..., None] * IDENTITY4
+    """Update the state once the step has converged with strain E4 (4 or 6 components; returns a new state)."""
+    T = stress(c, E4)
+    S = deviator(T)
+    e_fwd = c.d_hat + (p.c0 * c.w1)[..., None] * S + (c.tr_e / 3.0)[..., None] * identity(E4.shape[-1])
     e_ph = np.where(c.forward[..., None], e_fwd, c.e_fixed)
     reversing = np.where(c.forward, False, np.where(c.reverse, True, state.reversing))
-    return NiTiState(phi=c.phi.copy(), e_ph=e_ph, S=S, sigma_i=stress_intensity4(T),
-                     phi0=c._phi0.copy(), e0=c._e0.copy(), reversing=reversing)
+    return NiTiState(phi=c.phi.copy(), e_ph=e_ph, S=S, sigma_i=stress_intensity(T),
+                     phi0=c.phi0.copy(), e0=c.e0.copy(), reversing=reversing)
 
 
 # ----------------------------------------------------------------------------------------- closed forms
@@ -222,7 +249,8 @@ def finish_step(p: NiTiParams, state: NiTiState, c: StepCoefficients, E4) -> NiT
 def eq3_closed_form(p: NiTiParams, e0, S, phi):
     """Eq. (3) integrated from φ = 0 at constant deviatoric stress S: e = A·e0 + (β g + c0 S)(A − 1)/a0."""
     A = np.exp(p.a0 * phi)
-    return A * np.asarray(e0) + (p.beta * IDENTITY4 + p.c0 * np.asarray(S)) * (A - 1.0) / p.a0
+    S = np.asarray(S)
+    return A * np.asarray(e0) + (p.beta * identity(S.shape[-1]) + p.c0 * S) * (A - 1.0) / p.a0
 
 
 def eq4_closed_form(p: NiTiParams, e_start, phi_start, phi):
