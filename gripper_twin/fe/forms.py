@@ -163,3 +163,40 @@ def magnetic_couple_vector(g: ElementGroup, ndof: int) -> np.ndarray:
     fe[..., 0] = -0.5 * np.einsum("eqa,eq->ea", g.dN[..., 1], g.W)
     fe[..., 1] = 0.5 * np.einsum("eqa,eq->ea", g.dN[..., 0], g.W)
     return np.bincount(g.edofs.ravel(), weights=fe.ravel(), minlength=ndof)
+
+
+def dead_gradient_vectors(g: ElementGroup, ndof: int) -> np.ndarray:
+    """V (d, d, ndof) with V[i, j] · δu = ∫ ∂_j δu_i dV over the group (d = 2 or 3, interleaved dofs).
+
+    Every dead magnetic load is a combination of these: ∫ T : ∇δu dV = Σ_ij T_ij V[i, j]·δu for a constant T."""
+    ne, nq, nb, d = g.dN.shape
+    I = np.einsum("eqaj,eq->eaj", g.dN, g.W)                   # ∫ ∂_j N_a per element
+    V = np.zeros((d, d, ndof))
+    for i in range(d):
+        rows = g.edofs[:, i::d].ravel()
+        for j in range(d):
+            V[i, j] = np.bincount(rows, weights=I[..., j].ravel(), minlength=ndof)
+    return V
+
+
+def magnetization_vector(Mr: float, angle: float, d: int) -> np.ndarray:
+    """M_r as a vector: magnitude Mr along (cos α, sin α) in the x–y plane (α from the finger axis +x, radians)."""
+    m = np.zeros(d)
+    m[0], m[1] = Mr * np.cos(angle), Mr * np.sin(angle)
+    return m
+
+
+def magnetic_dead_load(kind: str, V: np.ndarray, Mr_vec: np.ndarray, H_vec: np.ndarray) -> np.ndarray:
+    """External force vector of a dead magnetic term (dimensionless: B = H̄, μ0 = 1).
+
+    ``zhao``: Zhao et al. 2019's ideal hard-magnetic energy −B·(F M_r); its first Piola stress −B⊗M_r is
+    constant, so f = ∫ (B⊗M_r) : ∇δu dV.
+    ``linear``: the paper's −H·(R M_r) with R = g + skew(∇u) linear in u: the antisymmetric part of the same
+    tensor, f = ∫ skew(H⊗M_r) : ∇δu dV, a body couple (M_r × H) on the infinitesimal rotation.
+    """
+    T = np.outer(H_vec, Mr_vec)
+    if kind == "linear":
+        T = 0.5 * (T - T.T)
+    elif kind != "zhao":
+        raise ValueError(f"magnetic_dead_load: kind = {kind!r}; allowed: 'linear', 'zhao'")
+    return np.tensordot(T, V, axes=([0, 1], [0, 1]))

@@ -1,9 +1,10 @@
-"""Total-Lagrangian plane-strain kinematics at quadrature points (pure array functions).
+"""Total-Lagrangian kinematics at quadrature points, plane strain (d = 2) and 3-D (d = 3), pure array functions.
 
-Arrays: dN (ne, nq, nb, 2) reference gradients of the scalar shape functions; displacement gradient
-Hu (ne, nq, 2, 2) with Hu[i, j] = ∂u_i/∂X_j; F = I + Hu; Green–Lagrange E = ½(FᵀF − I).
-Voigt order for strain-like quantities: [E11, E22, 2·E12]; for stress-like: [S11, S22, S12].
-Element dofs are interleaved: (node a, component i) ↦ 2a + i.
+Arrays: dN (ne, nq, nb, d) reference gradients of the scalar shape functions; displacement gradient
+Hu (ne, nq, d, d) with Hu[i, j] = ∂u_i/∂X_j; F = I + Hu; Green–Lagrange E = ½(FᵀF − I).
+Plane-strain Voigt order for strain-like quantities: [E11, E22, 2·E12]; for stress-like: [S11, S22, S12].
+Symmetric 3×3 tensors as components: [xx, yy, zz, xy, yz, xz] (:func:`to6`), the layout of :mod:`.niti`.
+Element dofs are interleaved: (node a, component i) ↦ d·a + i.
 """
 from __future__ import annotations
 
@@ -11,14 +12,15 @@ import numpy as np
 
 
 def displacement_gradient(ue, dN):
-    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j] (batched 2×nb @ nb×2 products)."""
+    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j] (batched d×nb @ nb×d products)."""
     return np.matmul(ue.transpose(0, 2, 1)[:, None, :, :], dN)
 
 
 def deformation_gradient(Hu):
+    """F = I + Hu (any dimension d)."""
     F = Hu.copy()
-    F[..., 0, 0] += 1.0
-    F[..., 1, 1] += 1.0
+    for i in range(Hu.shape[-1]):
+        F[..., i, i] += 1.0
     return F
 
 
@@ -82,3 +84,39 @@ def principal_stretch_min(F):
     half_tr = 0.5 * (c00 + c11)
     disc = np.sqrt(np.maximum(0.25 * (c00 - c11) ** 2 + c01 * c01, 0.0))
     return np.sqrt(np.maximum(half_tr - disc, 0.0))
+
+
+# ----------------------------------------------------------------------------------------- 3-D
+
+def green_lagrange3(Hu):
+    """E = ½(Hu + Huᵀ + HuᵀHu) (3×3), from the displacement gradient (see :func:`green_lagrange` on round-off)."""
+    return 0.5 * (Hu + np.swapaxes(Hu, -1, -2) + np.matmul(np.swapaxes(Hu, -1, -2), Hu))
+
+
+def det3(F):
+    return (F[..., 0, 0] * (F[..., 1, 1] * F[..., 2, 2] - F[..., 1, 2] * F[..., 2, 1])
+            - F[..., 0, 1] * (F[..., 1, 0] * F[..., 2, 2] - F[..., 1, 2] * F[..., 2, 0])
+            + F[..., 0, 2] * (F[..., 1, 0] * F[..., 2, 1] - F[..., 1, 1] * F[..., 2, 0]))
+
+
+#: (row, column) of the components [xx, yy, zz, xy, yz, xz]
+SYM6 = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2))
+
+
+def to6(E):
+    """Symmetric 3×3 tensor → 6 components [xx, yy, zz, xy, yz, xz] (tensor shears, not engineering)."""
+    return np.stack([E[..., i, j] for i, j in SYM6], axis=-1)
+
+
+def from6(v):
+    """6 components [xx, yy, zz, xy, yz, xz] → symmetric 3×3 tensor."""
+    T = np.empty(v.shape[:-1] + (3, 3))
+    for c, (i, j) in enumerate(SYM6):
+        T[..., i, j] = T[..., j, i] = v[..., c]
+    return T
+
+
+def principal_stretch_min3(F):
+    """Smallest principal stretch sqrt(min eig(FᵀF)) of a 3-D deformation gradient."""
+    C = np.matmul(np.swapaxes(F, -1, -2), F)
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(C)[..., 0], 0.0))

@@ -1,7 +1,9 @@
 """Magnetoactive elastomer: elastic laws of eq. (6) and the magnetic term of eq. (7)–(8).
 
-Elastic laws return the second Piola–Kirchhoff stress (Voigt [S11, S22, S12]), its out-of-plane component
-S33 (plane strain) and the material tangent D = ∂S/∂E (3×3 Voigt, engineering shear).
+Plane-strain laws return the second Piola–Kirchhoff stress (Voigt [S11, S22, S12]), its out-of-plane component
+S33 and the material tangent D = ∂S/∂E (3×3 Voigt, engineering shear). The 3-D laws (``*3``) return S as 3×3
+tensors and their tangent as the coefficients of its push-forward structure (see :func:`neohooke3`); both
+dimensions share the small-strain moduli λ, G.
 """
 from __future__ import annotations
 
@@ -75,3 +77,32 @@ def polar_magnetic_energy_derivatives(F, Mr, Hx, Hy):
     Wbb = m * (-(2 * Hx * b + g) * ir3 + 3 * g * b * b * ir5)
     Wab = m * (-(Hy * b + Hx * a) * ir3 + 3 * g * a * b * ir5)
     return Wa, Wb, Waa, Wab, Wbb
+
+
+# ----------------------------------------------------------------------------------------- 3-D
+
+def svk_stress3(E, lam, G):
+    """Eq. (6) in 3-D: S = λ tr(E) g + 2G E on the Green–Lagrange strain E (…, 3, 3); λ, G broadcast.
+
+    Its tangent ∂S/∂E = λ g⊗g + 2G 𝕀 is constant (:func:`gripper_twin.fe.forms3d` contracts it directly)."""
+    tr = E[..., 0, 0] + E[..., 1, 1] + E[..., 2, 2]
+    S = 2.0 * np.asarray(G)[..., None, None] * E
+    for i in range(3):
+        S[..., i, i] += lam * tr
+    return S
+
+
+def neohooke3(F, lam, G):
+    """Compressible neo-Hookean W = G/2 (I1 − 3) − G ln J + λ/2 (ln J)² in 3-D (small-strain moduli λ, G).
+
+    S = G (g − C⁻¹) + λ ln J C⁻¹. Tangent ∂S/∂E = λ C⁻¹⊗C⁻¹ + 2a C⁻¹⊙C⁻¹ with a = G − λ ln J; in terms of the
+    spatial gradients v = F⁻ᵀ∇N it reads λ v_ai v_bk + a (v_ak v_bi + δ_ik v_a·v_b). Returns (S, Finv, a);
+    requires det F > 0."""
+    Finv = np.linalg.inv(F)
+    Ci = np.matmul(Finv, np.swapaxes(Finv, -1, -2))
+    J = np.linalg.det(F)
+    lnJ = np.log(J)
+    S = (lam * lnJ - G)[..., None, None] * Ci
+    for i in range(3):
+        S[..., i, i] += G
+    return S, Finv, G - lam * lnJ

@@ -54,7 +54,8 @@ class MAEParams:
     """Magnetoactive elastomer layer, eq. (6)–(8). G = 1 by the choice of units.
 
     law: "svk" (the paper's Hooke law on the Green–Lagrange strain) or "neohooke" (same small-strain moduli).
-    magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)) or "polar" (M_r rotated by the polar rotation of F).
+    magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)), "zhao" (Zhao et al. 2019's ideal hard-magnetic
+    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D only).
     """
 
     lam: float = 100.0       # Lamé parameter / G_MAE
@@ -70,8 +71,8 @@ class MAEParams:
         check_range("Mr", self.Mr, -10, 10)
         if self.law not in ("svk", "neohooke"):
             raise ParameterError(f"MAE law = {self.law!r}; allowed: 'svk', 'neohooke'")
-        if self.magnetization not in ("linear", "polar"):
-            raise ParameterError(f"magnetization = {self.magnetization!r}; allowed: 'linear', 'polar'")
+        if self.magnetization not in ("linear", "zhao", "polar"):
+            raise ParameterError(f"magnetization = {self.magnetization!r}; allowed: 'linear', 'zhao', 'polar'")
         check_range("Mr_angle", self.Mr_angle, -6.3, 6.3, unit="rad")
 
 
@@ -98,8 +99,8 @@ class Geometry:
 class SolverSettings:
     """Discretisation and Newton settings.
 
-    order: 1 or 2 (P1/P2 triangles); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
-    or an explicit (nx, nN, nM) tuple; integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
+    order: 1 or 2 (P1/P2 triangles; 3-D: 2 only); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
+    or an explicit (nx, nN, nM) tuple (3-D: :data:`gripper_twin.fe.mesh3d.MESH_LEVELS_3D` or (nx, nN, nM, nz)); integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
     for eq. (3); linear_solver: "auto", "superlu", "pardiso".
     """
 
@@ -141,9 +142,15 @@ class SolverSettings:
         check_range("max_growth", self.max_growth, 1, 64)  # 0 would stall the step size (endless loop)
         check_range("rtol", self.rtol, 0, 1e-2, lo_open=True)
         check_range("utol", self.utol, 0, 1e-2, lo_open=True)
-        from .mesh import MeshSpec  # late import: mesh.py imports this module
+        # late imports: the mesh modules import this one; an unknown level or a bad tuple fails here, not at the run
+        if self.dimension == 3:
+            from .mesh3d import MeshSpec3D
 
-        MeshSpec.from_level(self.mesh)  # an unknown level or a bad (nx, nN, nM) fails here, not at the first run
+            MeshSpec3D.from_level(self.mesh)
+        else:
+            from .mesh import MeshSpec
+
+            MeshSpec.from_level(self.mesh)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,432 @@
+"""The finite-width bi-layer finger in 3-D: the same model, program interface and Newton loop as the 2-D
+:class:`~.solver.Cantilever`.
+
+Coordinates in h: clamp at x = 0, NiTi 0 <= y <= h_N, MAE above, width along z. By default a half model
+0 <= z <= w/2 with the symmetry condition u_z = 0 on the mid-width plane z = 0; ``half=False`` meshes the full
+width. ``side_uz=True`` also imposes u_z = 0 on the side face(s): the plane-strain limit of the 2-D model.
+The tip is the centre of the end face (x = l, y = h/2, z = 0). Loads and reactions are per unit width, as in
+2-D: a tip force f is a uniform traction f/h on the end face, a reaction is the clamp's total force / width.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from skfem import CellBasis, ElementHex2, ElementTetP2, FacetBasis, LinearForm
+
+from ..errors import ConvergenceError, ParameterError
+from . import forms, forms3d, niti
+from .assembly import ReducedScatter, assemble_vector
+from .kinematics import from6, principal_stretch_min3, to6
+from .mesh import niti_elements
+from .mesh3d import make_mesh3d
+from .params import Model
+from .program import LoadState, Program, Segment, ramp
+from .results import NodalFields, ProgramResult, StepRecord
+from .solver import (NOISE_FACTOR, Cantilever, Constraints, Counters, SolverState, StepFailure, _check_finite,
+                     extrapolate)
+from .linsolve import LinearSolveError, thread_limit
+
+#: quadrature order per element: 3×3×3 Gauss for the 27-node hexahedron, 4 points for the P2 tetrahedron
+INTORDER = {"hex2": 5, "tet2": 2}
+
+
+def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
+    return np.stack([3 * scalar_dofs, 3 * scalar_dofs + 1, 3 * scalar_dofs + 2], axis=1).ravel()
+
+
+class Finger3D(Cantilever):
+    """The discretised 3-D finger of one :class:`~.params.Model` (``model.geometry.width`` required).
+
+    element: "hex2" (27-node hexahedra, default) or "tet2" (10-node tetrahedra) on the same structured grid.
+    """
+
+    dim = 3
+
+    def __init__(self, model: Model | None = None, *, element: str = "hex2", half: bool = True,
+                 side_uz: bool = False):
+        self.model = model = model or Model()
+        s, geo, mae_p = model.solver, model.geometry, model.mae
+        if geo.width is None:
+            raise ParameterError("the 3-D finger needs a width: Geometry.width (in h) must be a number > 0 "
+                                 "(None means plane strain: use the 2-D Cantilever, dimension = 2)")
+        if s.order != 2:
+            raise ParameterError(f"order = {s.order!r}: the 3-D finger has quadratic elements only (order = 2)")
+        if mae_p.magnetization == "polar":
+            raise ParameterError("magnetization = 'polar' is implemented in 2-D only; in 3-D use 'zhao' (the "
+                                 "finite-rotation hard-magnetic energy) or 'linear'")
+        self.element, self.half, self.side_uz = element, half, side_uz
+        self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
+        el = ElementHex2() if element == "hex2" else ElementTetP2()
+        self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
+        self.ndof = 3 * self.basis.N
+        is_niti = niti_elements(self.mesh, geo.h_N)
+        self.g_niti = forms3d.make_group3(self.basis, np.flatnonzero(is_niti))
+        self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
+        self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
+        self.nq = self.basis.X.shape[1]
+        self.gradient_vectors = forms.dead_gradient_vectors(self.g_mae, self.ndof) if self.g_mae.n_elements else None
+        L, w = geo.length, geo.width
+        self.width_modelled = 0.5 * w if half else w
+        tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
+        fb = FacetBasis(self.mesh, el, facets=tip_facets, intorder=INTORDER[element])
+
+        @LinearForm
+        def unit(v, w_):
+            return v
+
+        @LinearForm
+        def moment(v, w_):  # t_x = −12 m (y − ½)/h³: a moment m per unit width about the face's mid-line
+            return -12.0 * (w_.x[1] - 0.5) * v
+
+        # loads per unit width: the traction integrates to (modelled width) × (load per unit width)
+        scalar = unit.assemble(fb) / self.width_modelled
+        self.tip_force_vectors = np.zeros((2, self.ndof))
+        self.tip_force_vectors[0, 0::3] = scalar
+        self.tip_force_vectors[1, 1::3] = scalar
+        self.tip_moment_vector = np.zeros(self.ndof)
+        self.tip_moment_vector[0::3] = moment.assemble(fb) / self.width_modelled
+        d = self.basis.doflocs
+        self.clamp_dofs = _vector_dofs3(np.flatnonzero(np.isclose(d[0], 0.0)))
+        self.tip_dofs = _vector_dofs3(np.flatnonzero(np.isclose(d[0], L)))
+        uz = np.zeros(d.shape[1], dtype=bool)
+        if half:
+            uz |= np.isclose(d[2], 0.0)
+        if side_uz:
+            uz |= np.isclose(np.abs(d[2]), 0.5 * w)
+        self.uz_dofs = 3 * np.flatnonzero(uz) + 2
+        eps = 1e-10
+        zc = eps if half else 0.0
+        pts = np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps], [zc] * 3])
+        self._probe = self.basis.probes(pts).tocsr()
+        self._scatter_cache: dict[bytes, ReducedScatter] = {}
+        self._linsolvers: dict = {}
+        self.counters = Counters()
+
+    # ------------------------------------------------------------------ dof sets and outputs
+    def contact_dofs(self, contact_length: float) -> np.ndarray:
+        """Vector dofs of the top (MAE) surface over the last ``contact_length`` of the finger."""
+        L = self.model.geometry.length
+        d = self.basis.doflocs
+        return _vector_dofs3(np.flatnonzero(np.isclose(d[1], 1.0) & (d[0] >= L - contact_length - 1e-12)))
+
+    def tip_kinematics(self, u: np.ndarray):
+        """(ux, uy, rotation) at the centre of the end face (mid-thickness, mid-width); the rotation is that of
+        the bottom→top chord of the end face in the mid-width plane."""
+        ux = self._probe @ u[0::3]
+        uy = self._probe @ u[1::3]
+        L = self.model.geometry.length
+        dx = ux[2] - ux[1]
+        dy = 1.0 + uy[2] - uy[1]
+        return float(ux[0]), float(uy[0]), float(math.atan2(-dx, dy))
+
+    def initial_state(self) -> SolverState:
+        return SolverState(np.zeros(self.ndof), niti.NiTiState.initial((self.g_niti.n_elements, self.nq), ncomp=6),
+                           LoadState())
+
+    def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
+        fixed = np.zeros(self.ndof, dtype=bool)
+        fixed[self.clamp_dofs] = True
+        fixed[self.uz_dofs] = True
+        values = np.zeros(self.ndof)
+        inc = np.zeros(self.ndof)
+        key = ["clamp"]
+        if seg is not None:
+            for h in seg.hold:
+                dofs = self.tip_dofs if h == "tip" else self.contact_dofs(seg.contact_length)
+                fixed[dofs] = True
+                values[dofs] = u_start[dofs]
+                key.append(f"{h}:{seg.contact_length}")
+            if seg.tip_displacement is not None:
+                fixed[self.tip_dofs] = True
+                values[self.tip_dofs] = u_start[self.tip_dofs]
+                inc[self.tip_dofs[0::3]] = seg.tip_displacement[0]
+                inc[self.tip_dofs[1::3]] = seg.tip_displacement[1]
+                key.append("tip")
+        values[self.clamp_dofs] = 0.0
+        values[self.uz_dofs] = 0.0
+        return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
+
+    # ------------------------------------------------------------------ laws and loads for a step
+    def _laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
+        mae_p = self.model.mae
+        laws = []
+        if self.g_niti.n_elements:
+            laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
+        if self.g_mae.n_elements:
+            law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
+            laws.append((self.g_mae, law, None))
+        return laws
+
+    def magnetic_force(self, load: LoadState) -> np.ndarray:
+        """The dead magnetic load (``linear`` or ``zhao``) for the field of ``load``, per unit width."""
+        mae_p = self.model.mae
+        if self.gradient_vectors is None:
+            return np.zeros(self.ndof)
+        M = forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3)
+        H = np.array([load.Hx, load.Hy, 0.0])
+        return forms.magnetic_dead_load(mae_p.magnetization, self.gradient_vectors, M, H) / self.width_modelled
+
+    def external_force(self, load: LoadState) -> np.ndarray:
+        f = self.tip_force_vectors[0] * load.tip_force[0] + self.tip_force_vectors[1] * load.tip_force[1]
+        return f + self.tip_moment_vector * load.tip_moment + self.magnetic_force(load)
+
+    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
+        """Full residual r = f_int − f_ext (per unit width), reduced tangent (if ``scatter``), diagnostics."""
+        t0 = time.perf_counter()
+        res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
+        for g, law, _ in laws:
+            k = forms3d.group_kinematics3(g, u)
+            i = int(np.argmin(k.detF))
+            dmin = float(k.detF.ravel()[i])
+            if dmin < diag["min_detF"]:
+                diag["min_detF"] = dmin
+                diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, 3)[i])
+            if g is self.g_mae:
+                diag["min_stretch_mae"] = float(principal_stretch_min3(k.F).min())
+            if dmin <= 0.0:
+                return None, None, diag
+            (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=scatter is not None,
+                                                                 want_abs=want_noise)
+            res.append(re / self.width_modelled)
+            res_abs.append(None if re_abs is None else re_abs / self.width_modelled)
+            mats.append(None if ke is None else ke / self.width_modelled)
+        r = assemble_vector(self.groups, res, self.ndof) - f_ext
+        diag["noise"] = 0.0
+        if want_noise:
+            diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
+                float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
+        K = scatter.matrix(mats) if scatter is not None else None
+        if K is not None and want_noise:
+            absK = abs(K)
+            au = np.abs(u[scatter.free])
+            Ku = absK @ au
+            if scatter.upper:
+                Ku += absK.T @ au - absK.diagonal() * au
+                K._gt_upper = True
+            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
+        self.counters.assemblies += 1
+        self.counters.timing["assembly"] += time.perf_counter() - t0
+        return r, K, diag
+
+    def niti_strain(self, u: np.ndarray) -> np.ndarray:
+        """Green–Lagrange strain of the NiTi group, 6 components (ne, nq, 6)."""
+        return to6(forms3d.group_kinematics3(self.g_niti, u).E)
+
+    # ------------------------------------------------------------------ one load step (TEMPORARY copy of
+    # Cantilever.solve_step until the shared loop is factored out of solver.py)
+    def solve_step(self, a: SolverState, load: LoadState, c: Constraints, s: float, predictor=None):
+        st = self.model.solver
+        t0 = time.perf_counter()
+        coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
+        self.counters.timing["constitutive"] += time.perf_counter() - t0
+        laws = self._laws(coeffs, load)
+        f_ext = self.external_force(load)
+        scatter = self._scatter(c)
+        free = scatter.free
+        u = a.u.copy() if predictor is None else predictor.copy()
+        u[c.fixed] = (c.values + s * c.increment)[c.fixed]
+        f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
+        history, du_history = [], []
+        ref = None
+        min_stretch = np.inf
+        solver = self._linear_solver(c.key)
+        small_du = False
+        for it in range(st.max_newton + 1):
+            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter, want_noise=small_du)
+            if r is None:
+                raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
+                                  min(min_stretch, diag["min_stretch_mae"]))
+            min_stretch = min(min_stretch, diag["min_stretch_mae"])
+            rf = r[free]
+            nr = float(np.linalg.norm(rf))
+            if not np.isfinite(nr):
+                raise StepFailure("non-finite residual", history, min_stretch=min_stretch)
+            history.append(nr)
+            if ref is None:
+                ref = max(nr, f_scale)
+            if small_du and (nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
+                break
+            if it == st.max_newton:
+                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
+            if nr > 1e8 * ref:
+                raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
+            t1 = time.perf_counter()
+            try:
+                solver.factor(K)
+                du = solver.solve(-rf)
+            except LinearSolveError as e:
+                raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
+            self.counters.factorizations += 1
+            self.counters.timing["solve"] += time.perf_counter() - t1
+            if not np.all(np.isfinite(du)):
+                raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
+            u[free] += du
+            du_norm = float(np.abs(du).max())
+            du_history.append(du_norm)
+            u_tol = st.utol * (1.0 + np.abs(u).max())
+            small_du = du_norm <= u_tol
+            if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
+                theta = du_norm / du_history[-2]
+                small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
+            self.counters.newton += 1
+        t0 = time.perf_counter()
+        new_niti = a.niti
+        if self.g_niti.n_elements:
+            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, self.niti_strain(u))
+        self.counters.timing["constitutive"] += time.perf_counter() - t0
+        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history, "du_history": du_history,
+                "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
+                "reaction": r, "negative_pivots": solver.negative_pivots()}
+        return SolverState(u, new_niti, load), info
+
+    # ------------------------------------------------------------------ stresses and fields
+    def stress_fields(self, state: SolverState):
+        out = {}
+        mae_p = self.model.mae
+        if self.g_niti.n_elements:
+            lam, G = niti.reuss_moduli(self.model.niti, state.niti.phi)
+            Ee = self.niti_strain(state.u) - state.niti.e_ph
+            T = (lam * niti.trace(Ee))[..., None] * niti.IDENTITY6 + 2 * G[..., None] * Ee
+            out["niti_sigma_i"] = niti.stress_intensity(T)
+            out["niti_e_xx"] = state.niti.e_ph[..., 0]
+        if self.g_mae.n_elements:
+            k = forms3d.group_kinematics3(self.g_mae, state.u)
+            law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
+            out["mae_sigma_i"] = niti.stress_intensity(to6(forms3d.second_piola3(law, k)))
+        return out
+
+    def nodal_fields(self, state: SolverState) -> NodalFields:
+        """The fields on the mid-width plane z = 0 (half model; the nearest node plane for the full width), as
+        triangles in x–y: the 2-D view that the plots and replays read."""
+        m = self.mesh
+        z = m.p[2]
+        z0 = z[np.argmin(np.abs(z))]
+        on = np.isclose(z, z0)
+        idx = np.full(m.p.shape[1], -1)
+        idx[on] = np.arange(np.count_nonzero(on))
+        sf = self.stress_fields(state)
+        ne = m.t.shape[1]
+        si = np.zeros(ne)
+        exx = np.zeros(ne)
+        if self.g_niti.n_elements:
+            si[self.g_niti.elements] = sf["niti_sigma_i"].mean(axis=1)
+            exx[self.g_niti.elements] = sf["niti_e_xx"].mean(axis=1)
+        if self.g_mae.n_elements:
+            si[self.g_mae.elements] = sf["mae_sigma_i"].mean(axis=1)
+        nv = m.p.shape[1]
+        cnt = np.maximum(np.bincount(m.t.ravel(), minlength=nv), 1)
+        nvert = m.t.shape[0]
+        to_nodes = lambda v: np.bincount(m.t.ravel(), np.repeat(v[None, :], nvert, 0).ravel(), minlength=nv) / cnt  # noqa: E731
+        # faces of the cells on the plane: for hexahedra the 4 vertices with z = z0 (a quad → 2 triangles)
+        tris, is_niti_tri = [], []
+        niti_mask = np.isin(np.arange(ne), self.g_niti.elements)
+        for e in range(ne):
+            vs = [v for v in m.t[:, e] if on[v]]
+            if len(vs) < 3:
+                continue
+            vs = np.array(vs)
+            c = m.p[:2, vs].mean(axis=1)
+            ang = np.arctan2(m.p[1, vs] - c[1], m.p[0, vs] - c[0])
+            vs = vs[np.argsort(ang)]
+            for j in range(1, len(vs) - 1):
+                tris.append(idx[[vs[0], vs[j], vs[j + 1]]])
+                is_niti_tri.append(niti_mask[e])
+        nvu = np.flatnonzero(on)
+        u = state.u
+        return NodalFields(points=m.p[:2, nvu].T.copy(), triangles=np.array(tris, dtype=np.int64),
+                           displacement=np.stack([u[3 * nvu], u[3 * nvu + 1]], axis=1),
+                           stress_intensity=to_nodes(si)[nvu], phase_strain_xx=to_nodes(exx)[nvu],
+                           is_niti=np.array(is_niti_tri, dtype=bool))
+
+    # ------------------------------------------------------------------ whole program (TEMPORARY copy of
+    # Cantilever._run until the shared loop is factored out of solver.py)
+    def run(self, program: Program, state: SolverState | None = None, progress=None,
+            keep_states: bool = False, on_step=None) -> ProgramResult:
+        with thread_limit(self.model.solver.threads):
+            return self._run(program, state, progress, keep_states, on_step)
+
+    def _run(self, program, state, progress, keep_states, on_step) -> ProgramResult:
+        t_start = time.perf_counter()
+        c0 = Counters(self.counters.newton, self.counters.assemblies, self.counters.factorizations, self.counters.cuts)
+        if state is None:
+            state = self.initial_state()
+            state.load = program.initial
+        st = self.model.solver
+        history, stages, states, reactions = [], {}, [], {}
+        step = 0
+        for seg in program.segments:
+            cons = self.constraints(seg, state.u)
+            start = state
+            n = seg.steps
+            s, ds_nom = 0.0, 1.0 / n
+            ds = ds_nom
+            cuts_here = 0
+            consecutive = 0
+            attempts: list[StepFailure] = []
+            info = None
+            past = [(0.0, state.u)]
+            while s < 1.0 - 1e-12:
+                boundary = (math.floor(s * n + 1e-9) + 1) / n
+                s_next = min(s + ds, boundary)
+                if boundary - s_next < 1e-9:
+                    s_next = boundary
+                load = ramp(start.load, seg, s_next)
+                pred = extrapolate(past, s_next) if st.extrapolate else None
+                try:
+                    state_new, info = self.solve_step(state, load, cons, s_next, pred)
+                except StepFailure as f:
+                    consecutive += 1
+                    cuts_here += 1
+                    self.counters.cuts += 1
+                    attempts.append(f)
+                    if consecutive > st.max_cuts:
+                        raise self._refusal(seg, step, s_next, load, attempts) from None
+                    ds = ds / 2.0
+                    continue
+                consecutive = 0
+                attempts = []
+                state = state_new
+                past = (past + [(s_next, state.u)])[-2:]
+                if on_step is not None:
+                    on_step(state, info)
+                s = s_next
+                if abs(s * n - round(s * n)) < 1e-9:
+                    step += 1
+                    rec = self.record(state, seg.name, step, info, cuts_here)
+                    _check_finite(rec, seg.name, step, state.load, info["history"])
+                    history.append(rec)
+                    if keep_states:
+                        states.append(state.copy())
+                    cuts_here = 0
+                    if progress is not None:
+                        progress(1)
+                ds = min(ds * st.max_growth, ds_nom)
+            stages[seg.name] = history[-1]
+            held = cons.fixed.copy()
+            held[self.clamp_dofs] = False
+            held[self.uz_dofs] = False
+            r = info["reaction"]
+            hd = np.flatnonzero(held)
+            hd = hd[hd % 3 != 2]
+            reactions[seg.name] = {"clamp": (float(r[self.clamp_dofs[0::3]].sum()), float(r[self.clamp_dofs[1::3]].sum())),
+                                   "held": (float(r[hd[hd % 3 == 0]].sum()), float(r[hd[hd % 3 == 1]].sum()))}
+        wall = time.perf_counter() - t_start
+        return ProgramResult(model=self.model, program=program, history=history, stages=stages,
+                             reactions=reactions, fields=self.nodal_fields(state), final_state=state,
+                             states=states, dofs=self.ndof, wall_s=wall,
+                             newton_iterations=self.counters.newton - c0.newton,
+                             assemblies=self.counters.assemblies - c0.assemblies,
+                             cuts=self.counters.cuts - c0.cuts, timing=dict(self.counters.timing),
+                             mesh_spec=self.mesh_spec)
+
+
+def make_finger(model: Model | None = None, **kw):
+    """The 2-D :class:`~.solver.Cantilever` or the 3-D :class:`Finger3D` by ``model.solver.dimension``."""
+    model = model or Model()
+    if model.solver.dimension == 3:
+        return Finger3D(model, **kw)
+    if kw:
+        raise ParameterError(f"options {sorted(kw)} apply to the 3-D finger only (solver dimension = 3)")
+    return Cantilever(model)

@@ -1,0 +1,89 @@
+"""Structured hexahedral (or tetrahedral) mesh of the finite-width bi-layer finger, graded toward the NiTi
+layer, the clamp and the free side face.
+
+Coordinates in h: 0 <= x <= l (clamp at x = 0), NiTi 0 <= y <= h_N, MAE h_N <= y <= 1, and across the width
+0 <= z <= w/2 (half model, symmetry plane z = 0 at mid-width) or −w/2 <= z <= w/2 (full width). Through the
+thickness and along x the grading is the 2-D mesh's (:mod:`.mesh`); across the width the cells shrink toward
+the free side face (ratio ``edge_grading``), where the anticlastic bending of a wide finger concentrates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from skfem import MeshHex, MeshTet
+
+from ..errors import ParameterError
+from .mesh import MeshSpec, graded_coordinates, y_coordinates
+from .params import Geometry
+
+# name: (nx, nN, nM, nz) = cells along the length, through the NiTi, through the MAE, across the half-width
+MESH_LEVELS_3D: dict[str, tuple[int, int, int, int]] = {
+    "coarse": (10, 1, 2, 1),
+    "draft": (16, 1, 3, 2),
+    "default": (20, 2, 3, 2),
+    "medium": (28, 2, 4, 3),
+    "fine": (40, 3, 5, 4),
+    "xfine": (56, 4, 6, 5),
+    "xxfine": (80, 5, 8, 7),
+}
+
+ELEMENTS_3D = ("hex2", "tet2")
+
+
+@dataclass(frozen=True)
+class MeshSpec3D:
+    nx: int
+    nN: int
+    nM: int
+    nz: int
+    size_ratio: float = 10.0     # MAE: largest / smallest cell height (as in 2-D)
+    clamp_grading: float = 2.0   # along x: largest / smallest cell length
+    edge_grading: float = 2.0    # across the width: cell at mid-width / cell at the side face
+
+    @classmethod
+    def from_level(cls, level) -> "MeshSpec3D":
+        if isinstance(level, MeshSpec3D):
+            return level
+        if isinstance(level, str):
+            if level not in MESH_LEVELS_3D:
+                raise ParameterError(f"mesh = {level!r}; allowed 3-D levels: {', '.join(MESH_LEVELS_3D)} "
+                                     "or a tuple (nx, nN, nM, nz)")
+            return cls(*MESH_LEVELS_3D[level])
+        try:
+            vals = tuple(int(v) for v in level)
+            if len(vals) != 4 or any(int(v) != v for v in level):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise ParameterError(f"mesh = {level!r}; expected a 3-D level name or (nx, nN, nM, nz)") from None
+        for n, v in zip(("nx", "nN", "nM", "nz"), vals):
+            if v < 1 or v > 500:
+                raise ParameterError(f"mesh {n} = {v} is outside the allowed range [1, 500]")
+        return cls(*vals)
+
+    def plane(self) -> MeshSpec:
+        """The 2-D spec of the x–y grid (same grading through the thickness and along x)."""
+        return MeshSpec(self.nx, self.nN, self.nM, self.size_ratio, self.clamp_grading)
+
+
+def z_coordinates(width: float, spec: MeshSpec3D, half: bool = True) -> np.ndarray:
+    """Across-width node coordinates: 0..w/2 (half) or −w/2..w/2, cells shrinking toward the side face."""
+    zh = graded_coordinates(0.5 * width, spec.nz, 1.0 / spec.edge_grading)
+    if half:
+        return zh
+    return np.concatenate([-zh[::-1], zh[1:]])
+
+
+def make_mesh3d(geometry: Geometry, level="default", element: str = "hex2", half: bool = True):
+    """The finger mesh for ``geometry`` (width required). Returns (mesh, spec): MeshHex or, for "tet2",
+    MeshTet on the same grid (each cell split into tetrahedra by scikit-fem's tensor constructor)."""
+    if geometry.width is None:
+        raise ParameterError("the 3-D finger needs a width: Geometry.width (in h) must be a number > 0, not None")
+    if element not in ELEMENTS_3D:
+        raise ParameterError(f"element = {element!r}; allowed: {', '.join(map(repr, ELEMENTS_3D))}")
+    spec = MeshSpec3D.from_level(level)
+    x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
+    y = y_coordinates(geometry.h_N, spec.plane())
+    z = z_coordinates(geometry.width, spec, half)
+    cls = MeshHex if element == "hex2" else MeshTet
+    return cls.init_tensor(x, y, z), spec
