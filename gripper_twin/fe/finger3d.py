@@ -13,7 +13,7 @@ import math
 import time
 
 import numpy as np
-from skfem import CellBasis, ElementHex2, ElementTetP2, FacetBasis, LinearForm
+from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ConvergenceError, ParameterError
 from . import forms, forms3d, niti
@@ -28,8 +28,9 @@ from .solver import (NOISE_FACTOR, Cantilever, Constraints, Counters, SolverStat
                      extrapolate)
 from .linsolve import LinearSolveError, thread_limit
 
-#: quadrature order per element: 3×3×3 Gauss for the 27-node hexahedron, 4 points for the P2 tetrahedron
-INTORDER = {"hex2": 5, "tet2": 2}
+#: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 4 points for the P2 tetrahedron
+INTORDER = {"hex2": 5, "hex20": 5, "tet2": 2}
+ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "tet2": ElementTetP2}
 
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
@@ -39,7 +40,8 @@ def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
 class Finger3D(Cantilever):
     """The discretised 3-D finger of one :class:`~.params.Model` (``model.geometry.width`` required).
 
-    element: "hex2" (27-node hexahedra, default) or "tet2" (10-node tetrahedra) on the same structured grid.
+    element: "hex2" (27-node hexahedra, default), "hex20" (20-node serendipity hexahedra) or "tet2" (10-node
+    tetrahedra) on the same structured grid.
     """
 
     dim = 3
@@ -58,7 +60,7 @@ class Finger3D(Cantilever):
                                  "finite-rotation hard-magnetic energy) or 'linear'")
         self.element, self.half, self.side_uz = element, half, side_uz
         self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
-        el = ElementHex2() if element == "hex2" else ElementTetP2()
+        el = ELEMENT_CLASSES[element]()
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
         self.ndof = 3 * self.basis.N
         is_niti = niti_elements(self.mesh, geo.h_N)

@@ -28,7 +28,7 @@ MESH_LEVELS_3D: dict[str, tuple[int, int, int, int]] = {
     "xxfine": (80, 5, 8, 7),
 }
 
-ELEMENTS_3D = ("hex2", "tet2")
+ELEMENTS_3D = ("hex2", "hex20", "tet2")
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class MeshSpec3D:
     nM: int
     nz: int
     size_ratio: float = 10.0     # MAE: largest / smallest cell height (as in 2-D)
-    clamp_grading: float = 2.0   # along x: largest / smallest cell length
+    clamp_grading: float = 8.0   # along x: largest / smallest cell length (2-D: 2; 3-D clamp layer, see README)
     edge_grading: float = 2.0    # across the width: cell at mid-width / cell at the side face
 
     @classmethod
@@ -85,5 +85,5 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex2", half
     x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
     y = y_coordinates(geometry.h_N, spec.plane())
     z = z_coordinates(geometry.width, spec, half)
-    cls = MeshHex if element == "hex2" else MeshTet
+    cls = MeshTet if element == "tet2" else MeshHex
     return cls.init_tensor(x, y, z), spec
