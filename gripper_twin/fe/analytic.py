@@ -10,6 +10,7 @@ Contents
 * :func:`bilayer_bending_stiffness`, :func:`composite_beam_tip_deflection_under_couple`,
   :func:`composite_beam_tip_rotation_under_couple`: Euler–Bernoulli bi-layer beam (transformed section).
 * :func:`magnetic_elastica`: the hard-magnetic elastica EI θ'' + m cos θ = 0 (large rotations).
+* :func:`bimetal_curvature`: Timoshenko's bimetal strip under an eigenstrain mismatch.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from scipy.integrate import solve_bvp
 
 __all__ = ["plane_strain_modulus", "mae_young_poisson", "bilayer_bending_stiffness",
            "composite_beam_tip_deflection_under_couple", "composite_beam_tip_rotation_under_couple",
-           "magnetic_elastica", "MATTIASSON_TIP_LOAD"]
+           "magnetic_elastica", "MATTIASSON_TIP_LOAD", "bimetal_curvature"]
 
 
 # ------------------------------------------------------------------------------------------ elastic constants
@@ -151,3 +152,18 @@ def magnetic_elastica(alpha, n=201, tol=1e-10):
         s, z = sol.x, sol.y
     th_tip, _, x_tip, y_tip = sol.y[:, -1]
     return float(x_tip), float(sign * y_tip), float(sign * th_tip)
+
+
+# ------------------------------------------------------------------------------------------ bimetal
+
+def bimetal_curvature(h1, h2, E1, E2, d_eps):
+    """Curvature of Timoshenko's bimetal strip (J. Opt. Soc. Am. 11, 1925): layers of thickness h1 (bottom),
+    h2 (top) and moduli E1, E2 bonded, with an axial eigenstrain d_eps of layer 1 relative to layer 2:
+
+        κ = 6 Δε (1 + m)² / (h [3 (1 + m)² + (1 + m n)(m² + 1/(m n))]),  m = h1/h2, n = E1/E2, h = h1 + h2.
+
+    Positive for a bottom layer that expands (the strip bends toward +y). Beam theory: use E for a narrow
+    strip; for plane strain E/(1 − ν²) and, for an isotropic eigenstrain ε*, Δε = (1 + ν) ε* (equal ν).
+    Units: 1/h for h in h."""
+    m, n, h = h1 / h2, E1 / E2, h1 + h2
+    return 6.0 * d_eps * (1.0 + m) ** 2 / (h * (3.0 * (1.0 + m) ** 2 + (1.0 + m * n) * (m * m + 1.0 / (m * n))))
