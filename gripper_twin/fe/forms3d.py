@@ -151,16 +151,17 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
         Kd = _scalar_block(g, A)
         for i in range(3):
             ke5[:, :, i, :, i] += Kd
-    else:  # SVK: the G b_ik ∇N_a·∇N_b part, b = F Fᵀ, on each block, and the geometric part on the diagonal ones
+    else:  # SVK: the G b_ik ∇N_a·∇N_b part (b = F Fᵀ) on each block, the geometric part on the diagonal ones
         b = np.matmul(k.F, np.swapaxes(k.F, -1, -2))
-        eye = np.eye(3)
-        for i in range(3):
-            for kk in range(i, 3):
-                Aik = (betaW * b[..., i, kk])[..., None, None] * eye
-                if i == kk:
-                    Aik = Aik + A
-                Kb = _scalar_block(g, Aik)
-                ke5[:, :, i, :, kk] += Kb
-                if kk != i:
-                    ke5[:, :, kk, :, i] += Kb
+        coef = np.stack([betaW * b[..., i, j] for i, j in kin.SYM6], axis=1)          # (ne, 6, nq)
+        dNt = _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
+        P = np.matmul(g.dN, dNt).reshape(ne, nq, nb * nb)                            # ∇N_a·∇N_b per point
+        Kb = np.matmul(coef, P).reshape(ne, 6, nb, nb)
+        Kg = _scalar_block(g, A)
+        for c, (i, j) in enumerate(kin.SYM6):
+            if i == j:
+                ke5[:, :, i, :, i] += Kb[:, c] + Kg
+            else:
+                ke5[:, :, i, :, j] += Kb[:, c]
+                ke5[:, :, j, :, i] += Kb[:, c]
     return (re, re_abs), ke
