@@ -200,3 +200,11 @@ def magnetic_dead_load(kind: str, V: np.ndarray, Mr_vec: np.ndarray, H_vec: np.n
     elif kind != "zhao":
         raise ValueError(f"magnetic_dead_load: kind = {kind!r}; allowed: 'linear', 'zhao'")
     return np.tensordot(T, V, axes=([0, 1], [0, 1]))
+
+
+def polar_magnet(Mr: float, angle: float, Hx: float, Hy: float) -> PolarMagnet:
+    """The polar-rotation magnet for M_r at ``angle`` (radians from +x): −H·(R(θ) M_r) = −Mr (H'_x cos θ + H'_y sin θ)
+    with H' the field in the frame of M_r (rotated by −angle), so :func:`.mae.polar_magnetic_energy_derivatives`
+    applies unchanged."""
+    c, s = np.cos(angle), np.sin(angle)
+    return PolarMagnet(Mr, c * Hx + s * Hy, -s * Hx + c * Hy)

@@ -144,8 +144,14 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
         betaW = np.broadcast_to(law.G, (ne, nq)) * W
         A = W[..., None, None] * S
     wt = np.ascontiguousarray(w.transpose(0, 2, 1))
-    ke = np.matmul(wt, w * alphaW[..., None])
-    ke += _swap_ik(np.matmul(wt, w * betaW[..., None]), nb)
+    if isinstance(law, Hooke3) and np.ndim(law.lam) == 0 and np.ndim(law.G) == 0:
+        # uniform λ, G (the MAE): one product serves both terms
+        Mw = np.matmul(wt, w * W[..., None])
+        ke = float(law.lam) * Mw
+        ke += float(law.G) * _swap_ik(Mw, nb)
+    else:
+        ke = np.matmul(wt, w * alphaW[..., None])
+        ke += _swap_ik(np.matmul(wt, w * betaW[..., None]), nb)
     ke5 = ke.reshape(ne, nb, 3, nb, 3)
     if isinstance(law, NeoHooke3):
         Kd = _scalar_block(g, A)
