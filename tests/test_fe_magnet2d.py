@@ -20,9 +20,9 @@ E, NU = mae_young_poisson(100.0)
 EI_PS = plane_strain_modulus(E, NU) / 12.0
 
 
-def cantilever(length=30.0, mesh=(60, 1, 3), **mae):
+def cantilever(length=30.0, mesh=(60, 1, 3), pattern="diag", **mae):
     return Cantilever(Model(geometry=Geometry(length=length, h_N=0.0), mae=MAEParams(**mae),
-                            solver=SolverSettings(mesh=mesh)))
+                            solver=SolverSettings(mesh=mesh, pattern=pattern)))
 
 
 def field_on(cl, H, angle=90.0, steps=1):
@@ -70,7 +70,9 @@ def test_rotating_magnetization_and_field_together_changes_nothing(magnetization
 
 
 def test_magnetization_along_the_field_gives_no_torque():
-    # M_r parallel to H: no couple (linear) and a pure axial end force (zhao): no deflection
+    # M_r parallel to H (both along y): no couple (linear), and for zhao tractions ±M B on the top and bottom
+    # faces that stretch the strip through its thickness, symmetrically (mirror-symmetric mesh): no deflection
     for mag in ("linear", "zhao"):
-        rec = field_on(cantilever(length=10.0, mesh=(20, 1, 3), magnetization=mag, Mr_angle=math.pi / 2), 0.1)
-        assert abs(rec.tip_uy) < 1e-12
+        rec = field_on(cantilever(length=10.0, mesh=(20, 2, 2), pattern="x", magnetization=mag, Mr_angle=math.pi / 2), 0.1)
+        assert abs(rec.tip_uy) < 1e-10
+        assert (rec.tip_ux < -1e-3) == (mag == "zhao")   # the thickness stretch shortens the strip (ν ≈ ½)
