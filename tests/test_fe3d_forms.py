@@ -156,3 +156,11 @@ def test_six_component_niti_law_reduces_to_the_plane_strain_layout():
     t[4] = 2.0
     assert niti.stress_intensity(t) == pytest.approx(2.0 * np.sqrt(3.0), rel=1e-14)
     assert np.allclose(to6(from6(pad(E4))), pad(E4))
+
+
+def test_closed_form_smallest_eigenvalue_matches_lapack():
+    from gripper_twin.fe.kinematics import sym3_min_eigenvalue
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((500, 3, 3))
+    C = np.concatenate([A @ A.transpose(0, 2, 1), np.diag([1.0, 1.0, 3.0])[None], np.eye(3)[None] * 2.0])
+    np.testing.assert_allclose(sym3_min_eigenvalue(C), np.linalg.eigvalsh(C)[:, 0], rtol=1e-7, atol=1e-12)

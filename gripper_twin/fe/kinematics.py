@@ -119,4 +119,20 @@ def from6(v):
 def principal_stretch_min3(F):
     """Smallest principal stretch sqrt(min eig(FᵀF)) of a 3-D deformation gradient."""
     C = np.matmul(np.swapaxes(F, -1, -2), F)
-    return np.sqrt(np.maximum(np.linalg.eigvalsh(C)[..., 0], 0.0))
+    return np.sqrt(np.maximum(sym3_min_eigenvalue(C), 0.0))
+
+
+def sym3_min_eigenvalue(C):
+    """Smallest eigenvalue of symmetric 3×3 matrices in closed form (the trigonometric solution of the
+    characteristic cubic; Smith 1961), vectorised: ~10× cheaper than ``eigvalsh`` on small batches. Accurate to
+    ~1e-8 relative near a repeated eigenvalue (arccos at ±1), to round-off otherwise: enough for a diagnostic."""
+    q = (C[..., 0, 0] + C[..., 1, 1] + C[..., 2, 2]) / 3.0
+    p1 = C[..., 0, 1] ** 2 + C[..., 0, 2] ** 2 + C[..., 1, 2] ** 2
+    d0, d1, d2 = C[..., 0, 0] - q, C[..., 1, 1] - q, C[..., 2, 2] - q
+    p = np.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1) / 6.0)
+    ps = np.where(p > 0.0, p, 1.0)
+    b00, b11, b22 = d0 / ps, d1 / ps, d2 / ps
+    b01, b02, b12 = C[..., 0, 1] / ps, C[..., 0, 2] / ps, C[..., 1, 2] / ps
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3.0
+    return np.where(p > 0.0, q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0), q)
