@@ -58,6 +58,22 @@ def _dN_cols(g: ElementGroup) -> np.ndarray:
     return _cached(g, "dN_cols3", make)
 
 
+#: cache the per-point products ∇N_a·∇N_b of a group up to this size (bytes); larger groups recompute them
+GRADIENT_DOTS_CACHE_BYTES = 64 * 2 ** 20
+
+
+def _gradient_dots(g: ElementGroup) -> np.ndarray:
+    """(ne, nq, nb·nb): ∇N_a·∇N_b at each quadrature point (reference configuration)."""
+    if "gradient_dots" in g._cache:
+        return g._cache["gradient_dots"]
+    ne, nq, nb, _ = g.dN.shape
+    dNt = _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
+    P = np.matmul(g.dN, dNt).reshape(ne, nq, nb * nb)
+    if P.nbytes <= GRADIENT_DOTS_CACHE_BYTES:
+        g._cache["gradient_dots"] = P
+    return P
+
+
 @dataclass
 class Hooke3:
     """S = λ tr(E) g + 2G E + S0: λ, G scalars or (ne, nq); prestress S0 (ne, nq, 3, 3) or None."""
@@ -160,8 +176,7 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
     else:  # SVK: the G b_ik ∇N_a·∇N_b part (b = F Fᵀ) on each block, the geometric part on the diagonal ones
         b = np.matmul(k.F, np.swapaxes(k.F, -1, -2))
         coef = np.stack([betaW * b[..., i, j] for i, j in kin.SYM6], axis=1)          # (ne, 6, nq)
-        dNt = _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
-        P = np.matmul(g.dN, dNt).reshape(ne, nq, nb * nb)                            # ∇N_a·∇N_b per point
+        P = _gradient_dots(g)
         Kb = np.matmul(coef, P).reshape(ne, 6, nb, nb)
         Kg = _scalar_block(g, A)
         for c, (i, j) in enumerate(kin.SYM6):
