@@ -1,6 +1,7 @@
 """Physics checks of the 3-D finger (gripper_twin.fe.finger3d) against closed forms and the 2-D model.
 
-Dimensionless units (h = 1, G_MAE = 1). Small meshes (a few s each); every tolerance says where it comes from.
+Dimensionless units (h = 1, G_MAE = 1). Small meshes (a few s each), the default element (20-node hexahedra; the 27-node one measured the same to
+0.1 %); every tolerance says where it comes from.
 The narrow-beam references use Young's modulus E = G(3λ + 2G)/(λ + G) (not the plane-strain E/(1 − ν²)).
 """
 from __future__ import annotations
@@ -22,7 +23,7 @@ E_NARROW, _ = mae_young_poisson(LAM)      # 2.999
 EI_NARROW = E_NARROW / 12.0               # per unit width, h = 1
 
 
-def finger(length=20.0, h_N=0.0, width=1.0, mesh=(40, 1, 2, 1), niti=None, element="hex2", half=True,
+def finger(length=20.0, h_N=0.0, width=1.0, mesh=(40, 1, 2, 1), niti=None, element="hex20", half=True,
            side_uz=False, **mae):
     mae = {"lam": LAM, "Mr": 1.0, **mae}
     m = Model(geometry=Geometry(length=length, h_N=h_N, width=width), niti=niti or NiTiParams(),
@@ -81,8 +82,9 @@ def test_linear_and_zhao_agree_at_small_rotation_and_mr_angle_rotates_the_magnet
 def test_side_faces_held_in_z_give_the_plane_strain_model():
     # u_z = 0 on both side faces: plane strain. Paper bilayer (h_N = 0.1, λ = 100), field 0 → 0.1 at 313 K.
     # The 2-D reference on its finest converging mesh (xfine, 19 762 dofs; its own mesh error ≈ 0.05 %:
-    # fine → xfine +0.05 %). The 3-D mesh (20, 2, 3, 1) is 0.6 % below it; (40, 3, 5, 1) 0.15 %
-    # (the 3-D mesh error halves per refinement): bound 1 %, and the finer 3-D mesh must be closer.
+    # fine → xfine +0.05 %). The 3-D mesh (20, 2, 3, 1) is 0.65 % below it, (28, 2, 4, 1) 0.38 %, and with
+    # 27-node hexahedra (40, 3, 5, 1) 0.15 % (the 3-D mesh error halves per refinement): bound 1 %, and the
+    # finer 3-D mesh must be closer.
     prog = Program((Segment("on", 1, H=0.1),))
     ref = Cantilever(Model(geometry=Geometry(length=10.0, h_N=0.1), solver=SolverSettings(mesh="xfine"))).run(prog)
     w2 = ref.stages["on"].tip_uy

@@ -40,13 +40,13 @@ def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
 class Finger3D(Cantilever):
     """The discretised 3-D finger of one :class:`~.params.Model` (``model.geometry.width`` required).
 
-    element: "hex2" (27-node hexahedra, default), "hex20" (20-node serendipity hexahedra) or "tet2" (10-node
-    tetrahedra) on the same structured grid.
+    element: "hex20" (20-node serendipity hexahedra, default: the cheapest for a given tip error, README),
+    "hex2" (27-node hexahedra) or "tet2" (10-node tetrahedra) on the same structured grid.
     """
 
     dim = 3
 
-    def __init__(self, model: Model | None = None, *, element: str = "hex2", half: bool = True,
+    def __init__(self, model: Model | None = None, *, element: str = "hex20", half: bool = True,
                  side_uz: bool = False):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae

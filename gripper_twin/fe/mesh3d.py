@@ -8,6 +8,8 @@ the free side face (ratio ``edge_grading``), where the anticlastic bending of a 
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,17 +20,20 @@ from .mesh import MeshSpec, graded_coordinates, y_coordinates
 from .params import Geometry
 
 # name: (nx, nN, nM, nz) = cells along the length, through the NiTi, through the MAE, across the half-width
+# (nz for a half-width up to 1 h; wider fingers get nz·sqrt(w/2h) cells, at most 4 nz, see make_mesh3d).
+# Tip error of the paper's program at w = 2 h, 20-node hexahedra, against a 27-node (40, 3, 5, 3) reference
+# (python -m gripper_twin.bench.fe3d elements; README): coarse 2.3 %, draft 1.3 %, medium 0.68 %, fine 0.41 %.
 MESH_LEVELS_3D: dict[str, tuple[int, int, int, int]] = {
     "coarse": (10, 1, 2, 1),
-    "draft": (16, 1, 3, 2),
-    "default": (20, 2, 3, 2),
-    "medium": (28, 2, 4, 3),
-    "fine": (40, 3, 5, 4),
-    "xfine": (56, 4, 6, 5),
-    "xxfine": (80, 5, 8, 7),
+    "draft": (16, 1, 3, 1),
+    "default": (20, 2, 3, 1),
+    "medium": (20, 2, 3, 2),
+    "fine": (28, 2, 4, 2),
+    "xfine": (40, 3, 5, 3),
+    "xxfine": (56, 4, 6, 4),
 }
 
-ELEMENTS_3D = ("hex2", "hex20", "tet2")
+ELEMENTS_3D = ("hex20", "hex2", "tet2")
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ def z_coordinates(width: float, spec: MeshSpec3D, half: bool = True) -> np.ndarr
     return np.concatenate([-zh[::-1], zh[1:]])
 
 
-def make_mesh3d(geometry: Geometry, level="default", element: str = "hex2", half: bool = True):
+def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20", half: bool = True):
     """The finger mesh for ``geometry`` (width required). Returns (mesh, spec): MeshHex or, for "tet2",
     MeshTet on the same grid (each cell split into tetrahedra by scikit-fem's tensor constructor)."""
     if geometry.width is None:
@@ -82,6 +87,9 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex2", half
     if element not in ELEMENTS_3D:
         raise ParameterError(f"element = {element!r}; allowed: {', '.join(map(repr, ELEMENTS_3D))}")
     spec = MeshSpec3D.from_level(level)
+    if isinstance(level, str) and geometry.width > 2.0:   # a level's nz is for a half-width up to 1 h
+        nz = min(4 * spec.nz, int(math.ceil(spec.nz * math.sqrt(0.5 * geometry.width))))
+        spec = dataclasses.replace(spec, nz=nz)
     x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
     y = y_coordinates(geometry.h_N, spec.plane())
     z = z_coordinates(geometry.width, spec, half)
