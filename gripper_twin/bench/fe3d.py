@@ -5,6 +5,7 @@
 * ``elements``: the accuracy-vs-time front of the 27-node hexahedron, the 20-node serendipity hexahedron and
   the P2 tetrahedron on the paper's program at width 2 h (the paper finger: 10 mm = 2 h), tip error against a
   refined 27-node reference;
+* ``paper``: the paper's program at w = 2 h with the default 3-D settings, time and error vs that reference;
 * ``iteration``: time per Newton iteration (assembly / linear solve) near 50 000 dofs and at smaller meshes;
 * ``sweep``: a 12-point field sweep of a pure-MAE beam (L/t = 20, w/t = 6, λ/G = 10³);
 * ``width``: tip deflection per width vs width/t = 0.25 … 20 (pure MAE, small field), against the narrow
@@ -16,6 +17,7 @@ All with one BLAS thread (SolverSettings.threads = 1). Timings depend on the mac
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -55,12 +57,37 @@ def elements(log=print) -> dict:
     return {"reference": ref, "rows": rows}
 
 
-def iteration(log=print) -> dict:
+#: the reference of :func:`elements`: 27-node hexahedra (40, 3, 5, 3), 28 917 dofs, 10 + 2 steps, w = 2 h
+REFERENCE_PAPER_W2 = {"field_on": 1.0010522672428892, "cooled": 6.244141917504619, "field_off": 5.314567275814713}
+
+
+def paper(log=print) -> dict:
+    """The paper's program at w = 2 h with the default 3-D settings (make_finger, SolverSettings(dimension=3)):
+    wall time and tip error against :data:`REFERENCE_PAPER_W2`."""
+    from ..fe import make_finger
+    rows = []
+    for steps in (10, 5):
+        m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3))
+        t0 = time.perf_counter()
+        f = make_finger(m)
+        res = f.run(paper_program(H=0.1, steps=steps, field_steps=2))
+        wall = time.perf_counter() - t0
+        err = max(abs(res.stages[k].tip_uy / REFERENCE_PAPER_W2[k] - 1.0) for k in ("cooled", "field_off"))
+        rows.append({"steps": steps, "element": f.element, "mesh": dataclasses.astuple(f.mesh_spec)[:4], "dofs": int(f.ndof), "wall_s": wall,
+                     "newton": res.newton_iterations, "timing": res.timing, "error": err,
+                     "tips": {k: v.tip_uy for k, v in res.stages.items()}})
+        log(rows[-1])
+    return {"rows": rows}
+
+
+def iteration(log=print, element="hex20") -> dict:
     from ..fe.linsolve import thread_limit
     out = []
-    for mesh in ((20, 2, 3, 2), (32, 3, 4, 3), (44, 3, 5, 5)):
+    meshes = {"hex2": ((20, 2, 3, 2), (32, 3, 4, 3), (44, 3, 5, 5)),
+              "hex20": ((28, 2, 4, 2), (40, 3, 5, 3), (56, 4, 6, 5))}[element]
+    for mesh in meshes:
         m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh=mesh))
-        f = Finger3D(m)
+        f = Finger3D(m, element=element)
         st = f.initial_state()
         from ..fe import niti
         with thread_limit(1):
@@ -90,6 +117,7 @@ def iteration(log=print) -> dict:
 
 
 def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), points=12) -> dict:
+    """12 field values 0 → H(α = 5) in one continuation (each a recorded load step), neo-Hookean MAE, zhao."""
     lam = 1000.0
     E, _ = mae_young_poisson(lam)
     L, w = 20.0, 6.0
@@ -183,7 +211,7 @@ def plane_strain(log=print) -> dict:
     return out
 
 
-PARTS = {"elements": elements, "iteration": iteration, "sweep": sweep, "width": width_sweep,
+PARTS = {"paper": paper, "elements": elements, "iteration": iteration, "sweep": sweep, "width": width_sweep,
          "planestrain": plane_strain}
 
 

@@ -264,7 +264,9 @@ class Finger3D(Cantilever):
             self.counters.timing["solve"] += time.perf_counter() - t1
             if not np.all(np.isfinite(du)):
                 raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
-            u[free] += du
+            alpha = self._line_search(u, du, rf, free, laws, f_ext) if st.line_search else 1.0
+            u[free] += alpha * du
+            du = alpha * du
             du_norm = float(np.abs(du).max())
             du_history.append(du_norm)
             u_tol = st.utol * (1.0 + np.abs(u).max())
