@@ -1,5 +1,5 @@
 """The finite-width bi-layer finger in 3-D: the same model, program interface and Newton loop as the 2-D
-:class:`~.solver.Cantilever`.
+:class:`~.solver.Cantilever` (a subclass: it replaces the discretisation and inherits ``solve_step`` and ``run``).
 
 Coordinates in h: clamp at x = 0, NiTi 0 <= y <= h_N, MAE above, width along z. By default a half model
 0 <= z <= w/2 with the symmetry condition u_z = 0 on the mid-width plane z = 0; ``half=False`` meshes the full
@@ -15,18 +15,16 @@ import time
 import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ParameterError
 from . import forms, forms3d, niti
 from .assembly import ReducedScatter, assemble_vector
 from .kinematics import from6, principal_stretch_min3, to6
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
 from .params import Model
-from .program import LoadState, Program, Segment, ramp
-from .results import NodalFields, ProgramResult, StepRecord
-from .solver import (NOISE_FACTOR, Cantilever, Constraints, Counters, SolverState, StepFailure, _check_finite,
-                     extrapolate)
-from .linsolve import LinearSolveError, thread_limit
+from .program import LoadState
+from .results import NodalFields
+from .solver import NOISE_FACTOR, Cantilever, Counters, SolverState
 
 #: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 4 points for the P2 tetrahedron
 INTORDER = {"hex2": 5, "hex20": 5, "tet2": 2}
@@ -98,10 +96,12 @@ class Finger3D(Cantilever):
         if side_uz:
             uz |= np.isclose(np.abs(d[2]), 0.5 * w)
         self.uz_dofs = 3 * np.flatnonzero(uz) + 2
+        self.support_dofs = np.union1d(self.clamp_dofs, self.uz_dofs)
         eps = 1e-10
         zc = eps if half else 0.0
         pts = np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps], [zc] * 3])
-        self._probe = self.basis.probes(pts).tocsr()
+        #: probe matrix (3 × scalar dofs): end-face centre, bottom and top of the mid-width line (x = l, z = 0)
+        self.tip_probe = self.basis.probes(pts).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
         self.counters = Counters()
@@ -116,8 +116,8 @@ class Finger3D(Cantilever):
     def tip_kinematics(self, u: np.ndarray):
         """(ux, uy, rotation) at the centre of the end face (mid-thickness, mid-width); the rotation is that of
         the bottom→top chord of the end face in the mid-width plane."""
-        ux = self._probe @ u[0::3]
-        uy = self._probe @ u[1::3]
+        ux = self.tip_probe @ u[0::3]
+        uy = self.tip_probe @ u[1::3]
         L = self.model.geometry.length
         dx = ux[2] - ux[1]
         dy = 1.0 + uy[2] - uy[1]
@@ -127,31 +127,8 @@ class Finger3D(Cantilever):
         return SolverState(np.zeros(self.ndof), niti.NiTiState.initial((self.g_niti.n_elements, self.nq), ncomp=6),
                            LoadState())
 
-    def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
-        fixed = np.zeros(self.ndof, dtype=bool)
-        fixed[self.clamp_dofs] = True
-        fixed[self.uz_dofs] = True
-        values = np.zeros(self.ndof)
-        inc = np.zeros(self.ndof)
-        key = ["clamp"]
-        if seg is not None:
-            for h in seg.hold:
-                dofs = self.tip_dofs if h == "tip" else self.contact_dofs(seg.contact_length)
-                fixed[dofs] = True
-                values[dofs] = u_start[dofs]
-                key.append(f"{h}:{seg.contact_length}")
-            if seg.tip_displacement is not None:
-                fixed[self.tip_dofs] = True
-                values[self.tip_dofs] = u_start[self.tip_dofs]
-                inc[self.tip_dofs[0::3]] = seg.tip_displacement[0]
-                inc[self.tip_dofs[1::3]] = seg.tip_displacement[1]
-                key.append("tip")
-        values[self.clamp_dofs] = 0.0
-        values[self.uz_dofs] = 0.0
-        return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
-
     # ------------------------------------------------------------------ laws and loads for a step
-    def _laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
+    def laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):
         mae_p = self.model.mae
         laws = []
         if self.g_niti.n_elements:
@@ -206,7 +183,6 @@ class Finger3D(Cantilever):
             Ku = absK @ au
             if scatter.upper:
                 Ku += absK.T @ au - absK.diagonal() * au
-                K._gt_upper = True
             diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
         self.counters.assemblies += 1
         self.counters.timing["assembly"] += time.perf_counter() - t0
@@ -215,75 +191,6 @@ class Finger3D(Cantilever):
     def niti_strain(self, u: np.ndarray) -> np.ndarray:
         """Green–Lagrange strain of the NiTi group, 6 components (ne, nq, 6)."""
         return to6(forms3d.group_kinematics3(self.g_niti, u).E)
-
-    # ------------------------------------------------------------------ one load step (TEMPORARY copy of
-    # Cantilever.solve_step until the shared loop is factored out of solver.py)
-    def solve_step(self, a: SolverState, load: LoadState, c: Constraints, s: float, predictor=None):
-        st = self.model.solver
-        t0 = time.perf_counter()
-        coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
-        self.counters.timing["constitutive"] += time.perf_counter() - t0
-        laws = self._laws(coeffs, load)
-        f_ext = self.external_force(load)
-        scatter = self._scatter(c)
-        free = scatter.free
-        u = a.u.copy() if predictor is None else predictor.copy()
-        u[c.fixed] = (c.values + s * c.increment)[c.fixed]
-        f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
-        history, du_history = [], []
-        ref = None
-        min_stretch = np.inf
-        solver = self._linear_solver(c.key)
-        small_du = False
-        for it in range(st.max_newton + 1):
-            r, K, diag = self.residual_and_tangent(u, laws, f_ext, scatter, want_noise=small_du)
-            if r is None:
-                raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
-                                  min(min_stretch, diag["min_stretch_mae"]))
-            min_stretch = min(min_stretch, diag["min_stretch_mae"])
-            rf = r[free]
-            nr = float(np.linalg.norm(rf))
-            if not np.isfinite(nr):
-                raise StepFailure("non-finite residual", history, min_stretch=min_stretch)
-            history.append(nr)
-            if ref is None:
-                ref = max(nr, f_scale)
-            if small_du and (nr <= max(st.rtol * ref, diag["noise"]) or nr <= 1e-4 * ref):
-                break
-            if it == st.max_newton:
-                raise StepFailure(f"no convergence in {st.max_newton} Newton iterations", history, min_stretch=min_stretch)
-            if nr > 1e8 * ref:
-                raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
-            t1 = time.perf_counter()
-            try:
-                solver.factor(K)
-                du = solver.solve(-rf)
-            except LinearSolveError as e:
-                raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
-            self.counters.factorizations += 1
-            self.counters.timing["solve"] += time.perf_counter() - t1
-            if not np.all(np.isfinite(du)):
-                raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
-            alpha = self._line_search(u, du, rf, free, laws, f_ext) if st.line_search else 1.0
-            u[free] += alpha * du
-            du = alpha * du
-            du_norm = float(np.abs(du).max())
-            du_history.append(du_norm)
-            u_tol = st.utol * (1.0 + np.abs(u).max())
-            small_du = du_norm <= u_tol
-            if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
-                theta = du_norm / du_history[-2]
-                small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
-            self.counters.newton += 1
-        t0 = time.perf_counter()
-        new_niti = a.niti
-        if self.g_niti.n_elements:
-            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, self.niti_strain(u))
-        self.counters.timing["constitutive"] += time.perf_counter() - t0
-        info = {"iterations": len(history) - 1, "residual": history[-1], "history": history, "du_history": du_history,
-                "min_detF": diag["min_detF"], "min_stretch_mae": diag["min_stretch_mae"], "where": diag["where"],
-                "reaction": r, "negative_pivots": solver.negative_pivots()}
-        return SolverState(u, new_niti, load), info
 
     # ------------------------------------------------------------------ stresses and fields
     def stress_fields(self, state: SolverState):
@@ -343,87 +250,6 @@ class Finger3D(Cantilever):
                            displacement=np.stack([u[3 * nvu], u[3 * nvu + 1]], axis=1),
                            stress_intensity=to_nodes(si)[nvu], phase_strain_xx=to_nodes(exx)[nvu],
                            is_niti=np.array(is_niti_tri, dtype=bool))
-
-    # ------------------------------------------------------------------ whole program (TEMPORARY copy of
-    # Cantilever._run until the shared loop is factored out of solver.py)
-    def run(self, program: Program, state: SolverState | None = None, progress=None,
-            keep_states: bool = False, on_step=None) -> ProgramResult:
-        with thread_limit(self.model.solver.threads):
-            return self._run(program, state, progress, keep_states, on_step)
-
-    def _run(self, program, state, progress, keep_states, on_step) -> ProgramResult:
-        t_start = time.perf_counter()
-        c0 = Counters(self.counters.newton, self.counters.assemblies, self.counters.factorizations, self.counters.cuts)
-        if state is None:
-            state = self.initial_state()
-            state.load = program.initial
-        st = self.model.solver
-        history, stages, states, reactions = [], {}, [], {}
-        step = 0
-        for seg in program.segments:
-            cons = self.constraints(seg, state.u)
-            start = state
-            n = seg.steps
-            s, ds_nom = 0.0, 1.0 / n
-            ds = ds_nom
-            cuts_here = 0
-            consecutive = 0
-            attempts: list[StepFailure] = []
-            info = None
-            past = [(0.0, state.u)]
-            while s < 1.0 - 1e-12:
-                boundary = (math.floor(s * n + 1e-9) + 1) / n
-                s_next = min(s + ds, boundary)
-                if boundary - s_next < 1e-9:
-                    s_next = boundary
-                load = ramp(start.load, seg, s_next)
-                pred = extrapolate(past, s_next) if st.extrapolate else None
-                try:
-                    state_new, info = self.solve_step(state, load, cons, s_next, pred)
-                except StepFailure as f:
-                    consecutive += 1
-                    cuts_here += 1
-                    self.counters.cuts += 1
-                    attempts.append(f)
-                    if consecutive > st.max_cuts:
-                        raise self._refusal(seg, step, s_next, load, attempts) from None
-                    ds = ds / 2.0
-                    continue
-                consecutive = 0
-                attempts = []
-                state = state_new
-                past = (past + [(s_next, state.u)])[-2:]
-                if on_step is not None:
-                    on_step(state, info)
-                s = s_next
-                if abs(s * n - round(s * n)) < 1e-9:
-                    step += 1
-                    rec = self.record(state, seg.name, step, info, cuts_here)
-                    _check_finite(rec, seg.name, step, state.load, info["history"])
-                    history.append(rec)
-                    if keep_states:
-                        states.append(state.copy())
-                    cuts_here = 0
-                    if progress is not None:
-                        progress(1)
-                ds = min(ds * st.max_growth, ds_nom)
-            stages[seg.name] = history[-1]
-            held = cons.fixed.copy()
-            held[self.clamp_dofs] = False
-            held[self.uz_dofs] = False
-            r = info["reaction"]
-            hd = np.flatnonzero(held)
-            hd = hd[hd % 3 != 2]
-            reactions[seg.name] = {"clamp": (float(r[self.clamp_dofs[0::3]].sum()), float(r[self.clamp_dofs[1::3]].sum())),
-                                   "held": (float(r[hd[hd % 3 == 0]].sum()), float(r[hd[hd % 3 == 1]].sum()))}
-        wall = time.perf_counter() - t_start
-        return ProgramResult(model=self.model, program=program, history=history, stages=stages,
-                             reactions=reactions, fields=self.nodal_fields(state), final_state=state,
-                             states=states, dofs=self.ndof, wall_s=wall,
-                             newton_iterations=self.counters.newton - c0.newton,
-                             assemblies=self.counters.assemblies - c0.assemblies,
-                             cuts=self.counters.cuts - c0.cuts, timing=dict(self.counters.timing),
-                             mesh_spec=self.mesh_spec)
 
 
 def make_finger(model: Model | None = None, **kw):

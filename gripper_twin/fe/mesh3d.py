@@ -16,7 +16,7 @@ import numpy as np
 from skfem import MeshHex, MeshTet
 
 from ..errors import ParameterError
-from .mesh import MeshSpec, graded_coordinates, y_coordinates
+from .mesh import MIN_NITI_THICKNESS, MeshSpec, graded_coordinates, y_coordinates
 from .params import Geometry
 
 # name: (nx, nN, nM, nz) = cells along the length, through the NiTi, through the MAE, across the half-width
@@ -50,6 +50,11 @@ class MeshSpec3D:
     def from_level(cls, level) -> "MeshSpec3D":
         if isinstance(level, MeshSpec3D):
             return level
+        if isinstance(level, str) and "," in level:   # the CLI's --mesh nx,nN,nM,nz
+            try:
+                level = tuple(int(v) for v in level.split(","))
+            except ValueError:
+                raise ParameterError(f"mesh {level!r}: expected a 3-D level name or nx,nN,nM,nz integers") from None
         if isinstance(level, str):
             if level not in MESH_LEVELS_3D:
                 raise ParameterError(f"mesh = {level!r}; allowed 3-D levels: {', '.join(MESH_LEVELS_3D)} "
@@ -87,6 +92,9 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20", hal
     if element not in ELEMENTS_3D:
         raise ParameterError(f"element = {element!r}; allowed: {', '.join(map(repr, ELEMENTS_3D))}")
     spec = MeshSpec3D.from_level(level)
+    if 0.0 < geometry.h_N < MIN_NITI_THICKNESS:
+        raise ParameterError(f"h_N = {geometry.h_N!r} is too thin to mesh; allowed: 0 (pure MAE) or "
+                             f"[{MIN_NITI_THICKNESS:g}, 1)")
     if isinstance(level, str) and geometry.width > 2.0:   # a level's nz is for a half-width up to 1 h
         nz = min(4 * spec.nz, int(math.ceil(spec.nz * math.sqrt(0.5 * geometry.width))))
         spec = dataclasses.replace(spec, nz=nz)

@@ -14,6 +14,10 @@ Layers, each usable on its own (the 3-D solver shares the two lower ones):
   they know nothing about the mesh.
 * :meth:`Cantilever.run`: a program = segments of :class:`StepControl` loops calling ``solve_step``.
 
+The 3-D :class:`~.finger3d.Finger3D` is a subclass: it replaces the discretisation (mesh, laws, forms, dof
+sets, outputs) and inherits ``solve_step`` and ``run``; what differs by dimension goes through ``dim``,
+``support_dofs``, :meth:`Cantilever.niti_strain` and :meth:`Cantilever.magnetic_force`.
+
 Convergence of a Newton step (:func:`converged`): the last increment is small,
 max|du| ≤ utol·(1 + max|u|) (or Hairer & Wanner's estimate θ/(1 − θ)·max|du| of the error left is),
 *and* the residual of the free dofs is below rtol × the step's reference force (the larger of the first
@@ -228,16 +232,16 @@ class StepControl:
 
 
 class Cantilever:
-    """The discretised cantilever of one :class:`~.params.Model`."""
+    """The discretised plane-strain cantilever of one :class:`~.params.Model` (``dim`` = 2 displacement components)."""
+
+    dim = 2
 
     def __init__(self, model: Model | None = None):
         self.model = model = model or Model()
         s = model.solver
         if s.dimension != 2:
-            raise ParameterError("Cantilever is the 2-D plane-strain model; dimension = 3 is not available yet")
-        if model.mae.Mr_angle != 0.0:
-            raise ParameterError(f"MAE Mr_angle = {model.mae.Mr_angle!r}: only magnetization along the finger axis "
-                                 "(Mr_angle = 0) is implemented")
+            raise ParameterError("Cantilever is the 2-D plane-strain model; for dimension = 3 use Finger3D "
+                                 "(or make_finger(model), which picks by dimension)")
         geo = model.geometry
         self.mesh, self.mesh_spec = make_mesh(geo, s.mesh, s.pattern)
         element = ElementTriP2() if s.order == 2 else ElementTriP1()
@@ -249,6 +253,7 @@ class Cantilever:
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
         self.omega_vector = forms.magnetic_couple_vector(self.g_mae, self.ndof)
+        self.gradient_vectors = forms.dead_gradient_vectors(self.g_mae, self.ndof) if self.g_mae.n_elements else None
         L = geo.length
         tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
         fb = FacetBasis(self.mesh, element, facets=tip_facets, intorder=4)
@@ -269,6 +274,8 @@ class Cantilever:
         self.tip_moment_vector[0::2] = moment.assemble(fb)
         sdofs = self.basis.doflocs
         self.clamp_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], 0.0)))
+        #: dofs held at zero throughout (clamp; in 3-D also the symmetry / side planes' u_z)
+        self.support_dofs = self.clamp_dofs
         self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
         eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
         #: probe matrix (3 × scalar dofs) of the end-face midpoint, bottom and top corners (x = l, y = ½, 0, 1)
@@ -329,8 +336,11 @@ class Cantilever:
         return self.linear_solver(c).factor(K, upper=sc.upper), sc
 
     def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
+        """The fixed dofs of segment ``seg``: the supports at zero, held patches where ``u_start`` has them, a
+        prescribed tip displacement as an increment (interleaved dofs of ``dim`` components)."""
+        d = self.dim
         fixed = np.zeros(self.ndof, dtype=bool)
-        fixed[self.clamp_dofs] = True
+        fixed[self.support_dofs] = True
         values = np.zeros(self.ndof)
         inc = np.zeros(self.ndof)
         key = ["clamp"]
@@ -343,10 +353,10 @@ class Cantilever:
             if seg.tip_displacement is not None:
                 fixed[self.tip_dofs] = True
                 values[self.tip_dofs] = u_start[self.tip_dofs]
-                inc[self.tip_dofs[0::2]] = seg.tip_displacement[0]
-                inc[self.tip_dofs[1::2]] = seg.tip_displacement[1]
+                inc[self.tip_dofs[0::d]] = seg.tip_displacement[0]
+                inc[self.tip_dofs[1::d]] = seg.tip_displacement[1]
                 key.append("tip")
-        values[self.clamp_dofs] = 0.0
+        values[self.support_dofs] = 0.0
         return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
 
     # ------------------------------------------------------------------ laws for a step
@@ -360,16 +370,27 @@ class Cantilever:
             laws.append((self.g_niti, forms.Hooke(coeffs.lam, coeffs.G, S0), None))
         if self.g_mae.n_elements:
             law = forms.Hooke(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms.NeoHooke(mae_p.lam, mae_p.G)
-            magnet = forms.PolarMagnet(mae_p.Mr, load.Hx, load.Hy) if mae_p.magnetization == "polar" else None
+            magnet = (forms.polar_magnet(mae_p.Mr, mae_p.Mr_angle, load.Hx, load.Hy)
+                      if mae_p.magnetization == "polar" else None)
             laws.append((self.g_mae, law, magnet))
         return laws
 
     def external_force(self, load: LoadState) -> np.ndarray:
         f = self.tip_force_vectors[0] * load.tip_force[0] + self.tip_force_vectors[1] * load.tip_force[1]
-        f = f + self.tip_moment_vector * load.tip_moment
-        if self.model.mae.magnetization == "linear":
-            f = f + (self.model.mae.Mr * load.Hy) * self.omega_vector
-        return f
+        return f + self.tip_moment_vector * load.tip_moment + self.magnetic_force(load)
+
+    def magnetic_force(self, load: LoadState) -> np.ndarray:
+        """The dead magnetic load of the ``linear`` or ``zhao`` term at the field of ``load`` (:func:`.forms.
+        magnetic_dead_load`, M_r at ``Mr_angle``); zero for ``polar``, whose energy is in the forms."""
+        mae_p = self.model.mae
+        if mae_p.magnetization == "polar" or self.gradient_vectors is None:
+            return np.zeros(self.ndof)
+        M = forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 2)
+        return forms.magnetic_dead_load(mae_p.magnetization, self.gradient_vectors, M, np.array([load.Hx, load.Hy]))
+
+    def niti_strain(self, u: np.ndarray) -> np.ndarray:
+        """Green–Lagrange strain of the NiTi group in the layout of its state ([xx, yy, zz = 0, xy])."""
+        return to4(forms.group_kinematics(self.g_niti, u).E)
 
     def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
         """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics.
@@ -436,11 +457,8 @@ class Cantilever:
                          self.linear_solver(c), st, f_scale, upper=scatter.upper, counters=self.counters)
         t0 = time.perf_counter()
         new_niti = a.niti
-        E4_niti = None
         if self.g_niti.n_elements:
-            k = forms.group_kinematics(self.g_niti, u)
-            E4_niti = to4(k.E)
-            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
+            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, self.niti_strain(u))
         self.counters.timing["constitutive"] += time.perf_counter() - t0
         return SolverState(u, new_niti, load), info
 
@@ -498,6 +516,16 @@ class Cantilever:
                          negative_pivots=info["negative_pivots"])
         return rec
 
+    def reactions(self, r: np.ndarray, cons: Constraints) -> dict:
+        """(x, y) sums of the reaction r (the residual at the fixed dofs) at the clamp and at the held dofs
+        (fixed, not supports): forces per unit width."""
+        d = self.dim
+        held = cons.fixed.copy()
+        held[self.support_dofs] = False
+        hd = np.flatnonzero(held)
+        return {"clamp": (float(r[self.clamp_dofs[0::d]].sum()), float(r[self.clamp_dofs[1::d]].sum())),
+                "held": (float(r[hd[hd % d == 0]].sum()), float(r[hd[hd % d == 1]].sum()))}
+
     # ------------------------------------------------------------------ whole program
     def run(self, program: Program, state: SolverState | None = None, progress=None,
             keep_states: bool = False, on_step=None) -> ProgramResult:
@@ -550,12 +578,7 @@ class Cantilever:
                     if progress is not None:
                         progress(1)
             stages[seg.name] = history[-1]
-            fixed_not_clamp = cons.fixed.copy()
-            fixed_not_clamp[self.clamp_dofs] = False
-            r = info["reaction"]
-            reactions[seg.name] = {"clamp": (float(r[self.clamp_dofs[0::2]].sum()), float(r[self.clamp_dofs[1::2]].sum())),
-                                   "held": (float(r[np.flatnonzero(fixed_not_clamp)[0::2]].sum()),
-                                            float(r[np.flatnonzero(fixed_not_clamp)[1::2]].sum()))}
+            reactions[seg.name] = self.reactions(info["reaction"], cons)
         wall = time.perf_counter() - t_start
         return ProgramResult(model=self.model, program=program, history=history, stages=stages,
                              reactions=reactions, fields=self.nodal_fields(state), final_state=state,
@@ -620,7 +643,9 @@ def _check_finite(rec: StepRecord, stage: str, step: int, load: LoadState, histo
 
 
 def run_program(model: Model | None = None, program: Program | None = None, **kw) -> ProgramResult:
-    """Convenience: build the cantilever for ``model`` and run ``program`` (default: the paper's)."""
+    """Convenience: build the finger for ``model`` (2-D or 3-D by its dimension) and run ``program`` (default:
+    the paper's)."""
+    from .finger3d import make_finger
     from .program import paper_program
 
-    return Cantilever(model).run(program or paper_program(), **kw)
+    return make_finger(model).run(program or paper_program(), **kw)
