@@ -12,7 +12,7 @@ import pytest
 from skfem import CellBasis, ElementHex2, ElementTetP2, FacetBasis, LinearForm
 
 from gripper_twin.fe import forms, forms3d, niti
-from gripper_twin.fe.assembly import assemble_vector
+from gripper_twin.fe.assembly import assemble_vector, make_group
 from gripper_twin.fe.kinematics import from6, to6
 from gripper_twin.fe.mesh3d import make_mesh3d
 from gripper_twin.fe.params import Geometry, NiTiParams
@@ -23,7 +23,7 @@ GEO = Geometry(length=2.0, h_N=0.25, width=1.0)
 def _group(element):
     mesh, _ = make_mesh3d(GEO, (2, 1, 1, 1), element)
     basis = CellBasis(mesh, ElementHex2() if element == "hex2" else ElementTetP2(), intorder=5 if element == "hex2" else 2)
-    return basis, forms3d.make_group3(basis, np.arange(mesh.t.shape[1]))
+    return basis, make_group(basis, np.arange(mesh.t.shape[1]))
 
 
 def _energy_density(law, k):
@@ -99,7 +99,7 @@ def test_zhao_load_is_the_end_face_traction_M_B(element):
     mesh, _ = make_mesh3d(geo, (3, 1, 1, 1), element)
     el = ElementHex2() if element == "hex2" else ElementTetP2()
     basis = CellBasis(mesh, el, intorder=5 if element == "hex2" else 2)
-    g = forms3d.make_group3(basis, np.arange(mesh.t.shape[1]))
+    g = make_group(basis, np.arange(mesh.t.shape[1]))
     ndof = 3 * basis.N
     V = forms.dead_gradient_vectors(g, ndof)
     M, H = forms.magnetization_vector(0.275, 0.0, 3), 0.3 * np.array([np.cos(1.2), np.sin(1.2), 0.0])

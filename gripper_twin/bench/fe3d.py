@@ -10,6 +10,7 @@
 * ``sweep``: a 12-point field sweep of a pure-MAE beam (L/t = 20, w/t = 6, λ/G = 10³);
 * ``width``: tip deflection per width vs width/t = 0.25 … 20 (pure MAE, small field), against the narrow
   (E) and plane-strain (E/(1 − ν²)) beams; writes docs/width_sweep.png;
+* ``wide``: the paper's program at w/t = 20 (default 3-D settings) against the 2-D model;
 * ``planestrain``: the paper's program with u_z = 0 on both side faces vs the 2-D model (converged meshes).
 
 All with one BLAS thread (SolverSettings.threads = 1). Timings depend on the machine's load: compare ratios.
@@ -92,18 +93,18 @@ def iteration(log=print, element="hex20") -> dict:
         from ..fe import niti
         with thread_limit(1):
             coeffs = niti.step_coefficients(m.niti, st.niti, 300.0)
-            laws = f._laws(coeffs, LoadState(H=0.1))
+            laws = f.laws(coeffs, LoadState(H=0.1))
             fext = f.external_force(LoadState(H=0.1))
             c = f.constraints(None, st.u)
-            sc = f._scatter(c)
-            solver = f._linear_solver(c.key)
+            sc = f.scatter(c)
+            solver = f.linear_solver(c)
             ta, ts = [], []
             u = st.u.copy()
             for _ in range(3):
                 t0 = time.perf_counter()
                 r, K, _ = f.residual_and_tangent(u, laws, fext, sc, want_noise=False)
                 t1 = time.perf_counter()
-                solver.factor(K)
+                solver.factor(K, upper=sc.upper)
                 du = solver.solve(-r[sc.free])
                 t2 = time.perf_counter()
                 ta.append(t1 - t0)
@@ -211,8 +212,30 @@ def plane_strain(log=print) -> dict:
     return out
 
 
-PARTS = {"paper": paper, "elements": elements, "iteration": iteration, "sweep": sweep, "width": width_sweep,
-         "planestrain": plane_strain}
+def wide(log=print, width=20.0) -> dict:
+    """The paper's program on a wide finger (w/t = 20, default 3-D settings) against the 2-D model."""
+    from ..fe import make_finger
+    out = {}
+    for dim in (2, 3):
+        m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=width if dim == 3 else None),
+                  solver=SolverSettings(dimension=dim))
+        t0 = time.perf_counter()
+        f = make_finger(m)
+        res = f.run(paper_program(H=0.1, steps=10, field_steps=2))
+        out[f"{dim}d"] = {"dofs": int(f.ndof), "wall_s": time.perf_counter() - t0, "newton": res.newton_iterations,
+                          "tips": {k: v.tip_uy for k, v in res.stages.items()}}
+        log(dim, out[f"{dim}d"])
+    out["ratio_3d_2d"] = {k: out["3d"]["tips"][k] / out["2d"]["tips"][k] for k in out["2d"]["tips"]}
+    log(out["ratio_3d_2d"])
+    return out
+
+
+def iteration_both(log=print) -> dict:
+    return {"hex20": iteration(log, "hex20"), "hex2": iteration(log, "hex2")}
+
+
+PARTS = {"paper": paper, "elements": elements, "iteration": iteration_both, "sweep": sweep, "width": width_sweep,
+         "planestrain": plane_strain, "wide": wide}
 
 
 def main(argv=None):

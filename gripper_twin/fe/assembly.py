@@ -17,8 +17,9 @@ from skfem import CellBasis
 class ElementGroup:
     """A set of elements sharing one constitutive law.
 
-    dN (ne, nq, nb, 2) reference shape-function gradients, W (ne, nq) quadrature weights × |J|,
-    edofs (ne, 2·nb) interleaved vector dofs, xq (ne, nq, 2) quadrature point coordinates.
+    dN (ne, nq, nb, d) reference shape-function gradients, W (ne, nq) quadrature weights × |J|,
+    edofs (ne, d·nb) interleaved vector dofs, xq (ne, nq, d) quadrature point coordinates (d = 2 or 3; the
+    cached products below are the plane-strain forms', :mod:`.forms3d` keeps its own).
     """
 
     elements: np.ndarray
@@ -63,13 +64,16 @@ class ElementGroup:
 
 
 def make_group(basis: CellBasis, elements: np.ndarray) -> ElementGroup:
+    """The group of ``elements`` of a scalar basis in d = 2 or 3 dimensions: dN (ne, nq, nb, d), W (ne, nq),
+    vector dofs interleaved (node a, component i) ↦ d·a + i, edofs (ne, d·nb), xq (ne, nq, d)."""
+    d = basis.mesh.dim()
     nb = len(basis.basis)
-    grads = np.stack([basis.basis[a][0].grad for a in range(nb)], axis=0)  # (nb, 2, NE, nq)
-    dN = np.ascontiguousarray(grads[:, :, elements, :].transpose(2, 3, 0, 1))  # (ne, nq, nb, 2)
+    grads = np.stack([basis.basis[a][0].grad for a in range(nb)], axis=0)  # (nb, d, NE, nq)
+    dN = np.ascontiguousarray(grads[:, :, elements, :].transpose(2, 3, 0, 1))  # (ne, nq, nb, d)
     W = np.ascontiguousarray(basis.dx[elements])
     sd = basis.element_dofs[:, elements].T  # (ne, nb) scalar dofs
-    edofs = np.stack([2 * sd, 2 * sd + 1], axis=-1).reshape(len(elements), 2 * nb)
-    xq = np.stack([basis.mapping.F(basis.X)[c][elements] for c in range(2)], axis=-1)
+    edofs = np.stack([d * sd + i for i in range(d)], axis=-1).reshape(len(elements), d * nb)
+    xq = np.stack([basis.mapping.F(basis.X)[c][elements] for c in range(d)], axis=-1)
     return ElementGroup(elements=elements, dN=dN, W=W, edofs=edofs, xq=xq)
 
 

@@ -17,7 +17,7 @@ from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis
 
 from ..errors import ParameterError
 from . import forms, forms3d, niti
-from .assembly import ReducedScatter, assemble_vector
+from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
@@ -62,8 +62,8 @@ class Finger3D(Cantilever):
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
         self.ndof = 3 * self.basis.N
         is_niti = niti_elements(self.mesh, geo.h_N)
-        self.g_niti = forms3d.make_group3(self.basis, np.flatnonzero(is_niti))
-        self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
+        self.g_niti = make_group(self.basis, np.flatnonzero(is_niti))
+        self.g_mae = make_group(self.basis, np.flatnonzero(~is_niti))
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
         self.gradient_vectors = forms.dead_gradient_vectors(self.g_mae, self.ndof) if self.g_mae.n_elements else None

@@ -17,23 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from skfem import CellBasis
-
 from . import kinematics as kin
 from . import mae
 from .assembly import ElementGroup
-
-
-def make_group3(basis: CellBasis, elements: np.ndarray) -> ElementGroup:
-    """An :class:`~.assembly.ElementGroup` of 3-D elements: dN (ne, nq, nb, 3), W (ne, nq), edofs (ne, 3·nb)."""
-    nb = len(basis.basis)
-    grads = np.stack([basis.basis[a][0].grad for a in range(nb)], axis=0)  # (nb, 3, NE, nq)
-    dN = np.ascontiguousarray(grads[:, :, elements, :].transpose(2, 3, 0, 1))
-    W = np.ascontiguousarray(basis.dx[elements])
-    sd = basis.element_dofs[:, elements].T
-    edofs = np.stack([3 * sd, 3 * sd + 1, 3 * sd + 2], axis=-1).reshape(len(elements), 3 * nb)
-    xq = np.stack([basis.mapping.F(basis.X)[c][elements] for c in range(3)], axis=-1)
-    return ElementGroup(elements=elements, dN=dN, W=W, edofs=edofs, xq=xq)
 
 
 def _cached(g: ElementGroup, name: str, make):
