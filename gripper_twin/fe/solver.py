@@ -611,7 +611,8 @@ def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cu
     cuts = len(attempts) - 1 if cuts is None else cuts
     reasons = []
     for a in attempts:
-        txt = a.reason + (f" at (x, y) = ({a.where[0]:.3f}, {a.where[1]:.3f}) h" if a.where else "")
+        txt = a.reason + (f" at ({', '.join('xyz'[:len(a.where)])}) = ({', '.join(f'{v:.3f}' for v in a.where)}) h"
+                          if a.where else "")
         if txt not in reasons:
             reasons.append(txt)
     min_stretch = min(a.min_stretch for a in attempts)
