@@ -201,3 +201,18 @@ def test_a_step_that_cannot_converge_is_refused_with_the_2d_message():
     msg = str(ei.value)
     assert "\n" not in msg and "segment 'on'" in msg and "inverted element" in msg and "(x, y, z) =" in msg
     assert len(ei.value.where) == 3
+
+
+def test_tip_compliance_of_the_narrow_beam_from_the_3d_tangent():
+    # response.tip_compliance on the 3-D finger at rest: per unit width, C_yy = L³/(3EI) + L/(κ G h) (Timoshenko,
+    # κ = 5/6) and C_θθ = L/(EI), EI = E h³/12 (narrow, E). L = 20: shear adds 0.6 % to C_yy; the clamp layer
+    # stiffens by ~1 % (as in the field test): bounds 3 %.
+    from gripper_twin.fe.response import tip_compliance
+    f = finger()
+    C = tip_compliance(f, f.initial_state())
+    L = 20.0
+    assert C[1, 1] == pytest.approx(L ** 3 / (3 * EI_NARROW) + L / (5.0 / 6.0), rel=0.03)
+    assert C[2, 2] == pytest.approx(L / EI_NARROW, rel=0.03)
+    # Maxwell–Betti holds for the work-conjugate measures (face-averaged u_y and rotation); the probed midpoint
+    # and chord differ from them by the end face's warping: measured 2.6e-4
+    assert C[1, 2] == pytest.approx(C[2, 1], rel=1e-3)

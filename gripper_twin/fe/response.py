@@ -4,7 +4,7 @@ The tip stiffness is the inverse of the compliance C (3×3) that maps small end-
 (f_x, f_y per unit width, moment m per unit width; the same distributions as program tip loads) to the
 end-face kinematics (u_x, u_y of the midpoint, rotation). C comes from solving the FE tangent at the
 converged state with the three load vectors — one factorisation, three solves — not from finite
-differences of FE runs. Dimensionless: force per width in G_MAE·h, lengths in h.
+differences of FE runs. Works for the 2-D :class:`~.solver.Cantilever` and the 3-D :class:`~.finger3d.Finger3D`. Dimensionless: force per width in G_MAE·h, lengths in h.
 """
 from __future__ import annotations
 
@@ -15,17 +15,22 @@ from .solver import Cantilever, SolverState
 
 
 def centreline_probe(c: Cantilever, n_points: int):
-    """Probe matrix for the mid-thickness line y = 1/2 at ``n_points`` equally spaced x in [0, l]."""
+    """Probe matrix for the mid-thickness line y = 1/2 (in 3-D at mid-width) at ``n_points`` equally spaced x
+    in [0, l]."""
     L = c.model.geometry.length
     x = np.linspace(0.0, L, n_points)
     x[-1] -= 1e-10
     x[0] += 1e-10
-    return x, c.basis.probes(np.stack([x, np.full_like(x, 0.5)])).tocsr()
+    pts = [x, np.full_like(x, 0.5)]
+    if c.dim == 3:   # the mid-width plane z = 0 (the half model's boundary: nudged inside)
+        pts.append(np.full_like(x, 1e-10 if getattr(c, "half", True) else 0.0))
+    return x, c.basis.probes(np.stack(pts)).tocsr()
 
 
 def centreline(c: Cantilever, state: SolverState, probe) -> np.ndarray:
-    """(n, 2) displacement of the mid-thickness line at the probe points."""
-    return np.stack([probe @ state.u[0::2], probe @ state.u[1::2]], axis=1)
+    """(n, 2) x–y displacement of the mid-thickness line at the probe points."""
+    d = c.dim
+    return np.stack([probe @ state.u[0::d], probe @ state.u[1::d]], axis=1)
 
 
 def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray) -> np.ndarray:
@@ -34,12 +39,13 @@ def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray) -> np.ndarray:
     Exact: u_x, u_y are linear in the dofs, and the rotation θ = atan2(−dx, dy) of the end-face chord is
     differentiated analytically, ∂θ/∂dx = −dy/r², ∂θ/∂dy = dx/r² (r² = dx² + dy²)."""
     P = c.tip_probe  # rows: midpoint, bottom, top
+    d = c.dim
     J = np.zeros((3, c.ndof))
-    J[0, 0::2] = P[0].toarray().ravel()
-    J[1, 1::2] = P[0].toarray().ravel()
+    J[0, 0::d] = P[0].toarray().ravel()
+    J[1, 1::d] = P[0].toarray().ravel()
     # rotation θ = atan2(−dx, dy), dx = ux_top − ux_bot, dy = 1 + uy_top − uy_bot
-    ux = P @ u[0::2]
-    uy = P @ u[1::2]
+    ux = P @ u[0::d]
+    uy = P @ u[1::d]
     dx = ux[2] - ux[1]
     dy = 1.0 + uy[2] - uy[1]
     r2 = dx * dx + dy * dy
@@ -47,8 +53,8 @@ def tip_kinematics_jacobian(c: Cantilever, u: np.ndarray) -> np.ndarray:
     dth_ddy = dx / r2
     top = P[2].toarray().ravel()
     bot = P[1].toarray().ravel()
-    J[2, 0::2] = dth_ddx * (top - bot)
-    J[2, 1::2] = dth_ddy * (top - bot)
+    J[2, 0::d] = dth_ddx * (top - bot)
+    J[2, 1::d] = dth_ddy * (top - bot)
     return J
 
 
