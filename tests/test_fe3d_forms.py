@@ -21,8 +21,9 @@ GEO = Geometry(length=2.0, h_N=0.25, width=1.0)
 
 
 def _group(element):
+    from gripper_twin.fe.finger3d import ELEMENT_CLASSES, INTORDER
     mesh, _ = make_mesh3d(GEO, (2, 1, 1, 1), element)
-    basis = CellBasis(mesh, ElementHex2() if element == "hex2" else ElementTetP2(), intorder=5 if element == "hex2" else 2)
+    basis = CellBasis(mesh, ELEMENT_CLASSES[element](), intorder=INTORDER[element])
     return basis, make_group(basis, np.arange(mesh.t.shape[1]))
 
 
@@ -52,7 +53,7 @@ def _niti_law(g, rng):
     return forms3d.Hooke3(c.lam, c.G, from6(c.T0))
 
 
-@pytest.mark.parametrize("element", ["hex2", "tet2"])
+@pytest.mark.parametrize("element", ["hex2", "hex20r", "tet2"])
 @pytest.mark.parametrize("which", ["svk", "neohooke", "niti-step"])
 def test_residual_is_energy_gradient_and_tangent_its_derivative(element, which):
     rng = np.random.default_rng(1)

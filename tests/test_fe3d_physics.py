@@ -1,7 +1,7 @@
 """Physics checks of the 3-D finger (gripper_twin.fe.finger3d) against closed forms and the 2-D model.
 
-Dimensionless units (h = 1, G_MAE = 1). Small meshes (a few s each), the default element (20-node hexahedra; the 27-node one measured the same to
-0.1 %); every tolerance says where it comes from.
+Dimensionless units (h = 1, G_MAE = 1). Small meshes (a few s each), the default element (20-node hexahedra, 2×2×2 Gauss points; the fully
+integrated 20- and 27-node ones measured within 0.5 % of it); every tolerance says where it comes from.
 The narrow-beam references use Young's modulus E = G(3λ + 2G)/(λ + G) (not the plane-strain E/(1 − ν²)).
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ E_NARROW, _ = mae_young_poisson(LAM)      # 2.999
 EI_NARROW = E_NARROW / 12.0               # per unit width, h = 1
 
 
-def finger(length=20.0, h_N=0.0, width=1.0, mesh=(40, 1, 2, 1), niti=None, element="hex20", half=True,
+def finger(length=20.0, h_N=0.0, width=1.0, mesh=(40, 1, 2, 1), niti=None, element="hex20r", half=True,
            side_uz=False, **mae):
     mae = {"lam": LAM, "Mr": 1.0, **mae}
     m = Model(geometry=Geometry(length=length, h_N=h_N, width=width), niti=niti or NiTiParams(),
@@ -43,7 +43,8 @@ def test_narrow_pure_mae_beam_small_field_matches_euler_bernoulli_with_E(magneti
     # width = thickness, L = 20, H = 1e-6 (α = c A L²/EI = 1.6e-3: linear). w(L) = c h L³/(3 EI) with EI = E h³/12
     # per unit width. Expected: the clamp (u = 0 on the end face) suppresses the Poisson contraction of the
     # nearly incompressible MAE in a boundary layer ~h, a stiffening O(h/L) (2-D: −0.9 % at this L); measured
-    # −1.2 % here, −1.0 % on (80, 1, 2, 1), the same at λ/G = 10⁴ and 10⁵ (no volumetric locking); zhao's
+    # −1.1 % / −1.0 % here, −1.0 % with hex27 on (80, 1, 2, 1), the same at λ/G = 10⁴ and 10⁵ (no volumetric
+    # locking); zhao's
     # tip force adds the shear deflection E h²/(8 κ G L²) ≈ 0.1 %. So −2 % < error < 0.
     H = 1e-6
     rec, _ = field_on(finger(magnetization=magnetization), H)
@@ -53,7 +54,7 @@ def test_narrow_pure_mae_beam_small_field_matches_euler_bernoulli_with_E(magneti
 
 def test_zhao_large_field_matches_the_tip_load_elastica():
     # Zhao's energy is a dead end-face force M B h w along B: the tip-load elastica, α = P L²/EI = c L² A/EI.
-    # α = 3 (tip rotation 56°). Measured: y −0.8 %, θ −0.55 %, x/L +0.0035 (extensibility, shear, clamp layer);
+    # α = 3 (tip rotation 56°). Measured: y −0.6 %, θ −0.45 %, x/L +0.0026 (extensibility, shear, clamp layer);
     # bounds 2 % on y and θ, 0.01 on x/L.
     alpha, L = 3.0, 20.0
     rec, _ = field_on(finger(mesh=(20, 1, 2, 1), magnetization="zhao"), alpha * EI_NARROW / L ** 2, steps=3)
@@ -82,9 +83,8 @@ def test_linear_and_zhao_agree_at_small_rotation_and_mr_angle_rotates_the_magnet
 def test_side_faces_held_in_z_give_the_plane_strain_model():
     # u_z = 0 on both side faces: plane strain. Paper bilayer (h_N = 0.1, λ = 100), field 0 → 0.1 at 313 K.
     # The 2-D reference on its finest converging mesh (xfine, 19 762 dofs; its own mesh error ≈ 0.05 %:
-    # fine → xfine +0.05 %). The 3-D mesh (20, 2, 3, 1) is 0.65 % below it, (28, 2, 4, 1) 0.38 %, and with
-    # 27-node hexahedra (40, 3, 5, 1) 0.15 % (the 3-D mesh error halves per refinement): bound 1 %, and the
-    # finer 3-D mesh must be closer.
+    # fine → xfine +0.05 %). The 3-D mesh (20, 2, 3, 1) is 0.22 % below it, (28, 2, 4, 1) 0.11 % (with full
+    # integration 0.65 % and 0.38 %): bound 1 %, and the finer 3-D mesh must be closer.
     prog = Program((Segment("on", 1, H=0.1),))
     ref = Cantilever(Model(geometry=Geometry(length=10.0, h_N=0.1), solver=SolverSettings(mesh="xfine"))).run(prog)
     w2 = ref.stages["on"].tip_uy
@@ -117,7 +117,7 @@ def test_zero_field_cooling_matches_timoshenko_bimetal(side_uz):
     # the isotropic eigenstrain ε* = β (e^{a0} − 1)/a0 = 1.68e-3 (each normal component) in the NiTi only.
     # Timoshenko: κ from (ε*, m = h_N/h_MAE, n = E_N/E_MAE), narrow: E and ε*; plane strain: E/(1 − ν²) and
     # (1 + ν) ε*. Equal Poisson's ratios (0.3, MAE λ = 1.5) so that no lateral mismatch enters; NiTi E = 30
-    # (n = 11.5). Small deflection (κL ≈ 5e-3). Measured: deflection +1.1 % / +0.2 %, rotation −0.3 % / −0.8 %
+    # (n = 11.5). Small deflection (κL ≈ 5e-3). Measured: deflection +0.9 % / +0.1 %, rotation −0.6 % / −1.0 %
     # (the clamp layer, O(h/L): +0.6 % at L = 20); bound 2 %.
     p = NiTiParams(c0=0.0, E_A=30.0, E_M=30.0)
     eps = p.beta * math.expm1(p.a0) / p.a0
@@ -216,3 +216,26 @@ def test_tip_compliance_of_the_narrow_beam_from_the_3d_tangent():
     # Maxwell–Betti holds for the work-conjugate measures (face-averaged u_y and rotation); the probed midpoint
     # and chord differ from them by the end face's warping: measured 2.6e-4
     assert C[1, 2] == pytest.approx(C[2, 1], rel=1e-3)
+
+
+@pytest.mark.parametrize("mesh,h_N", [((1, 1, 1, 1), 0.0), ((3, 1, 1, 1), 0.2)])
+def test_reduced_integration_has_no_zero_energy_mode(mesh, h_N):
+    # 2×2×2 Gauss points on the 20-node hexahedron (the default) could admit spurious (hourglass) modes; the
+    # clamped tangent at rest must stay positive definite with its smallest eigenvalue of the order of the
+    # fully integrated element's (measured ratios 0.38 and 0.77; a spurious mode would give ~1e-16 of the largest)
+    from gripper_twin.fe.program import LoadState as LS
+    ev = {}
+    for el in ("hex20r", "hex20"):
+        f = Finger3D(Model(geometry=Geometry(length=4.0, h_N=h_N, width=1.0),
+                           solver=SolverSettings(dimension=3, mesh=mesh, linear_solver="superlu")), element=el)
+        st = f.initial_state()
+        from gripper_twin.fe import niti
+        coeffs = niti.step_coefficients(f.model.niti, st.niti, 313.0) if f.g_niti.n_elements else None
+        sc = f.scatter(f.constraints(None, st.u))
+        _, K, _ = f.residual_and_tangent(st.u, f.laws(coeffs, LS()), np.zeros(f.ndof), sc, want_noise=False)
+        Kd = K.toarray()
+        if sc.upper:
+            Kd = Kd + Kd.T - np.diag(np.diag(Kd))
+        e = np.linalg.eigvalsh(Kd)
+        ev[el] = e[0] / e[-1]
+    assert ev["hex20r"] > 0.1 * ev["hex20"] > 0.0

@@ -44,11 +44,11 @@ def _paper(mesh, element="hex2", steps=10, field_steps=2, width=2.0, side_uz=Fal
             "field_on": res.stages["field_on"].tip_uy}
 
 
-def elements(log=print) -> dict:
-    ref = _paper((40, 3, 5, 3), "hex2", steps=10)
+def elements(log=print, which=("hex2", "hex20", "tet2")) -> dict:
+    ref = dict(_paper((40, 3, 5, 3), "hex2", steps=10)) if which != ("hex20r",) else dict(REFERENCE_PAPER_W2)
     log(f"reference {ref}")
     rows = []
-    for el in ("hex2", "hex20", "tet2"):
+    for el in which:
         for mesh in ((10, 1, 2, 1), (16, 1, 3, 1), (20, 2, 3, 2), (28, 2, 4, 2)):
             r = _paper(mesh, el, steps=10)
             r["error"] = max(abs(r[k] / ref[k] - 1.0) for k in ("cooled", "field_off"))
@@ -78,7 +78,12 @@ def paper(log=print) -> dict:
                      "newton": res.newton_iterations, "timing": res.timing, "error": err,
                      "tips": {k: v.tip_uy for k, v in res.stages.items()}})
         log(rows[-1])
-    return {"rows": rows}
+    m2 = Model(geometry=Geometry(length=10.0, h_N=0.1))
+    t0 = time.perf_counter()
+    res2 = make_finger(m2).run(paper_program(H=0.1, steps=10, field_steps=2))
+    two_d = {"wall_s": time.perf_counter() - t0, "newton": res2.newton_iterations}
+    log("2-D default, same process:", two_d)
+    return {"rows": rows, "2d_default": two_d}
 
 
 def iteration(log=print, element="hex20") -> dict:
@@ -234,7 +239,7 @@ def iteration_both(log=print) -> dict:
     return {"hex20": iteration(log, "hex20"), "hex2": iteration(log, "hex2")}
 
 
-PARTS = {"paper": paper, "elements": elements, "iteration": iteration_both, "sweep": sweep, "width": width_sweep,
+PARTS = {"paper": paper, "elements": elements, "elements_reduced": lambda log=print: elements(log, ("hex20r",)), "iteration": iteration_both, "sweep": sweep, "width": width_sweep,
          "planestrain": plane_strain, "wide": wide}
 
 

@@ -26,9 +26,10 @@ from .program import LoadState
 from .results import NodalFields
 from .solver import NOISE_FACTOR, Cantilever, Counters, SolverState
 
-#: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 4 points for the P2 tetrahedron
-INTORDER = {"hex2": 5, "hex20": 5, "tet2": 2}
-ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "tet2": ElementTetP2}
+#: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 2×2×2 for the reduced-integration
+#: 20-node one ("hex20r", Abaqus' C3D20R), 4 points for the P2 tetrahedron
+INTORDER = {"hex2": 5, "hex20": 5, "hex20r": 3, "tet2": 2}
+ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": ElementHexS2, "tet2": ElementTetP2}
 
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
@@ -38,13 +39,14 @@ def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
 class Finger3D(Cantilever):
     """The discretised 3-D finger of one :class:`~.params.Model` (``model.geometry.width`` required).
 
-    element: "hex20" (20-node serendipity hexahedra, default: the cheapest for a given tip error, README),
-    "hex2" (27-node hexahedra) or "tet2" (10-node tetrahedra) on the same structured grid.
+    element: "hex20r" (20-node serendipity hexahedra with 2×2×2 Gauss points, default: the cheapest for a given
+    tip error, README), "hex20" (the same, 3×3×3 points), "hex2" (27-node hexahedra) or "tet2" (10-node
+    tetrahedra) on the same structured grid.
     """
 
     dim = 3
 
-    def __init__(self, model: Model | None = None, *, element: str = "hex20", half: bool = True,
+    def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
                  side_uz: bool = False):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae

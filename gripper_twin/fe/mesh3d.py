@@ -21,19 +21,20 @@ from .params import Geometry
 
 # name: (nx, nN, nM, nz) = cells along the length, through the NiTi, through the MAE, across the half-width
 # (nz for a half-width up to 1 h; wider fingers get nz·sqrt(w/2h) cells, at most 4 nz, see make_mesh3d).
-# Tip error of the paper's program at w = 2 h, 20-node hexahedra, against a 27-node (40, 3, 5, 3) reference
-# (python -m gripper_twin.bench.fe3d elements; README): coarse 2.3 %, draft 1.3 %, medium 0.68 %, fine 0.41 %.
+# Tip error of the paper's program at w = 2 h with the default element (20-node hexahedra, reduced
+# integration) against a 27-node (40, 3, 5, 3) reference (python -m gripper_twin.bench.fe3d elements_reduced;
+# README): draft 1.07 %, medium 0.37 %, fine 0.37 %, xfine 0.16 %.
 MESH_LEVELS_3D: dict[str, tuple[int, int, int, int]] = {
-    "coarse": (10, 1, 2, 1),
-    "draft": (16, 1, 3, 1),
-    "default": (20, 2, 3, 1),
-    "medium": (20, 2, 3, 2),
-    "fine": (28, 2, 4, 2),
-    "xfine": (40, 3, 5, 3),
-    "xxfine": (56, 4, 6, 4),
+    "coarse": (8, 1, 1, 1),
+    "draft": (10, 1, 2, 1),
+    "default": (12, 1, 2, 1),
+    "medium": (16, 1, 3, 1),
+    "fine": (20, 2, 3, 2),
+    "xfine": (28, 2, 4, 2),
+    "xxfine": (40, 3, 5, 3),
 }
 
-ELEMENTS_3D = ("hex20", "hex2", "tet2")
+ELEMENTS_3D = ("hex20", "hex20r", "hex2", "tet2")
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,7 @@ def z_coordinates(width: float, spec: MeshSpec3D, half: bool = True) -> np.ndarr
     return np.concatenate([-zh[::-1], zh[1:]])
 
 
-def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20", half: bool = True):
+def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20r", half: bool = True):
     """The finger mesh for ``geometry`` (width required). Returns (mesh, spec): MeshHex or, for "tet2",
     MeshTet on the same grid (each cell split into tetrahedra by scikit-fem's tensor constructor)."""
     if geometry.width is None:
