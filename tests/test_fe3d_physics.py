@@ -239,3 +239,16 @@ def test_reduced_integration_has_no_zero_energy_mode(mesh, h_N):
         e = np.linalg.eigvalsh(Kd)
         ev[el] = e[0] / e[-1]
     assert ev["hex20r"] > 0.1 * ev["hex20"] > 0.0
+
+
+def test_blocked_force_of_a_pure_zhao_magnet_is_M_B_h_per_width():
+    # zhao's load is the end-face traction M B along B; holding the end face where it is (straight finger, no
+    # field before) and ramping B along y, the face carries exactly that force: M·B·h per unit width
+    # (f̄ = Mr·H̄), whatever the elastic response — a dead load reacted entirely at the held face (the clamp takes
+    # none of it, the finger does not move). Via grip.grip_force on the 3-D finger, H_program = 0.
+    from gripper_twin.fe.grip import grip_force
+    m = Model(geometry=Geometry(length=6.0, h_N=0.0, width=1.0), mae=MAEParams(magnetization="zhao"),
+              solver=SolverSettings(dimension=3, mesh=(6, 1, 1, 1)))
+    g = grip_force(m, H_program=0.0, H_grip=0.05, steps=1)
+    assert g.fy == pytest.approx(MAEParams().Mr * 0.05, rel=1e-9)
+    assert abs(g.fx) < 1e-12

@@ -3,7 +3,8 @@
 The paper: "the boundary of the gripped object of length l_c coincides with the boundary of the cantilever and
 is located on the right edge (displacements in the contact area are fixed)". With l_c = h that is the end face
 (``patch="tip"``, the default); ``patch="contact"`` fixes instead the top (MAE, inner) surface over the last
-l_c of the finger. Plane strain gives a force per unit width; the paper does not state the finger's width.
+l_c of the finger. The force is per unit width in both models: plane strain (2-D) by construction, the 3-D
+finger (``model.solver.dimension = 3``, :func:`~.finger3d.make_finger`) as its total force / width.
 """
 from __future__ import annotations
 
@@ -14,7 +15,6 @@ from ..errors import ParameterError, check_range
 from ..units import PAPER_SCALES, Scales
 from .params import Model
 from .program import Program, Segment, paper_program
-from .solver import Cantilever
 
 
 @dataclass
@@ -56,7 +56,9 @@ def grip_force(model: Model | None = None, H_program: float = 0.1, H_grip: float
     base = paper_program(H=H_program, steps=steps)
     prog = Program(base.segments + (Segment("grip", steps, H=H_grip, hold=(patch,), contact_length=contact_length),),
                    base.initial)
-    res = Cantilever(model).run(prog)
+    from .finger3d import make_finger
+
+    res = make_finger(model).run(prog)
     fx, fy = res.reactions["grip"]["held"]
     return GripForce(fx=-fx, fy=-fy, H_program=H_program, H_grip=H_grip, patch=patch, contact_length=contact_length,
                      programmed_tip_uy=res.stages["field_off"].tip_uy)
