@@ -19,14 +19,20 @@ def data_path(kind: str, *parts: str) -> Path:
     """Path of shipped data: ``data_path("models", "paper_finger", "surrogate.npz")``, ``data_path("envs")``.
 
     ``kind``: ``"models"`` (surrogate tables, trained policies) or ``"envs"`` (scene files). The only place
-    that knows where they live: for now the repository's top-level ``models/`` and ``envs/`` folders (an
-    editable install). The path is returned whether or not it exists.
+    that knows where they live: an installed package (wheel, ``pip install .``) carries them as package data
+    ``gripper_twin/data/models`` and ``gripper_twin/data/envs`` (``pyproject.toml`` maps the folders there),
+    found through ``importlib.resources``; in a source checkout or an editable install they are the
+    repository's top-level ``models/`` and ``envs/`` folders. The path is returned whether or not it exists.
     """
     if kind not in DATA_KINDS:
         from .errors import ParameterError
 
         raise ParameterError(f"data kind {kind!r}; allowed: {', '.join(DATA_KINDS)}")
-    return Path(__file__).resolve().parents[1].joinpath(kind, *parts)
+    from importlib import resources
+
+    packaged = resources.files("gripper_twin.data") / kind
+    base = Path(str(packaged)) if packaged.is_dir() else Path(__file__).resolve().parents[1] / kind
+    return base.joinpath(*parts)
 
 
 def create_temp(path) -> tuple[int, Path]:
