@@ -46,6 +46,7 @@ class MeshSpec3D:
     size_ratio: float = 10.0     # MAE: largest / smallest cell height (as in 2-D)
     clamp_grading: float = 8.0   # along x: largest / smallest cell length (2-D: 2; 3-D clamp layer, see README)
     edge_grading: float = 2.0    # across the width: cell at mid-width / cell at the side face
+    scale_nz: bool = False       # nz is for a half-width of 1 h: grow it with the width (levels, 3-tuples)
 
     @classmethod
     def from_level(cls, level) -> "MeshSpec3D":
@@ -60,16 +61,19 @@ class MeshSpec3D:
             if level not in MESH_LEVELS_3D:
                 raise ParameterError(f"mesh = {level!r}; allowed 3-D levels: {', '.join(MESH_LEVELS_3D)} "
                                      "or a tuple (nx, nN, nM, nz)")
-            return cls(*MESH_LEVELS_3D[level])
+            return cls(*MESH_LEVELS_3D[level], scale_nz=True)
         try:
             vals = tuple(int(v) for v in level)
-            if len(vals) != 4 or any(int(v) != v for v in level):
+            if len(vals) not in (3, 4) or any(int(v) != v for v in level):
                 raise ValueError
         except (TypeError, ValueError):
-            raise ParameterError(f"mesh = {level!r}; expected a 3-D level name or (nx, nN, nM, nz)") from None
+            raise ParameterError(f"mesh = {level!r}; expected a 3-D level name, (nx, nN, nM, nz) or (nx, nN, nM) "
+                                 "(then nz = 1 per h of half-width, growing like the levels')") from None
         for n, v in zip(("nx", "nN", "nM", "nz"), vals):
             if v < 1 or v > 500:
                 raise ParameterError(f"mesh {n} = {v} is outside the allowed range [1, 500]")
+        if len(vals) == 3:   # a 2-D mesh spec: the width resolution follows the levels' rule
+            return cls(*vals, 1, scale_nz=True)
         return cls(*vals)
 
     def plane(self) -> MeshSpec:
@@ -96,7 +100,7 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20r", ha
     if 0.0 < geometry.h_N < MIN_NITI_THICKNESS:
         raise ParameterError(f"h_N = {geometry.h_N!r} is too thin to mesh; allowed: 0 (pure MAE) or "
                              f"[{MIN_NITI_THICKNESS:g}, 1)")
-    if isinstance(level, str) and geometry.width > 2.0:   # a level's nz is for a half-width up to 1 h
+    if spec.scale_nz and geometry.width > 2.0:   # a level's nz is for a half-width up to 1 h
         nz = min(4 * spec.nz, int(math.ceil(spec.nz * math.sqrt(0.5 * geometry.width))))
         spec = dataclasses.replace(spec, nz=nz)
     x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
