@@ -182,7 +182,7 @@ def test_make_finger_and_refusals():
         Finger3D(Model(geometry=Geometry(width=2.0), solver=SolverSettings(dimension=3, mesh="coarse", order=1)))
     with pytest.raises(ParameterError, match="nz"):
         SolverSettings(dimension=3, mesh=(10, 1, 2, 3, 4))
-    # a 2-D (nx, nN, nM) in 3-D: nz = 1 per h of half-width (the levels' rule)
+    # a 2-D (nx, nN, nM) in 3-D: nz = 1 up to w = 2 h, growing like sqrt(w/2h) (the levels' rule): 2 at w = 8
     f = Finger3D(Model(geometry=Geometry(length=4.0, width=8.0), solver=SolverSettings(dimension=3, mesh=(4, 1, 1))))
     assert f.mesh_spec.nz == 2
     with pytest.raises(ParameterError, match="element"):

@@ -68,7 +68,7 @@ class MeshSpec3D:
                 raise ValueError
         except (TypeError, ValueError):
             raise ParameterError(f"mesh = {level!r}; expected a 3-D level name, (nx, nN, nM, nz) or (nx, nN, nM) "
-                                 "(then nz = 1 per h of half-width, growing like the levels')") from None
+                                 "(then nz = 1 up to w = 2 h, growing like sqrt(w/2h))") from None
         for n, v in zip(("nx", "nN", "nM", "nz"), vals):
             if v < 1 or v > 500:
                 raise ParameterError(f"mesh {n} = {v} is outside the allowed range [1, 500]")
