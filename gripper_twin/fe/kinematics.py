@@ -1,9 +1,10 @@
-"""Total-Lagrangian plane-strain kinematics at quadrature points (pure array functions).
+"""Total-Lagrangian kinematics at quadrature points, plane strain (d = 2) and 3-D (d = 3), pure array functions.
 
-Arrays: dN (ne, nq, nb, 2) reference gradients of the scalar shape functions; displacement gradient
-Hu (ne, nq, 2, 2) with Hu[i, j] = ∂u_i/∂X_j; F = I + Hu; Green–Lagrange E = ½(FᵀF − I).
-Voigt order for strain-like quantities: [E11, E22, 2·E12]; for stress-like: [S11, S22, S12].
-Element dofs are interleaved: (node a, component i) ↦ 2a + i.
+Arrays: dN (ne, nq, nb, d) reference gradients of the scalar shape functions; displacement gradient
+Hu (ne, nq, d, d) with Hu[i, j] = ∂u_i/∂X_j; F = I + Hu; Green–Lagrange E = ½(FᵀF − I).
+Plane-strain Voigt order for strain-like quantities: [E11, E22, 2·E12]; for stress-like: [S11, S22, S12].
+Symmetric 3×3 tensors as components: [xx, yy, zz, xy, yz, xz] (:func:`to6`), the layout of :mod:`.niti`.
+Element dofs are interleaved: (node a, component i) ↦ d·a + i.
 """
 from __future__ import annotations
 
@@ -11,14 +12,15 @@ import numpy as np
 
 
 def displacement_gradient(ue, dN):
-    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j] (batched 2×nb @ nb×2 products)."""
+    """Hu[e,q,i,j] = Σ_a ue[e,a,i]·dN[e,q,a,j] (batched d×nb @ nb×d products)."""
     return np.matmul(ue.transpose(0, 2, 1)[:, None, :, :], dN)
 
 
 def deformation_gradient(Hu):
+    """F = I + Hu (any dimension d)."""
     F = Hu.copy()
-    F[..., 0, 0] += 1.0
-    F[..., 1, 1] += 1.0
+    for i in range(Hu.shape[-1]):
+        F[..., i, i] += 1.0
     return F
 
 
@@ -82,3 +84,55 @@ def principal_stretch_min(F):
     half_tr = 0.5 * (c00 + c11)
     disc = np.sqrt(np.maximum(0.25 * (c00 - c11) ** 2 + c01 * c01, 0.0))
     return np.sqrt(np.maximum(half_tr - disc, 0.0))
+
+
+# ----------------------------------------------------------------------------------------- 3-D
+
+def green_lagrange3(Hu):
+    """E = ½(Hu + Huᵀ + HuᵀHu) (3×3), from the displacement gradient (see :func:`green_lagrange` on round-off)."""
+    return 0.5 * (Hu + np.swapaxes(Hu, -1, -2) + np.matmul(np.swapaxes(Hu, -1, -2), Hu))
+
+
+def det3(F):
+    return (F[..., 0, 0] * (F[..., 1, 1] * F[..., 2, 2] - F[..., 1, 2] * F[..., 2, 1])
+            - F[..., 0, 1] * (F[..., 1, 0] * F[..., 2, 2] - F[..., 1, 2] * F[..., 2, 0])
+            + F[..., 0, 2] * (F[..., 1, 0] * F[..., 2, 1] - F[..., 1, 1] * F[..., 2, 0]))
+
+
+#: (row, column) of the components [xx, yy, zz, xy, yz, xz]
+SYM6 = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2))
+
+
+def to6(E):
+    """Symmetric 3×3 tensor → 6 components [xx, yy, zz, xy, yz, xz] (tensor shears, not engineering)."""
+    return np.stack([E[..., i, j] for i, j in SYM6], axis=-1)
+
+
+def from6(v):
+    """6 components [xx, yy, zz, xy, yz, xz] → symmetric 3×3 tensor."""
+    T = np.empty(v.shape[:-1] + (3, 3))
+    for c, (i, j) in enumerate(SYM6):
+        T[..., i, j] = T[..., j, i] = v[..., c]
+    return T
+
+
+def principal_stretch_min3(F):
+    """Smallest principal stretch sqrt(min eig(FᵀF)) of a 3-D deformation gradient."""
+    C = np.matmul(np.swapaxes(F, -1, -2), F)
+    return np.sqrt(np.maximum(sym3_min_eigenvalue(C), 0.0))
+
+
+def sym3_min_eigenvalue(C):
+    """Smallest eigenvalue of symmetric 3×3 matrices in closed form (the trigonometric solution of the
+    characteristic cubic; Smith 1961), vectorised: ~10× cheaper than ``eigvalsh`` on small batches. Accurate to
+    ~1e-8 relative near a repeated eigenvalue (arccos at ±1), to round-off otherwise: enough for a diagnostic."""
+    q = (C[..., 0, 0] + C[..., 1, 1] + C[..., 2, 2]) / 3.0
+    p1 = C[..., 0, 1] ** 2 + C[..., 0, 2] ** 2 + C[..., 1, 2] ** 2
+    d0, d1, d2 = C[..., 0, 0] - q, C[..., 1, 1] - q, C[..., 2, 2] - q
+    p = np.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1) / 6.0)
+    ps = np.where(p > 0.0, p, 1.0)
+    b00, b11, b22 = d0 / ps, d1 / ps, d2 / ps
+    b01, b02, b12 = C[..., 0, 1] / ps, C[..., 0, 2] / ps, C[..., 1, 2] / ps
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3.0
+    return np.where(p > 0.0, q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0), q)
