@@ -188,10 +188,12 @@ def test_object_touched_only_at_large_field_then_released_by_reversal():
 
 def test_finger_slides_off_a_cylinder_or_refuses_clearly():
     """A frictionless cylinder whose left flank overhangs the tip corner by 0.02 h: the rising tip pushes it,
-    slides along it and past it. Each step converges (force finite) or the refusal names the contact; never NaN."""
+    slides along it and past it. Each step converges (force finite) or the refusal names the contact; never NaN.
+    The field goes to 4× the blocked-tip value so that the tip must pass the cylinder on any solution path (at 2×
+    the extrapolating predictor jumped past it while the tangent predictor followed the slide, still in contact)."""
     c = ContactCantilever(mae_beam(), Circle(L + 0.48, 1.3, 0.5), ContactSettings())
     try:
-        c.run(Program((Segment("grip", 8, H=2.0 * K_EB / MR),), LoadState(H=0.0)))
+        c.run(Program((Segment("grip", 16, H=4.0 * K_EB / MR),), LoadState(H=0.0)))
     except ConvergenceError as e:
         assert "contact with cylinder" in str(e)
         return

@@ -106,6 +106,7 @@ class Finger3D(Cantilever):
         self.tip_probe = self.basis.probes(pts).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
+        self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K (tangent predictor)
         self.counters = Counters()
 
     # ------------------------------------------------------------------ dof sets and outputs
