@@ -4,7 +4,7 @@ A parameter set is applied to the model file's SI tables (``apply_overrides``), 
 model and its scales (a fitted shear modulus changes the stress and field units), and every experiment's
 program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
 solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
-the previous solution. ``model.solver.dimension`` selects the solver (the 2-D :class:`~gripper_twin.fe.Cantilever`).
+the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D; tested in 2-D).
 """
 from __future__ import annotations
 
@@ -17,17 +17,11 @@ from ..model_file import ModelFile, model_from_tables
 from .experiment import Experiment, build_program
 
 
-def _solver_class(dimension: int):
-    if dimension == 2:
-        from ..fe import Cantilever
+def _make_solver(model):
+    """The 2-D Cantilever or the 3-D Finger3D by ``model.solver.dimension`` (:func:`gripper_twin.fe.finger3d.make_finger`)."""
+    from ..fe.finger3d import make_finger
 
-        return Cantilever
-    try:  # the 3-D finger, once it lands (same Cantilever interface: run(program) -> ProgramResult)
-        from ..fe3d import Cantilever3D  # type: ignore
-    except ImportError:
-        raise ParameterError("solver.dimension = 3: the 3-D solver is not available in this version; "
-                             "use dimension = 2") from None
-    return Cantilever3D
+    return make_finger(model)
 
 
 def response_of(result, exp: Experiment, scales, model) -> np.ndarray:
@@ -71,7 +65,7 @@ class ForwardModel:
         key = (model.geometry, model.solver)
         s = self._solvers.get(key)
         if s is None:
-            s = self._solvers[key] = _solver_class(model.solver.dimension)(model)
+            s = self._solvers[key] = _make_solver(model)
         elif s.model != model:
             # materials change between evaluations; the mesh and bases depend on geometry/solver only. The linear
             # solvers' factorisations are released (a fresh PARDISO analysis per parameter set: reusing it across
