@@ -70,7 +70,8 @@ class ForwardModel:
             # materials change between evaluations; the mesh and bases depend on geometry/solver only. The linear
             # solvers' factorisations are released (a fresh PARDISO analysis per parameter set: reusing it across
             # parameter sets crashed MKL in the CLI run of the README example)
-            s.close()
+            if hasattr(s, "close"):
+                s.close()
         s.model = model
         return s
 
