@@ -271,16 +271,18 @@ def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
     srv = subprocess.Popen([exe, "--save", str(got), "--port", str(port)], stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
     try:
-        for _ in range(100):                                   # wait until it listens
+        for _ in range(600):                                   # wait until it listens (up to 60 s on a loaded machine)
             with socket.socket() as s:
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     break
             time.sleep(0.1)
+        else:
+            pytest.fail("the headless rerun server did not start listening within 60 s")
         assert main(["program", *TINY, "--connect", "--url", f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
         assert "to the rerun viewer (connect)" in capsys.readouterr().out
         time.sleep(0.5)
     finally:
         srv.send_signal(signal.SIGINT)
-        srv.wait(timeout=20)
+        srv.wait(timeout=120)                                  # it flushes the .rrd before it exits
     s = summarize(got)
     assert s.timeline_length("step", bp.FE_MESH) == 3        # one mesh per load step: field on, cooled, field off
