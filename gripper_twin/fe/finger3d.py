@@ -10,21 +10,20 @@ The tip is the centre of the end face (x = l, y = h/2, z = 0). Loads and reactio
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ParameterError
 from . import forms, forms3d, niti
-from .assembly import ReducedScatter, assemble_vector, make_group
+from .assembly import ReducedScatter, make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
 from .params import Model
 from .program import LoadState
 from .results import NodalFields
-from .solver import NOISE_FACTOR, Cantilever, Counters, SolverState
+from .solver import Cantilever, Counters, SolverState
 
 #: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 2×2×2 for the reduced-integration
 #: 20-node one ("hex20r", Abaqus' C3D20R), 4 points for the P2 tetrahedron
@@ -121,7 +120,6 @@ class Finger3D(Cantilever):
         the bottom→top chord of the end face in the mid-width plane."""
         ux = self.tip_probe @ u[0::3]
         uy = self.tip_probe @ u[1::3]
-        L = self.model.geometry.length
         dx = ux[2] - ux[1]
         dy = 1.0 + uy[2] - uy[1]
         return float(ux[0]), float(uy[0]), float(math.atan2(-dx, dy))
@@ -154,42 +152,20 @@ class Finger3D(Cantilever):
         f = self.tip_force_vectors[0] * load.tip_force[0] + self.tip_force_vectors[1] * load.tip_force[1]
         return f + self.tip_moment_vector * load.tip_moment + self.magnetic_force(load)
 
-    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
-        """Full residual r = f_int − f_ext (per unit width), reduced tangent (if ``scatter``), diagnostics."""
-        t0 = time.perf_counter()
-        res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
-        for g, law, _ in laws:
-            k = forms3d.group_kinematics3(g, u)
-            i = int(np.argmin(k.detF))
-            dmin = float(k.detF.ravel()[i])
-            if dmin < diag["min_detF"]:
-                diag["min_detF"] = dmin
-                diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, 3)[i])
-            if g is self.g_mae:
-                diag["min_stretch_mae"] = float(principal_stretch_min3(k.F).min())
-            if dmin <= 0.0:
-                return None, None, diag
-            (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=scatter is not None,
-                                                                 want_abs=want_noise)
-            res.append(re / self.width_modelled)
-            res_abs.append(None if re_abs is None else re_abs / self.width_modelled)
-            mats.append(None if ke is None else ke / self.width_modelled)
-        r = assemble_vector(self.groups, res, self.ndof) - f_ext
-        diag["noise"] = 0.0
-        if want_noise:
-            diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
-                float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
-        K = scatter.matrix(mats) if scatter is not None else None
-        if K is not None and want_noise:
-            absK = abs(K)
-            au = np.abs(u[scatter.free])
-            Ku = absK @ au
-            if scatter.upper:
-                Ku += absK.T @ au - absK.diagonal() * au
-            diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
-        self.counters.assemblies += 1
-        self.counters.timing["assembly"] += time.perf_counter() - t0
-        return r, K, diag
+    # the element kernels of the 3-D solid (the residual/tangent loop itself is Cantilever's)
+    def group_kinematics(self, g, u):
+        """F, E, det F at the quadrature points of group ``g`` (3-D)."""
+        return forms3d.group_kinematics3(g, u)
+
+    @staticmethod
+    def principal_stretch_min(F):
+        return principal_stretch_min3(F)
+
+    def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
+        """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
+        (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
+        w = self.width_modelled
+        return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
 
     def niti_strain(self, u: np.ndarray) -> np.ndarray:
         """Green–Lagrange strain of the NiTi group, 6 components (ne, nq, 6)."""

@@ -396,6 +396,19 @@ class Cantilever:
         """Green–Lagrange strain of the NiTi group in the layout of its state ([xx, yy, zz = 0, xy])."""
         return to4(forms.group_kinematics(self.g_niti, u).E)
 
+    # the element kernels of this dimension (Finger3D overrides these three)
+    def group_kinematics(self, g, u):
+        """F, E, det F at the quadrature points of group ``g`` (plane strain)."""
+        return forms.group_kinematics(g, u)
+
+    @staticmethod
+    def principal_stretch_min(F):
+        return principal_stretch_min(F)
+
+    def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
+        """((residual, |terms|), tangent) element arrays of group ``g`` (per unit width)."""
+        return forms.element_residual_tangent(g, k, law, magnet, want_tangent=want_tangent, want_abs=want_abs)
+
     def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
         """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics.
 
@@ -405,18 +418,18 @@ class Cantilever:
         t0 = time.perf_counter()
         res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
         for g, law, magnet in laws:
-            k = forms.group_kinematics(g, u)
+            k = self.group_kinematics(g, u)
             i = int(np.argmin(k.detF))
             dmin = float(k.detF.ravel()[i])
             if dmin < diag["min_detF"]:
                 diag["min_detF"] = dmin
-                diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, 2)[i])
+                diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, self.dim)[i])
             if g is self.g_mae:
-                diag["min_stretch_mae"] = float(principal_stretch_min(k.F).min())
+                diag["min_stretch_mae"] = float(self.principal_stretch_min(k.F).min())
             if dmin <= 0.0:
                 return None, None, diag
-            (re, re_abs), ke = forms.element_residual_tangent(g, k, law, magnet, want_tangent=scatter is not None,
-                                                              want_abs=want_noise)
+            (re, re_abs), ke = self.element_terms(g, k, law, magnet, want_tangent=scatter is not None,
+                                                  want_abs=want_noise)
             res.append(re)
             res_abs.append(re_abs)
             mats.append(ke)
