@@ -34,35 +34,186 @@ class Parser(argparse.ArgumentParser):
 
 # ------------------------------------------------------------------------------------------ FE model options
 
+BUILTIN_MODEL = "models/paper_finger/model.toml"  # what the built-in defaults equal (tests/test_cli_model.py)
+
 
 def add_model_args(p) -> None:
-    """The FE model and discretisation options (``--hN --length --accuracy --order --mesh --mae-law ...``)."""
-    p.add_argument("--hN", type=float, default=0.1, help="NiTi thickness / h (0 <= hN < 1), default 0.1")
-    p.add_argument("--length", type=float, default=10.0, help="length / h, default 10")
-    p.add_argument("--accuracy", default="default", choices=("draft", "default", "fine"),
+    """The FE model and discretisation options: ``--model FILE`` (an SI model file), ``--width-mm``,
+    ``--dimension`` and the dimensionless knobs ``--hN --length --accuracy --order --mesh --mae-law ...``.
+
+    Precedence (:func:`model_file_from_args`): built-in defaults (the paper's finger, equal to
+    ``models/paper_finger/model.toml``) < the model file < the options given on the command line. The
+    dimensionless knobs are in units of the file's thickness h and stress unit G_MAE (``--hN 0.2`` with a
+    10 mm thick finger: 2 mm of NiTi); ``--accuracy`` replaces the file's mesh, order and steps."""
+    p.add_argument("--model", default=None, metavar="FILE",
+                   help="SI model file (TOML, e.g. models/paper_finger/model.toml); default: the built-in paper's finger; "
+                        "the options below override it")
+    p.add_argument("--width-mm", type=float, default=None,
+                   help="finger width in mm (overrides the file's geometry.width_mm; default: the file's, or plane strain)")
+    p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
+                   help="2: plane strain, 3: finite-width 3-D finger (overrides the file's solver.dimension; default 2)")
+    p.add_argument("--hN", type=float, default=None, help="NiTi thickness / h (0 <= hN < 1), default 0.1")
+    p.add_argument("--length", type=float, default=None, help="length / h, default 10")
+    p.add_argument("--accuracy", default=None, choices=("draft", "default", "fine"),
                    help="accuracy preset (mesh, order, steps) from the measured accuracy-vs-time front; explicit knobs override it")
     p.add_argument("--order", type=int, default=None, choices=(1, 2), help="element order (default from --accuracy: 2)")
     p.add_argument("--mesh", default=None, help="mesh level (coarse, draft, default, medium, fine, xfine, xxfine) or nx,nN,nM")
-    p.add_argument("--mae-law", default="svk", choices=("svk", "neohooke"), help="MAE elastic law (default svk, the paper's)")
-    p.add_argument("--magnetization", default="linear", choices=("linear", "polar"),
+    p.add_argument("--mae-law", default=None, choices=("svk", "neohooke"), help="MAE elastic law (default svk, the paper's)")
+    p.add_argument("--magnetization", default=None, choices=("linear", "polar"),
                    help="magnetic term: the paper's linearised rotation (default) or the polar rotation of F")
-    p.add_argument("--lam-mae", type=float, default=100.0, help="MAE Lamé parameter / G_MAE (default 100)")
-    p.add_argument("--kappa", type=float, default=0.0, help="eq. (2) stress dependence of the transformation temperatures")
-    p.add_argument("--linear-solver", default="auto", choices=("auto", "superlu", "pardiso"))
+    p.add_argument("--lam-mae", type=float, default=None, help="MAE Lamé parameter / G_MAE (default 100)")
+    p.add_argument("--kappa", type=float, default=None, help="eq. (2) stress dependence of the transformation temperatures")
+    p.add_argument("--linear-solver", default=None, choices=("auto", "superlu", "pardiso"))
 
 
 def model_from_args(args):
-    """The :class:`~gripper_twin.fe.Model` of :func:`add_model_args`' options (explicit knobs over the preset)."""
-    from ..fe import Geometry, MAEParams, Model, NiTiParams, SolverSettings
+    """The :class:`~gripper_twin.fe.Model` of :func:`add_model_args`' options (see :func:`model_file_from_args`)."""
+    return model_file_from_args(args).model
+
+
+def _given(args, name):
+    return getattr(args, name, None) is not None
+
+
+def model_file_from_args(args):
+    """A :class:`~gripper_twin.model_file.ModelFile` (model, scales, steps, field_steps, width) of the options.
+
+    ``--model FILE`` first (its scales: h = thickness_mm, G = the MAE shear modulus), then ``--width-mm`` and
+    ``--dimension`` (as the file's keys), then the dimensionless knobs given explicitly. Without ``--model``:
+    today's built-in defaults (the paper's finger at ``--h-mm``/``--G-MPa`` where a command has them, else
+    h = 5 mm, G = 1 MPa). ``--h-mm``/``--G-MPa`` together with ``--model`` are refused (the file sets the scales).
+    Raises ParameterError (one line) for bad or contradictory input."""
+    import dataclasses
+
+    from ..errors import ParameterError, check_range
+    from ..fe import Geometry, MAEParams, NiTiParams
+    from ..fe.presets import accuracy_preset
+    from ..model_file import ModelFile, load_model_file
+
+    width_mm = getattr(args, "width_mm", None)
+    if width_mm is not None:
+        check_range("--width-mm", width_mm, 0, 1e4, lo_open=True, unit="mm")
+    dimension = getattr(args, "dimension", None)
+    path = getattr(args, "model", None)
+    if path:
+        clash = [o for o, a in (("--h-mm", "h_mm"), ("--G-MPa", "G_MPa")) if _given(args, a)]
+        if clash:
+            raise ParameterError(f"{' and '.join(clash)} with --model {path}: the model file sets the scales "
+                                 "(geometry.thickness_mm, mae.shear_modulus_kPa); give one or the other")
+        over = {}
+        if width_mm is not None:
+            over["geometry.width_mm"] = width_mm
+        if dimension is not None:
+            over["solver.dimension"] = dimension
+        mf = load_model_file(path, over)
+        model, steps, field_steps = mf.model, mf.steps, mf.field_steps
+        name = mf.name or path
+    else:
+        scales = scales_from_args(args)
+        model = _builtin_model()
+        mf = ModelFile(model=model, scales=scales, steps=0, field_steps=0,
+                       name=f"built-in paper's finger (= {BUILTIN_MODEL} without its width)")
+        geo_w = None if width_mm is None else width_mm * 1e-3 / scales.h_m
+        dim = 2 if dimension is None else dimension
+        if dim == 3 and geo_w is None:
+            raise ParameterError("--dimension 3 needs --width-mm (or --model FILE with geometry.width_mm): "
+                                 "a 3-D finger has a finite width")
+        model = dataclasses.replace(model, geometry=dataclasses.replace(model.geometry, width=geo_w),
+                                    solver=dataclasses.replace(model.solver, dimension=dim))
+        preset = accuracy_preset("default")
+        steps, field_steps = preset.steps, preset.field_steps
+        name = mf.name
+    # explicit dimensionless knobs over the file / defaults
+    geo, mae, niti, solver = model.geometry, model.mae, model.niti, model.solver
+    if _given(args, "length") or _given(args, "hN"):
+        geo = Geometry(length=args.length if _given(args, "length") else geo.length,
+                       h_N=args.hN if _given(args, "hN") else geo.h_N, width=geo.width)
+    mae_kw = {f: getattr(args, a) for a, f in (("mae_law", "law"), ("magnetization", "magnetization"),
+                                               ("lam_mae", "lam")) if _given(args, a)}
+    if mae_kw:
+        mae = dataclasses.replace(mae, **mae_kw)
+    if _given(args, "kappa"):
+        niti = dataclasses.replace(niti, kappa=args.kappa)
+    sol_kw = {}
+    if _given(args, "accuracy"):
+        preset = accuracy_preset(args.accuracy)
+        sol_kw.update(order=preset.order, mesh=preset.mesh)
+        steps, field_steps = preset.steps, preset.field_steps
+    if _given(args, "order"):
+        sol_kw["order"] = args.order
+    if _given(args, "mesh"):
+        sol_kw["mesh"] = parse_mesh(args.mesh)
+    if _given(args, "linear_solver"):
+        sol_kw["linear_solver"] = args.linear_solver
+    if sol_kw:
+        solver = dataclasses.replace(solver, **sol_kw)
+    if _given(args, "steps"):
+        steps = field_steps = args.steps
+    assert isinstance(mae, MAEParams) and isinstance(niti, NiTiParams)
+    model = dataclasses.replace(model, geometry=geo, mae=mae, niti=niti, solver=solver)
+    return dataclasses.replace(mf, model=model, steps=steps, field_steps=field_steps, name=name)
+
+
+def _builtin_model():
+    """Today's defaults: ``Model()`` with the 'default' accuracy preset's order and mesh."""
+    import dataclasses
+
+    from ..fe import Model
     from ..fe.presets import accuracy_preset
 
-    preset = accuracy_preset(getattr(args, "accuracy", "default"))
-    mesh = parse_mesh(args.mesh)
-    return Model(geometry=Geometry(length=args.length, h_N=args.hN),
-                 niti=NiTiParams(kappa=args.kappa),
-                 mae=MAEParams(law=args.mae_law, magnetization=args.magnetization, lam=args.lam_mae),
-                 solver=SolverSettings(order=args.order or preset.order, mesh=mesh or preset.mesh,
-                                       linear_solver=args.linear_solver))
+    preset = accuracy_preset("default")
+    m = Model()
+    return dataclasses.replace(m, solver=dataclasses.replace(m.solver, order=preset.order, mesh=preset.mesh))
+
+
+def check_dimension(model, what: str) -> None:
+    """Refuse ``dimension = 3`` where ``what`` has only the 2-D plane-strain solver (one line, exit status 2)."""
+    from ..errors import ParameterError
+
+    if model.solver.dimension == 3:
+        raise ParameterError(f"{what}: dimension 3 needs the 3-D solver (gripper_twin.fe.make_finger), which this "
+                             "version does not have; use --dimension 2 (plane strain)")
+
+
+def finger_solver(model):
+    """The solver of ``model``: the 2-D :class:`~gripper_twin.fe.Cantilever`, or the 3-D finger of
+    ``gripper_twin.fe.make_finger`` for dimension 3 when the package has it (else ParameterError)."""
+    from .. import fe
+
+    if model.solver.dimension == 3:
+        make = getattr(fe, "make_finger", None)
+        if make is None:
+            check_dimension(model, "program")
+        return make(model)
+    return fe.Cantilever(model)
+
+
+# dimensionless model field -> the model-file key it comes from (for mismatch messages)
+_FILE_KEYS = {"geometry.length": "geometry.length_mm", "geometry.h_N": "geometry.niti_thickness_mm",
+              "mae.lam": "mae.lame_kPa", "mae.G": "mae.shear_modulus_kPa", "mae.Mr": "mae.remanent_magnetization_kA_m",
+              "mae.Mr_angle": "mae.magnetization_angle_deg", "mae.law": "mae.law",
+              "mae.magnetization": "mae.magnetization"}
+
+
+def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-4) -> str | None:
+    """The first model-file key where ``model`` (dimensionless) differs from a finger built for (h_N, length,
+    niti, mae) — e.g. a surrogate table's design — as ``"key (file a, built for b)"``; None if they agree."""
+    import dataclasses
+    import math
+
+    from ..model_file import _NITI
+
+    niti_keys = {f: k for k, (f, _, _) in _NITI.items()}
+    pairs = [("geometry.length", model.geometry.length, length), ("geometry.h_N", model.geometry.h_N, h_N)]
+    pairs += [(f"mae.{f.name}", getattr(model.mae, f.name), getattr(mae, f.name)) for f in dataclasses.fields(mae)]
+    pairs += [(f"niti.{f.name}", getattr(model.niti, f.name), getattr(niti, f.name)) for f in dataclasses.fields(niti)]
+    for k, a, b in pairs:
+        same = (math.isclose(a, b, rel_tol=rtol, abs_tol=1e-12) if isinstance(a, (int, float)) and isinstance(b, (int, float))
+                else a == b)
+        if not same:
+            key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
+            return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"
+    return None
 
 
 def parse_mesh(text: str | None, option: str = "--mesh"):
@@ -81,13 +232,10 @@ def parse_mesh(text: str | None, option: str = "--mesh"):
 
 
 def steps_from_args(args) -> tuple[int, int]:
-    """(steps, field_steps): an explicit ``--steps`` wins over the accuracy preset (``--steps 0`` fails validation)."""
-    from ..fe.presets import accuracy_preset
-
-    preset = accuracy_preset(getattr(args, "accuracy", "default"))
-    if getattr(args, "steps", None) is not None:
-        return args.steps, args.steps
-    return preset.steps, preset.field_steps
+    """(steps, field_steps): an explicit ``--steps`` wins over ``--accuracy``, which wins over the model file
+    (``--steps 0`` fails validation)."""
+    mf = model_file_from_args(args)
+    return mf.steps, mf.field_steps
 
 
 # ------------------------------------------------------------------------------------------ SI options
@@ -119,8 +267,10 @@ def field_from_args(args, flag: str, scales=None) -> float | None:
 
 def add_scales_args(p, h_mm: float = 5.0, G_MPa: float = 1.0) -> None:
     """``--h-mm`` and ``--G-MPa``: the scales of SI inputs and outputs (defaults: the paper's 5 mm, 1 MPa)."""
-    p.add_argument("--h-mm", type=float, default=h_mm, help=f"finger thickness h in mm (default {h_mm:g}, the paper's)")
-    p.add_argument("--G-MPa", type=float, default=G_MPa, help=f"MAE shear modulus in MPa (default {G_MPa:g}, the paper's)")
+    p.add_argument("--h-mm", type=float, default=None, help=f"finger thickness h in mm (default {h_mm:g}, the paper's; "
+                   "with --model: the file's)")
+    p.add_argument("--G-MPa", type=float, default=None, help=f"MAE shear modulus in MPa (default {G_MPa:g}, the paper's; "
+                   "with --model: the file's)")
 
 
 def scales_from_args(args):
@@ -128,8 +278,10 @@ def scales_from_args(args):
     from ..errors import check_range
     from ..units import Scales
 
-    h = check_range("--h-mm", getattr(args, "h_mm", 5.0), 0, 1e4, lo_open=True, unit="mm")
-    G = check_range("--G-MPa", getattr(args, "G_MPa", 1.0), 0, 1e6, lo_open=True, unit="MPa")
+    h = getattr(args, "h_mm", None)
+    G = getattr(args, "G_MPa", None)
+    h = check_range("--h-mm", 5.0 if h is None else h, 0, 1e4, lo_open=True, unit="mm")
+    G = check_range("--G-MPa", 1.0 if G is None else G, 0, 1e6, lo_open=True, unit="MPa")
     return Scales(G_MAE_Pa=G * 1e6, h_m=h * 1e-3)
 
 

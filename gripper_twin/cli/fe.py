@@ -1,18 +1,19 @@
 """``gripper-twin program`` (one load program of the FE model) and ``gripper-twin grip-force`` (paper §4)."""
 from __future__ import annotations
 
-from .common import (add_field_args, add_json_arg, add_model_args, add_scales_args, field_from_args, model_from_args,
-                     scales_from_args, steps_from_args, write_json)
+from .common import (add_field_args, add_json_arg, add_model_args, add_scales_args, field_from_args, finger_solver,
+                     model_file_from_args, write_json)
 from .replay import add_rerun_option, maybe_record, wants_recording
 
 PROGRAM_HELP = "run one load program (default: the paper's Fig. 3) and print the stages"
 GRIP_FORCE_HELP = "paper §4: blocked grip force of a programmed finger (N)"
+DEFAULT_WIDTH_MM = 10.0   # grip-force without --model: the paper's finger as models/paper_finger/model.toml
 
 
 def add_program_args(p) -> None:
     add_model_args(p)
     add_field_args(p, "--H", 0.1, "programming field (dimensionless, default 0.1 = 89 kA/m)",
-                   "programming field in kA/m (h = 5 mm, G_MAE = 1 MPa: 89.2 kA/m = 0.1); instead of --H")
+                   "programming field in kA/m (converted with the model's scales; paper's finger: 89.2 kA/m = 0.1); instead of --H")
     p.add_argument("--steps", type=int, default=None,
                    help="load steps per stage (default from --accuracy: 10 for cooling/heating, 2 per field ramp)")
     p.add_argument("--heat", action="store_true", help="append a heating stage to 353 K (above Af)")
@@ -24,26 +25,27 @@ def add_program_args(p) -> None:
 def run_program(args) -> int:
     import math
 
-    from ..fe import Cantilever, load_program, paper_program
-    from ..units import PAPER_SCALES
+    from ..fe import load_program, paper_program
 
-    model = model_from_args(args)
-    steps, field_steps = steps_from_args(args)
-    H = field_from_args(args, "--H")
-    program = load_program(args.spec) if args.spec else paper_program(H=H, steps=steps, heat=args.heat,
-                                                                      field_steps=field_steps)
+    mf = model_file_from_args(args)
+    model, sc, steps, field_steps = mf.model, mf.scales, mf.steps, mf.field_steps
+    H = field_from_args(args, "--H", sc)
+    program = load_program(args.spec, sc, mf.width_m) if args.spec else paper_program(H=H, steps=steps, heat=args.heat,
+                                                                                    field_steps=field_steps)
     if args.spec and args.steps is not None:
         program = program.with_steps(args.steps)
-    result = Cantilever(model).run(program, keep_states=wants_recording(args))
-    print(f"gripper-twin program: h_N = {model.geometry.h_N}, l/h = {model.geometry.length}, P{model.solver.order}, "
+    result = finger_solver(model).run(program, keep_states=wants_recording(args))
+    print(f"gripper-twin program: {mf.summary()}")
+    print(f"  h_N = {model.geometry.h_N}, l/h = {model.geometry.length}, P{model.solver.order}, "
           f"{result.dofs} dofs, {result.newton_iterations} Newton iterations, {result.wall_s:.2f} s")
     print(f"{'stage':<12}{'H':>8}{'Theta/K':>9}{'tip ux/h':>11}{'tip uy/h':>11}{'rot/deg':>9}{'uy/mm':>9}{'max e_ph,xx':>13}")
     for name, r in result.stages.items():
         print(f"{name:<12}{r.H:>8.4f}{r.Theta:>9.1f}{r.tip_ux:>11.4f}{r.tip_uy:>11.4f}{math.degrees(r.tip_rotation):>9.2f}"
-              f"{PAPER_SCALES.length_to_mm(r.tip_uy):>9.3f}{r.max_phase_strain_xx:>13.5f}")
-    print("(dimensionless: lengths in h, field in sqrt(G_MAE/mu0); mm for h = 5 mm, G_MAE = 1 MPa)")
+              f"{sc.length_to_mm(r.tip_uy):>9.3f}{r.max_phase_strain_xx:>13.5f}")
+    print(f"(dimensionless: lengths in h, field in sqrt(G_MAE/mu0); mm for h = {sc.h_m * 1e3:g} mm, "
+          f"G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa)")
     if args.json:
-        write_json(args.json, result.to_dict())
+        write_json(args.json, result.to_dict(scales=sc))
     maybe_record(args, result)
     return 0
 
@@ -51,9 +53,8 @@ def run_program(args) -> int:
 def add_grip_force_args(p) -> None:
     add_model_args(p)
     add_field_args(p, "--H-program", None, "programming field (dimensionless; default 0.1)",
-                   "programming field in kA/m (converted with --h-mm, --G-MPa); instead of --H-program")
+                   "programming field in kA/m (converted with the model's scales); instead of --H-program")
     p.add_argument("--H-kA-m", type=float, default=90.0, help="grip field in kA/m (default 90, the paper's)")
-    p.add_argument("--width-mm", type=float, default=10.0, help="finger width in mm (the paper does not say; default 10)")
     add_scales_args(p)
     p.add_argument("--patch", default="tip", choices=("tip", "contact"), help="held patch: end face (default) or top surface")
     p.add_argument("--steps", type=int, default=None, help="load steps per stage (default from --accuracy)")
@@ -61,24 +62,36 @@ def add_grip_force_args(p) -> None:
 
 
 def run_grip_force(args) -> int:
-    from ..errors import check_range
+    from ..errors import ParameterError
     from ..fe.grip import grip_force
+    from .common import check_dimension
 
-    sc = scales_from_args(args)
-    width_m = check_range("width_mm", args.width_mm, 0, 1e4, lo_open=True, unit="mm") * 1e-3
+    mf = model_file_from_args(args)
+    sc, model = mf.scales, mf.model
+    if model.solver.dimension == 3:   # the 3-D solver's blocked force is not wired yet: refuse, never 2-D silently
+        check_dimension(model, "grip-force")
+    if mf.width_m is not None:
+        width_m = mf.width_m
+    elif args.model:
+        raise ParameterError(f"grip-force: a force in N needs the finger's width; {args.model} has no "
+                             "geometry.width_mm (plane strain): give --width-mm")
+    else:
+        width_m = DEFAULT_WIDTH_MM * 1e-3   # the built-in paper's finger: 10 mm, as models/paper_finger/model.toml
+    width_mm = width_m * 1e3
     H_grip = sc.field_from_kA_m(args.H_kA_m)
     H_prog = field_from_args(args, "--H-program", sc)
     H_prog = 0.1 if H_prog is None else H_prog
-    g = grip_force(model_from_args(args), H_program=H_prog, H_grip=H_grip, patch=args.patch,
-                   steps=steps_from_args(args)[0])
+    g = grip_force(model, H_program=H_prog, H_grip=H_grip, patch=args.patch, steps=mf.steps)
     F = g.newtons(width_m, sc)
-    print(f"grip force: {F:.3f} N for a {args.width_mm:g} mm wide finger (h = {args.h_mm:g} mm, l_c = h, G_MAE = {args.G_MPa:g} MPa, "
-          f"H = {args.H_kA_m:g} kA/m = {H_grip:.4f} dimensionless, programmed at H = {H_prog:.4f})")
+    print(f"grip-force: {mf.summary()}")
+    print(f"grip force: {F:.3f} N for a {width_mm:g} mm wide finger (plane strain x width; h = {sc.h_m * 1e3:g} mm, "
+          f"l_c = h, G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa, H = {args.H_kA_m:g} kA/m = {H_grip:.4f} dimensionless, "
+          f"programmed at H = {H_prog:.4f})")
     print(f"  per unit width: {g.per_width_N_per_m(sc):.2f} N/m (dimensionless {g.magnitude:.5f}); components "
           f"fx = {g.fx:.5f}, fy = {g.fy:.5f}; held patch: {g.patch}")
     print(f"  paper §4: 1.25 N (width not stated; it matches a width of {1.25 / g.per_width_N_per_m(sc) * 1e3:.1f} mm)")
     if args.json:
-        write_json(args.json, {"force_N": F, "width_mm": args.width_mm, "force_per_width_N_per_m": g.per_width_N_per_m(sc),
+        write_json(args.json, {"force_N": F, "width_mm": width_mm, "model": mf.summary(), "force_per_width_N_per_m": g.per_width_N_per_m(sc),
                                "force_dimensionless": g.magnitude, "fx": g.fx, "fy": g.fy, "H_kA_m": args.H_kA_m,
                                "H_program": H_prog, "patch": g.patch, "paper_N": 1.25})
     return 0
