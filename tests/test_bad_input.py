@@ -170,7 +170,7 @@ CLI_CASES = [
     ("unknown key in program file", ["program", "--spec", "{spec}", *FAST], BAD_SPEC, ("colour", "allowed")),
     ("non-numeric value in program file", ["program", "--spec", "{spec}", *FAST],
      '[[segments]]\nname = "a"\nH = "strong"\n', ("H", "[-10.0, 10.0]")),
-    ("grip width zero", ["grip-force", "--width-mm", "0", *FAST], None, ("width_mm", "(0, 10000")),
+    ("grip width zero", ["grip-force", "--width-mm", "0", *FAST], None, ("--width-mm", "(0, 10000")),
     ("grip h_N = 2", ["grip-force", "--hN", "2", *FAST], None, ("h_N", "[0.0, 1.0)")),
     ("unknown hard case", ["bench", "hardcases", "--quick", "--only", "no_such_case"], None, ("no_such_case", "allowed")),
     ("field in kA/m NaN", ["program", "--H-kA-m", "nan", *FAST], None, ("--H-kA-m", "finite", "kA/m")),

@@ -45,7 +45,7 @@ def run_program(args) -> int:
     print(f"(dimensionless: lengths in h, field in sqrt(G_MAE/mu0); mm for h = {sc.h_m * 1e3:g} mm, "
           f"G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa)")
     if args.json:
-        write_json(args.json, result.to_dict(scales=sc))
+        write_json(args.json, {"model": mf.summary(), "model_file": mf.path, **result.to_dict(scales=sc)})
     maybe_record(args, result)
     return 0
 
