@@ -73,7 +73,7 @@ def test_program_with_the_paper_file_gives_the_default_stages(capsys):
     base, _ = _run_json(capsys, ["program", *TINY])
     withfile, err = _run_json(capsys, ["program", *TINY, "--model", PAPER])
     assert "paper_finger: length 50 mm, thickness 5 mm" in err        # the echo names the model file
-    assert withfile["model"].startswith("paper_finger:") and withfile["model_file"] == PAPER
+    assert withfile["model_summary"].startswith("paper_finger:") and withfile["model_file"] == PAPER
     a, b = _stages(base), _stages(withfile)
     assert a.keys() == b.keys() == {"field_on", "cooled", "field_off"}
     for k in a:

@@ -45,7 +45,7 @@ def run_program(args) -> int:
     print(f"(dimensionless: lengths in h, field in sqrt(G_MAE/mu0); mm for h = {sc.h_m * 1e3:g} mm, "
           f"G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa)")
     if args.json:
-        write_json(args.json, {"model": mf.summary(), "model_file": mf.path, **result.to_dict(scales=sc)})
+        write_json(args.json, {**result.to_dict(scales=sc), "model_summary": mf.summary(), "model_file": mf.path})
     maybe_record(args, result)
     return 0
 
@@ -91,7 +91,7 @@ def run_grip_force(args) -> int:
           f"fx = {g.fx:.5f}, fy = {g.fy:.5f}; held patch: {g.patch}")
     print(f"  paper §4: 1.25 N (width not stated; it matches a width of {1.25 / g.per_width_N_per_m(sc) * 1e3:.1f} mm)")
     if args.json:
-        write_json(args.json, {"force_N": F, "width_mm": width_mm, "model": mf.summary(), "force_per_width_N_per_m": g.per_width_N_per_m(sc),
+        write_json(args.json, {"force_N": F, "width_mm": width_mm, "model_summary": mf.summary(), "model_file": mf.path, "force_per_width_N_per_m": g.per_width_N_per_m(sc),
                                "force_dimensionless": g.magnitude, "fx": g.fx, "fy": g.fy, "H_kA_m": args.H_kA_m,
                                "H_program": H_prog, "patch": g.patch, "paper_N": 1.25})
     return 0
