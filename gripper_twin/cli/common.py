@@ -195,7 +195,7 @@ _FILE_KEYS = {"geometry.length": "geometry.length_mm", "geometry.h_N": "geometry
               "mae.magnetization": "mae.magnetization"}
 
 
-def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-4) -> str | None:
+def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-6) -> str | None:
     """The first model-file key where ``model`` (dimensionless) differs from a finger built for (h_N, length,
     niti, mae) — e.g. a surrogate table's design — as ``"key (file a, built for b)"``; None if they agree."""
     import dataclasses
@@ -214,6 +214,45 @@ def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1
             key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
             return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"
     return None
+
+
+def add_model_file_arg(p, what: str) -> None:
+    """``--model FILE`` alone, for the stages built on a table or design made for one finger (``what``)."""
+    p.add_argument("--model", default=None, metavar="FILE",
+                   help=f"SI model file (TOML); {what} must match it (refused, naming the key, if not)")
+
+
+def table_mismatch(mf, design) -> str | None:
+    """Where the model file ``mf`` differs from a surrogate table's finger ``design`` (a ``FingerDesign``), or None."""
+    return finger_mismatch(mf.model, design.h_N, design.length, design.niti, design.mae)
+
+
+def require_finger(mf, what: str, *, design=None, finger=None) -> None:
+    """Refuse (one line, exit 2) a model file that is not the finger ``what`` was built for: the surrogate
+    table's ``design`` (dimensionless: l/h, h_N, materials) and/or the SI ``finger`` (a ``sim.design.FingerSpec``:
+    thickness, shear modulus, length, h_N, width)."""
+    import math
+
+    from ..errors import ParameterError
+
+    check_dimension(mf.model, what)
+    if finger is not None:
+        h = mf.scales.h_m
+        pairs = [("geometry.thickness_mm", h * 1e3, finger.thickness_m * 1e3),
+                 ("mae.shear_modulus_kPa", mf.scales.G_MAE_Pa / 1e3, finger.G_MAE_Pa / 1e3),
+                 ("geometry.length_mm", mf.model.geometry.length * h * 1e3, finger.length_m * 1e3),
+                 ("geometry.niti_thickness_mm", mf.model.geometry.h_N * h * 1e3, finger.h_N * finger.thickness_m * 1e3)]
+        if mf.width_m is not None:
+            pairs.append(("geometry.width_mm", mf.width_m * 1e3, finger.width_m * 1e3))
+        for key, a, b in pairs:
+            if not math.isclose(a, b, rel_tol=1e-6):
+                raise ParameterError(f"{what}: the model file's {key} = {a:.6g} differs from the finger it is built "
+                                     f"for ({b:.6g}); {what} cannot use another finger yet")
+    if design is not None:
+        why = table_mismatch(mf, design)
+        if why:
+            raise ParameterError(f"{what}: the model file differs from the surrogate table's finger in {why}; "
+                                 "build a table for it (gripper-twin surrogate build --model FILE --out DIR) and pass it")
 
 
 def parse_mesh(text: str | None, option: str = "--mesh"):

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_json_arg, add_rerun_sink_args, deliver_recording, recording_target, rerun_sink, write_json
+from .common import (add_json_arg, add_model_file_arg, add_rerun_sink_args, deliver_recording, recording_target,
+                     rerun_sink, write_json)
 
 SCENE_HELP = "scenes (envs/*.toml): run one with only the effects it calls for, or list them"
 DEFAULT_SCENE = "paper_gripper.toml"
@@ -27,6 +28,7 @@ def add_scene_args(p) -> None:
     r.add_argument("--rerun", default=None, help="write a rerun replay here (default: the scene's replay.rerun)")
     r.add_argument("--no-rerun", action="store_true", help="no replay, even if the scene asks for one")
     add_json_arg(r, help="write the SceneResult as JSON")
+    add_model_file_arg(r, "the scene's finger (the paper's) and its surrogate table")
     add_rerun_sink_args(r)
     sub.add_parser("list", help="the scenes in envs/ with a one-line description each")
 
@@ -50,6 +52,8 @@ def run_scene(args) -> int:
     from ..scenes.run import run_scene as run
 
     path = Path(args.path) if args.path else envs_dir() / DEFAULT_SCENE
+    if args.model:
+        _check_model(args, path)
     live = rerun_sink(args) != "file"
     if args.no_rerun:
         if live:
@@ -63,3 +67,16 @@ def run_scene(args) -> int:
         write_json(args.json, res.to_dict())
     deliver_recording(args, res.rerun, "gripper_twin_scene")
     return 0
+
+
+def _check_model(args, path) -> None:
+    """Scenes build the paper's finger (at the scene's width) on their surrogate table: refuse a model file that
+    is another finger, naming the first differing key (never run the paper's finger in its place)."""
+    from ..scenes.run import scene_design
+    from ..scenes.schema import load_scene
+    from ..surrogate import load
+    from .common import model_file_from_args, require_finger
+
+    design = scene_design(load_scene(path))
+    require_finger(model_file_from_args(args), "scene run", design=load(design.surrogate).spec.design,
+                   finger=design.finger)

@@ -6,7 +6,8 @@ import time
 from pathlib import Path
 
 from ..errors import ParameterError
-from .common import add_field_args, add_rerun_sink_args, deliver_recording, field_from_args, recording_target, write_json
+from .common import (add_field_args, add_model_file_arg, add_rerun_sink_args, deliver_recording, field_from_args,
+                     model_file_from_args, recording_target, require_finger, write_json)
 
 GRASP_HELP = "MuJoCo gripper: program, close on an object with the field, report the grip force (N)"
 SIM_HELP = "MuJoCo gripper: validate against the FE, bench, write the model, render"
@@ -24,7 +25,8 @@ def _design_args(p):
     p.add_argument("--stiffness", default=None,
                    choices=STIFFNESS_MODES,
                    help="joint stiffness rule (default calibrated: C_yy, C_θθ = FE; tip-rotation: uniform k = N/C_θθ)")
-    p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default 10)")
+    p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default: the model file's, else 10)")
+    add_model_file_arg(p, "the surrogate table")
 
 
 def _object_args(p):
@@ -50,9 +52,18 @@ def _design_from_args(args):
         v = getattr(args, a, None)
         if v is not None:
             kw[k] = v
+    fd = base.finger.__dict__.copy()
+    if getattr(args, "model", None):
+        # the finger of the model file (SI); its materials must be the surrogate table's (checked in _surrogate)
+        mf = model_file_from_args(args)
+        h = mf.scales.h_m
+        fd.update(length_m=mf.model.geometry.length * h, thickness_m=h, h_N=mf.model.geometry.h_N,
+                  G_MAE_Pa=mf.scales.G_MAE_Pa)
+        if mf.width_m is not None:
+            fd["width_m"] = mf.width_m
     if getattr(args, "width_mm", None) is not None:
-        fd = base.finger.__dict__.copy()
         fd["width_m"] = args.width_mm * 1e-3
+    if fd != base.finger.__dict__:
         kw["finger"] = FingerSpec(**fd)
     if hasattr(args, "object") and base.object is not None:
         od = dict(base.object.__dict__)
@@ -84,7 +95,10 @@ def _H_program(args, design):
 def _surrogate(args, design):
     from ..surrogate import Surrogate, load
 
-    return Surrogate(load(getattr(args, "table", None) or design.surrogate))
+    table = load(getattr(args, "table", None) or design.surrogate)
+    if getattr(args, "model", None):
+        require_finger(model_file_from_args(args), getattr(args, "command", "grasp"), design=table.spec.design)
+    return Surrogate(table)
 
 
 # ---------------------------------------------------------------------------------------------- grasp
@@ -113,10 +127,10 @@ def run_grasp(args) -> int:
     if args.scene and Path(args.scene).suffix.lower() == ".xml":
         scene = load_scene(args.scene)
         design = scene.design
+        if any(getattr(args, a) is not None for a in ("segments", "timestep", "stiffness", "object", "width_mm", "model")):
+            raise ParameterError("--scene FILE.xml fixes the design; change it in the file or pass a design JSON")
         args.H_program = _H_program(args, design)
         sur = _surrogate(args, design)
-        if any(getattr(args, a) is not None for a in ("segments", "timestep", "stiffness", "object", "width_mm")):
-            raise ParameterError("--scene FILE.xml fixes the design; change it in the file or pass a design JSON")
         sim = GripperSim(scene, sur)
         if args.H_program is not None or args.retention is not None:
             sim.program(args.H_program if args.H_program is not None else design.H_program,

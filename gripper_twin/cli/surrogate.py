@@ -1,7 +1,8 @@
 """``gripper-twin surrogate build|query|check|bench``."""
 from __future__ import annotations
 
-from .common import add_field_args, add_json_arg, add_scales_args, field_from_args, scales_from_args, write_json
+from .common import (add_field_args, add_json_arg, add_model_file_arg, add_scales_args, field_from_args,
+                     model_file_from_args, require_finger, scales_from_args, write_json)
 
 SURROGATE_HELP = "field → deflection/stiffness surrogate: build, query, check, bench"
 
@@ -10,6 +11,9 @@ def add_surrogate_args(p) -> None:
     sub = p.add_subparsers(dest="surrogate_command", required=True)
     b = sub.add_parser("build", help="FE sweep → table under models/ (parallel, resumable)")
     b.add_argument("--design", default=None, help="JSON file with a SurrogateSpec (design + grids); default: the paper's finger")
+    b.add_argument("--model", default=None, metavar="FILE",
+                   help="SI model file (TOML): build the table for this finger (its materials, l/h, h_N, mesh, steps); "
+                        "instead of --design")
     b.add_argument("--out", default=None, help="output folder (default models/paper_finger)")
     b.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     b.add_argument("--scheduler", default=None, help="dask.distributed scheduler address (e.g. tcp://host:8786)")
@@ -22,9 +26,10 @@ def add_surrogate_args(p) -> None:
     q.add_argument("--retention", type=float, default=1.0, help="retained fraction of the phase strain (1 = as programmed)")
     add_field_args(q, "--H", 0.0, "operating field (dimensionless)",
                    "operating field in kA/m (converted with --h-mm, --G-MPa); instead of --H")
-    q.add_argument("--width-mm", type=float, default=10.0,
-                   help="finger width for the stiffness in SI (N/m, N, N·m per rad; default 10 mm)")
+    q.add_argument("--width-mm", type=float, default=None,
+                   help="finger width for the stiffness in SI (N/m, N, N·m per rad; default: the model file's, else 10 mm)")
     add_scales_args(q)
+    add_model_file_arg(q, "the table")
     q.add_argument("--clamp", action="store_true", help="clamp out-of-range inputs instead of refusing them")
     add_json_arg(q, help=None)
     c = sub.add_parser("check", help="recompute held-out points with the FE solver and report the errors")
@@ -46,6 +51,20 @@ def stiffness_si(K, scales, width_m: float):
     return np.asarray(K, float) * scales.G_MAE_Pa * width_m * scales.h_m ** (a[:, None] + a[None, :])
 
 
+def _spec_for_model(mf):
+    """The default grids for the finger of a model file (2-D: the table is per unit width)."""
+    from ..surrogate import SurrogateSpec
+    from ..surrogate.spec import FingerDesign
+    from .common import check_dimension
+
+    check_dimension(mf.model, "surrogate build")
+    m = mf.model
+    mesh = m.solver.mesh if isinstance(m.solver.mesh, str) else ",".join(str(int(v)) for v in m.solver.mesh)
+    return SurrogateSpec(design=FingerDesign(h_N=m.geometry.h_N, length=m.geometry.length, niti=m.niti, mae=m.mae,
+                                             order=m.solver.order, mesh=mesh, steps=mf.steps,
+                                             field_steps=mf.field_steps))
+
+
 def run_surrogate(args) -> int:
     import json
     import time
@@ -62,6 +81,10 @@ def run_surrogate(args) -> int:
         from ..surrogate.build import build
 
         spec = SurrogateSpec()
+        if args.design and args.model:
+            raise ParameterError(f"--design {args.design} with --model {args.model}: give one or the other")
+        if args.model:
+            spec = _spec_for_model(model_file_from_args(args))
         if args.design:
             p = Path(args.design)
             if not p.is_file():
@@ -82,11 +105,22 @@ def run_surrogate(args) -> int:
     if sc == "query":
         from ..errors import check_range
 
-        S = scales_from_args(args)
-        width_m = check_range("--width-mm", args.width_mm, 0, 1e4, lo_open=True, unit="mm") * 1e-3
+        if args.model:
+            mf = model_file_from_args(args)     # refuses --h-mm / --G-MPa with --model
+            S = mf.scales
+            width_m = mf.width_m if args.width_mm is None else args.width_mm * 1e-3
+            if width_m is None:
+                width_m = 0.010
+        else:
+            S = scales_from_args(args)
+            width_m = (10.0 if args.width_mm is None else args.width_mm) * 1e-3
+        width_m = check_range("--width-mm", width_m * 1e3, 0, 1e4, lo_open=True, unit="mm") * 1e-3
+        h_mm, G_MPa, width_mm = S.h_m * 1e3, S.G_MAE_Pa / 1e6, width_m * 1e3
         H_program = field_from_args(args, "--H-program", S)
         H = field_from_args(args, "--H", S)
     table = load(args.table)
+    if sc == "query" and args.model:
+        require_finger(mf, "surrogate query", design=table.spec.design)
     sur = Surrogate(table)
     if sc == "query":
         r = sur.query(H_program, args.retention, H, clamp=args.clamp)
@@ -98,14 +132,15 @@ def run_surrogate(args) -> int:
         for row in r.stiffness:
             print("   " + "  ".join(f"{v:12.5g}" for v in row))
         K = stiffness_si(r.stiffness, S, width_m)
-        print(f"tip stiffness in SI for a {args.width_mm:g} mm wide finger (h = {args.h_mm:g} mm, G_MAE = {args.G_MPa:g} MPa): "
+        print(f"tip stiffness in SI for a {width_mm:g} mm wide finger (h = {h_mm:g} mm, G_MAE = {G_MPa:g} MPa): "
               f"k_xx = {K[0, 0]:.5g} N/m, k_yy = {K[1, 1]:.5g} N/m, k_θθ = {K[2, 2]:.5g} N·m/rad")
         for row in K:
             print("   " + "  ".join(f"{v:12.5g}" for v in row))
         if args.json:
             write_json(args.json, {"inputs": {"H_program": H_program, "retention": args.retention, "H": H,
                                               "H_program_kA_m": S.field_to_kA_m(H_program), "H_kA_m": S.field_to_kA_m(H),
-                                              "width_mm": args.width_mm, "h_mm": args.h_mm, "G_MPa": args.G_MPa},
+                                              "width_mm": width_mm, "h_mm": h_mm, "G_MPa": G_MPa,
+                                              "model_file": args.model},
                                    "tip": r.tip, "stiffness": r.stiffness, "centreline": r.centreline,
                                    "centreline_x": r.centreline_x, "units": table.meta.get("units"),
                                    "tip_mm": [S.length_to_mm(r.tip[0]), S.length_to_mm(r.tip[1])],
