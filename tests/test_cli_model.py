@@ -178,3 +178,93 @@ def test_dimension_3_is_refused_until_the_3d_solver_exists(capsys):
         assert main([cmd, *TINY, "--model", PAPER, "--dimension", "3"]) == 2
         err = capsys.readouterr().err
         assert "dimension 3 needs the 3-D solver" in err and len(err.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ stages built on a table or a design
+
+
+def _neo(tmp_path):
+    p = tmp_path / "neo.toml"
+    p.write_text(Path(PAPER).read_text().replace('law = "svk"', 'law = "neohooke"'))
+    return str(p)
+
+
+def test_surrogate_query_for_a_scaled_finger_scales_mm_and_stiffness_by_dimensional_analysis(capsys, scaled):
+    q = ["surrogate", "query", "--H", "0.05"]
+    paper, _ = _run_json(capsys, [*q, "--model", PAPER])
+    big, _ = _run_json(capsys, [*q, "--model", scaled])       # same dimensionless finger: the paper's table applies
+    assert big["inputs"]["width_mm"] == pytest.approx(20.0) and big["inputs"]["h_mm"] == pytest.approx(10.0)
+    assert big["tip"] == pytest.approx(paper["tip"], rel=1e-12)
+    assert big["tip_mm"] == pytest.approx([2 * v for v in paper["tip_mm"]], rel=1e-9)
+    # entry (i, j) x G w h^(a_i + a_j), a = (0, 0, 1): x 4 (force/displacement), x 8 (coupling), x 16 (moment/rotation)
+    k, K = paper["stiffness_SI"], big["stiffness_SI"]
+    for i, j, f in ((1, 1, 4.0), (0, 2, 8.0), (2, 2, 16.0)):
+        assert K[i][j] == pytest.approx(f * k[i][j], rel=1e-9)
+
+
+@pytest.mark.parametrize("argv", [
+    ["surrogate", "query", "--model", "{neo}"],
+    ["grasp", "--quiet", "--model", "{neo}"],
+    ["scene", "run", "--no-rerun", "--model", "{neo}"],
+])
+def test_a_finger_the_table_was_not_built_for_is_refused_naming_the_key(capsys, tmp_path, argv):
+    argv = [a.format(neo=_neo(tmp_path)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mae.law" in err[0] and "'neohooke'" in err[0], err
+
+
+def test_scene_run_refuses_another_thickness(capsys, scaled):
+    assert main(["scene", "run", "--no-rerun", "--model", scaled]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "geometry.thickness_mm = 10" in err[0], err
+
+
+def test_grasp_builds_the_model_files_finger(scaled):
+    from gripper_twin.cli.sim import _design_from_args
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    f = _design_from_args(sub["grasp"].parse_args(["--model", scaled])).finger
+    assert (f.length_m, f.thickness_m, f.width_m, f.G_MAE_Pa) == pytest.approx((0.100, 0.010, 0.020, 2.0e6))
+    assert f.h_N == pytest.approx(0.1)
+    f = _design_from_args(sub["grasp"].parse_args(["--model", scaled, "--width-mm", "7"])).finger
+    assert f.width_m == pytest.approx(0.007)
+    assert _design_from_args(sub["grasp"].parse_args([])).finger == type(f)()   # default: today's paper finger
+
+
+def test_design_with_the_paper_file_is_the_default_problem_and_another_fingers_materials_reach_it(tmp_path, scaled):
+    from gripper_twin.cli.design import _finger
+    from gripper_twin.design import DesignProblem
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    base = ["--target", "residual", "--value", "10"]
+
+    def problem(*extra):
+        args = sub["design"].parse_args([*base, *extra])
+        return DesignProblem(target="residual", value=10.0, **_finger(args))
+
+    import dataclasses
+
+    a, b = problem("--model", PAPER), problem()
+    # the file IS the built-in finger: the same problem (surrogate path kept), its solver settings spelt out
+    assert a.model_for(0.1) == b.model_for(0.1) and a.fe_steps == b.fe_steps
+    assert dataclasses.replace(a, mesh=None, order=None, steps=None, field_steps=None) == b
+    big = problem("--model", scaled)
+    assert (big.length_mm, big.thickness_mm, big.width_mm, big.G_MAE_MPa) == pytest.approx((100.0, 10.0, 20.0, 2.0))
+    assert problem("--model", _neo(tmp_path)).mae.law == "neohooke"
+    assert problem("--model", PAPER, "--hN", "0.2").h_N == 0.2
+    with pytest.raises(Exception, match="--thickness-mm with --model"):
+        problem("--model", PAPER, "--thickness-mm", "6")
+
+
+def test_surrogate_build_takes_the_model_files_finger(scaled, capsys):
+    from gripper_twin.cli.surrogate import _spec_for_model
+    from gripper_twin.model_file import load_model_file
+    from gripper_twin.surrogate.spec import FingerDesign
+
+    d = _spec_for_model(load_model_file(scaled)).design
+    ref = FingerDesign()
+    assert (d.h_N, d.length, d.order) == (ref.h_N, ref.length, 2)
+    assert d.niti.E_A == pytest.approx(ref.niti.E_A) and d.mae.Mr == pytest.approx(ref.mae.Mr, rel=1e-6)
+    assert main(["surrogate", "build", "--model", scaled, "--design", "x.json"]) == 2
+    assert "give one or the other" in capsys.readouterr().err
