@@ -77,6 +77,8 @@ def _check_model(args, path) -> None:
     from ..surrogate import load
     from .common import model_file_from_args, require_finger
 
+    import argparse
+
     design = scene_design(load_scene(path))
-    require_finger(model_file_from_args(args), "scene run", design=load(design.surrogate).spec.design,
+    require_finger(model_file_from_args(argparse.Namespace(model=args.model)), "scene run", design=load(design.surrogate).spec.design,
                    finger=design.finger)

@@ -55,7 +55,7 @@ def _design_from_args(args):
     fd = base.finger.__dict__.copy()
     if getattr(args, "model", None):
         # the finger of the model file (SI); its materials must be the surrogate table's (checked in _surrogate)
-        mf = model_file_from_args(args)
+        mf = _model_file(args)
         h = mf.scales.h_m
         fd.update(length_m=mf.model.geometry.length * h, thickness_m=h, h_N=mf.model.geometry.h_N,
                   G_MAE_Pa=mf.scales.G_MAE_Pa)
@@ -92,12 +92,19 @@ def _H_program(args, design):
     return field_from_args(args, "--H-program", Scales(G_MAE_Pa=design.finger.G_MAE_Pa, h_m=design.finger.thickness_m))
 
 
+def _model_file(args):
+    """The ``--model`` file alone (the sim options such as ``--steps`` are physics steps, not FE knobs)."""
+    import argparse
+
+    return model_file_from_args(argparse.Namespace(model=args.model))
+
+
 def _surrogate(args, design):
     from ..surrogate import Surrogate, load
 
     table = load(getattr(args, "table", None) or design.surrogate)
     if getattr(args, "model", None):
-        require_finger(model_file_from_args(args), getattr(args, "command", "grasp"), design=table.spec.design)
+        require_finger(_model_file(args), getattr(args, "command", "grasp"), design=table.spec.design)
     return Surrogate(table)
 
 
