@@ -86,7 +86,7 @@ def model_file_from_args(args):
     import dataclasses
 
     from ..errors import ParameterError, check_range
-    from ..fe import Geometry, MAEParams, NiTiParams
+    from ..fe import Geometry
     from ..fe.presets import accuracy_preset
     from ..model_file import ModelFile, load_model_file
 
@@ -149,7 +149,6 @@ def model_file_from_args(args):
         solver = dataclasses.replace(solver, **sol_kw)
     if _given(args, "steps"):
         steps = field_steps = args.steps
-    assert isinstance(mae, MAEParams) and isinstance(niti, NiTiParams)
     model = dataclasses.replace(model, geometry=geo, mae=mae, niti=niti, solver=solver)
     return dataclasses.replace(mf, model=model, steps=steps, field_steps=field_steps, name=name)
 
