@@ -1,8 +1,9 @@
-"""``gripper-twin program`` (one load program of the FE model) and ``gripper-twin grip-force`` (paper §4)."""
+"""``gripper-twin program`` (one load program of the FE model) and ``gripper-twin grip-force`` (paper §4; with
+``--contact``, the grip force on a rigid object by FE contact)."""
 from __future__ import annotations
 
 from .common import (add_field_args, add_json_arg, add_model_args, add_scales_args, field_from_args, finger_solver,
-                     model_file_from_args, write_json)
+                     model_file_from_args, model_from_args, steps_from_args, write_json)
 from .replay import add_rerun_option, maybe_record, wants_recording
 
 PROGRAM_HELP = "run one load program (default: the paper's Fig. 3) and print the stages"
@@ -58,7 +59,58 @@ def add_grip_force_args(p) -> None:
     add_scales_args(p)
     p.add_argument("--patch", default="tip", choices=("tip", "contact"), help="held patch: end face (default) or top surface")
     p.add_argument("--steps", type=int, default=None, help="load steps per stage (default from --accuracy)")
+    c = p.add_argument_group("contact with a rigid object (FE contact instead of a held patch)")
+    c.add_argument("--contact", action="store_true", help="grip a rigid object by FE contact (top face and end face)")
+    c.add_argument("--object", default="cylinder", choices=("cylinder", "box"), help="object shape (default cylinder)")
+    c.add_argument("--object-size-mm", default="10", help="D[,L]: cylinder diameter or box side, and its length "
+                                                           "along the finger's width (default 10)")
+    c.add_argument("--object-at-mm", default=None, help="X,Y: object centre in the finger frame (x along the finger "
+                                                        "from the clamp, y toward the MAE side); required with --contact")
+    c.add_argument("--friction", type=float, default=0.0, help="Coulomb friction coefficient (default 0)")
+    c.add_argument("--object-gap-mm", type=float, default=None, help="move the object along y until its smallest gap "
+                                                                     "to the programmed finger is this (0: touching)")
     add_json_arg(p, help=None)
+
+
+def _floats(name: str, text: str, n: tuple[int, ...]) -> list[float]:
+    from ..errors import ParameterError
+
+    try:
+        v = [float(x) for x in str(text).split(",")]
+    except ValueError:
+        v = []
+    if len(v) not in n:
+        raise ParameterError(f"{name} = {text!r}: expected {' or '.join(str(k) for k in n)} comma-separated numbers (mm)")
+    return v
+
+
+def run_contact_grip(args, sc, width_m: float, H_grip: float, H_prog: float) -> int:
+    """``grip-force --contact``: thin adapter over :func:`gripper_twin.fe.grip_contact.contact_grip`."""
+    from ..errors import ParameterError, check_range
+    from ..fe.contact import ContactSettings
+    from ..fe.grip_contact import contact_grip
+    from ..fe.obstacles import obstacle_from_spec
+
+    if args.object_at_mm is None:
+        raise ParameterError("--object-at-mm X,Y is required with --contact")
+    size = _floats("--object-size-mm", args.object_size_mm, (1, 2))
+    at = _floats("--object-at-mm", args.object_at_mm, (2,))
+    ob, length_mm = obstacle_from_spec(args.object, size, at, sc)
+    mu = check_range("friction", args.friction, 0.0, 100.0)
+    w = width_m if length_mm is None else min(width_m, length_mm * 1e-3)
+    steps = steps_from_args(args)[0]
+    gap = None
+    if args.object_gap_mm is not None:
+        gap = sc.length_from_mm(check_range("object_gap_mm", args.object_gap_mm, -1.0, 1e4, unit="mm"))
+    r = contact_grip(model_from_args(args), ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
+                     settings=ContactSettings(mu=mu), gap=gap, width_m=w, scales=sc)
+    patch = "none" if r.patch_mm is None else f"{r.patch_mm[0]:.2f}-{r.patch_mm[1]:.2f} mm along the face"
+    print(f"contact grip force: {r.force_N:.3f} N normal, {r.tangential_N:.3f} N tangential on the {r.obstacle} "
+          f"for a contact width of {w * 1e3:g} mm (H = {args.H_kA_m:g} kA/m, programmed at H = {H_prog:.4f}); "
+          f"patch {patch}; {r.newton_iterations} Newton iterations, {r.cuts} step cuts, {r.wall_s:.1f} s")
+    if args.json:
+        write_json(args.json, dict(r.to_dict(), H_kA_m=args.H_kA_m, H_program=H_prog, friction=mu))
+    return 0
 
 
 def run_grip_force(args) -> int:
@@ -81,9 +133,11 @@ def run_grip_force(args) -> int:
     H_grip = sc.field_from_kA_m(args.H_kA_m)
     H_prog = field_from_args(args, "--H-program", sc)
     H_prog = 0.1 if H_prog is None else H_prog
+    print(f"grip-force: {mf.summary()}")
+    if args.contact:
+        return run_contact_grip(args, sc, width_m, H_grip, H_prog)
     g = grip_force(model, H_program=H_prog, H_grip=H_grip, patch=args.patch, steps=mf.steps)
     F = g.newtons(width_m, sc)
-    print(f"grip-force: {mf.summary()}")
     print(f"grip force: {F:.3f} N for a {width_mm:g} mm wide finger (plane strain x width; h = {sc.h_m * 1e3:g} mm, "
           f"l_c = h, G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa, H = {args.H_kA_m:g} kA/m = {H_grip:.4f} dimensionless, "
           f"programmed at H = {H_prog:.4f})")

@@ -54,7 +54,8 @@ class MAEParams:
     """Magnetoactive elastomer layer, eq. (6)–(8). G = 1 by the choice of units.
 
     law: "svk" (the paper's Hooke law on the Green–Lagrange strain) or "neohooke" (same small-strain moduli).
-    magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)) or "polar" (M_r rotated by the polar rotation of F).
+    magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)), "zhao" (Zhao et al. 2019's ideal hard-magnetic
+    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D only).
     """
 
     lam: float = 100.0       # Lamé parameter / G_MAE
@@ -70,8 +71,8 @@ class MAEParams:
         check_range("Mr", self.Mr, -10, 10)
         if self.law not in ("svk", "neohooke"):
             raise ParameterError(f"MAE law = {self.law!r}; allowed: 'svk', 'neohooke'")
-        if self.magnetization not in ("linear", "polar"):
-            raise ParameterError(f"magnetization = {self.magnetization!r}; allowed: 'linear', 'polar'")
+        if self.magnetization not in ("linear", "zhao", "polar"):
+            raise ParameterError(f"magnetization = {self.magnetization!r}; allowed: 'linear', 'zhao', 'polar'")
         check_range("Mr_angle", self.Mr_angle, -6.3, 6.3, unit="rad")
 
 
@@ -98,8 +99,8 @@ class Geometry:
 class SolverSettings:
     """Discretisation and Newton settings.
 
-    order: 1 or 2 (P1/P2 triangles); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
-    or an explicit (nx, nN, nM) tuple; integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
+    order: 1 or 2 (P1/P2 triangles; 3-D: 2 only); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
+    or an explicit (nx, nN, nM) tuple (3-D: :data:`gripper_twin.fe.mesh3d.MESH_LEVELS_3D` or (nx, nN, nM, nz)); integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
     for eq. (3); linear_solver: "auto", "superlu", "pardiso".
     """
 
@@ -114,7 +115,8 @@ class SolverSettings:
     max_cuts: int = 12          # step halvings before giving up
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
     line_search: bool = False   # regula-falsi line search on the slope of the energy when Newton overshoots
-    extrapolate: bool = True    # predictor: extrapolate the previous increment within a segment
+    extrapolate: bool = True    # with predictor = "extrapolate": extrapolate the previous increment
+    predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
 
@@ -127,6 +129,8 @@ class SolverSettings:
             raise ParameterError(f"pattern = {self.pattern!r}; allowed: 'diag', 'x'")
         if self.integrator not in ("exp-trapezoid", "exp-euler"):
             raise ParameterError(f"integrator = {self.integrator!r}; allowed: 'exp-trapezoid', 'exp-euler'")
+        if self.predictor not in ("tangent", "extrapolate", "none"):
+            raise ParameterError(f"predictor = {self.predictor!r}; allowed: 'tangent', 'extrapolate', 'none'")
         if self.linear_solver not in ("auto", "superlu", "pardiso"):
             raise ParameterError(f"linear_solver = {self.linear_solver!r}; allowed: 'auto', 'superlu', 'pardiso'")
         for name, lo, hi in (("max_newton", 2, 1000), ("max_cuts", 0, 40)):
@@ -141,9 +145,15 @@ class SolverSettings:
         check_range("max_growth", self.max_growth, 1, 64)  # 0 would stall the step size (endless loop)
         check_range("rtol", self.rtol, 0, 1e-2, lo_open=True)
         check_range("utol", self.utol, 0, 1e-2, lo_open=True)
-        from .mesh import MeshSpec  # late import: mesh.py imports this module
+        # late imports: the mesh modules import this one; an unknown level or a bad tuple fails here, not at the run
+        if self.dimension == 3:
+            from .mesh3d import MeshSpec3D
 
-        MeshSpec.from_level(self.mesh)  # an unknown level or a bad (nx, nN, nM) fails here, not at the first run
+            MeshSpec3D.from_level(self.mesh)
+        else:
+            from .mesh import MeshSpec
+
+            MeshSpec.from_level(self.mesh)
 
 
 @dataclass(frozen=True)

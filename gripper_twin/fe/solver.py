@@ -9,10 +9,14 @@ Layers, each usable on its own (the 3-D solver shares the two lower ones):
 * :func:`newton`: Newton's method on the free dofs for any ``assemble(u, want_noise) -> (r, K, diag)``
   and :mod:`.linsolve` solver; raises :class:`StepFailure` (never returns an unconverged state).
   :meth:`Cantilever.solve_step` wraps it with the NiTi step law, the loads and the constraints.
-* :class:`StepControl` + :func:`extrapolate`: the adaptive load stepping of one segment (fractions
-  s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor;
-  they know nothing about the mesh.
+* :class:`StepControl` + :mod:`.predictor`: the adaptive load stepping of one segment (fractions
+  s ∈ (0, 1], step halving on failure, regrowth on success, a floor on the step size) and the predictor
+  (Euler–Newton with the converged tangent by default); they know nothing about the mesh.
 * :meth:`Cantilever.run`: a program = segments of :class:`StepControl` loops calling ``solve_step``.
+
+The 3-D :class:`~.finger3d.Finger3D` is a subclass: it replaces the discretisation (mesh, laws, forms, dof
+sets, outputs) and inherits ``solve_step`` and ``run``; what differs by dimension goes through ``dim``,
+``support_dofs``, :meth:`Cantilever.niti_strain` and :meth:`Cantilever.magnetic_force`.
 
 Convergence of a Newton step (:func:`converged`): the last increment is small,
 max|du| ≤ utol·(1 + max|u|) (or Hairer & Wanner's estimate θ/(1 − θ)·max|du| of the error left is),
@@ -35,6 +39,7 @@ from .assembly import ReducedScatter, assemble_vector, make_group
 from .kinematics import principal_stretch_min, to4
 from .linsolve import LinearSolveError, make_solver, thread_limit
 from .mesh import make_mesh, niti_elements
+from .predictor import extrapolate, tangent_predictor  # noqa: F401  (extrapolate: re-exported)
 from .params import Model
 from .program import LoadState, Program, Segment, ramp
 from .results import NodalFields, ProgramResult, StepRecord
@@ -228,16 +233,16 @@ class StepControl:
 
 
 class Cantilever:
-    """The discretised cantilever of one :class:`~.params.Model`."""
+    """The discretised plane-strain cantilever of one :class:`~.params.Model` (``dim`` = 2 displacement components)."""
+
+    dim = 2
 
     def __init__(self, model: Model | None = None):
         self.model = model = model or Model()
         s = model.solver
         if s.dimension != 2:
-            raise ParameterError("Cantilever is the 2-D plane-strain model; dimension = 3 is not available yet")
-        if model.mae.Mr_angle != 0.0:
-            raise ParameterError(f"MAE Mr_angle = {model.mae.Mr_angle!r}: only magnetization along the finger axis "
-                                 "(Mr_angle = 0) is implemented")
+            raise ParameterError("Cantilever is the 2-D plane-strain model; for dimension = 3 use Finger3D "
+                                 "(or make_finger(model), which picks by dimension)")
         geo = model.geometry
         self.mesh, self.mesh_spec = make_mesh(geo, s.mesh, s.pattern)
         element = ElementTriP2() if s.order == 2 else ElementTriP1()
@@ -249,6 +254,7 @@ class Cantilever:
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
         self.omega_vector = forms.magnetic_couple_vector(self.g_mae, self.ndof)
+        self.gradient_vectors = forms.dead_gradient_vectors(self.g_mae, self.ndof) if self.g_mae.n_elements else None
         L = geo.length
         tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
         fb = FacetBasis(self.mesh, element, facets=tip_facets, intorder=4)
@@ -269,12 +275,15 @@ class Cantilever:
         self.tip_moment_vector[0::2] = moment.assemble(fb)
         sdofs = self.basis.doflocs
         self.clamp_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], 0.0)))
+        #: dofs held at zero throughout (clamp; in 3-D also the symmetry / side planes' u_z)
+        self.support_dofs = self.clamp_dofs
         self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
         eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
         #: probe matrix (3 × scalar dofs) of the end-face midpoint, bottom and top corners (x = l, y = ½, 0, 1)
         self.tip_probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
+        self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K
         self.counters = Counters()
 
     # ------------------------------------------------------------------ dof sets and outputs
@@ -318,6 +327,7 @@ class Cantilever:
             solver.close()
         self._linsolvers.clear()
         self._scatter_cache.clear()
+        self._converged_tangent.clear()
 
     def factor_tangent(self, u: np.ndarray, laws, c: Constraints):
         """Assemble and factorise the tangent at ``u`` on the free dofs of ``c``.
@@ -326,11 +336,15 @@ class Cantilever:
         are the free dofs. Raises LinearSolveError on a singular tangent."""
         sc = self.scatter(c)
         _, K, _ = self.residual_and_tangent(u, laws, np.zeros(self.ndof), sc, want_noise=False)  # dead loads: no tangent
+        self._converged_tangent[c.key] = False   # K at an arbitrary u: not the predictor's converged tangent
         return self.linear_solver(c).factor(K, upper=sc.upper), sc
 
     def constraints(self, seg: Segment | None, u_start: np.ndarray) -> Constraints:
+        """The fixed dofs of segment ``seg``: the supports at zero, held patches where ``u_start`` has them, a
+        prescribed tip displacement as an increment (interleaved dofs of ``dim`` components)."""
+        d = self.dim
         fixed = np.zeros(self.ndof, dtype=bool)
-        fixed[self.clamp_dofs] = True
+        fixed[self.support_dofs] = True
         values = np.zeros(self.ndof)
         inc = np.zeros(self.ndof)
         key = ["clamp"]
@@ -343,10 +357,10 @@ class Cantilever:
             if seg.tip_displacement is not None:
                 fixed[self.tip_dofs] = True
                 values[self.tip_dofs] = u_start[self.tip_dofs]
-                inc[self.tip_dofs[0::2]] = seg.tip_displacement[0]
-                inc[self.tip_dofs[1::2]] = seg.tip_displacement[1]
+                inc[self.tip_dofs[0::d]] = seg.tip_displacement[0]
+                inc[self.tip_dofs[1::d]] = seg.tip_displacement[1]
                 key.append("tip")
-        values[self.clamp_dofs] = 0.0
+        values[self.support_dofs] = 0.0
         return Constraints(fixed, values, inc, "|".join(sorted(set(key))).encode())
 
     # ------------------------------------------------------------------ laws for a step
@@ -360,16 +374,27 @@ class Cantilever:
             laws.append((self.g_niti, forms.Hooke(coeffs.lam, coeffs.G, S0), None))
         if self.g_mae.n_elements:
             law = forms.Hooke(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms.NeoHooke(mae_p.lam, mae_p.G)
-            magnet = forms.PolarMagnet(mae_p.Mr, load.Hx, load.Hy) if mae_p.magnetization == "polar" else None
+            magnet = (forms.polar_magnet(mae_p.Mr, mae_p.Mr_angle, load.Hx, load.Hy)
+                      if mae_p.magnetization == "polar" else None)
             laws.append((self.g_mae, law, magnet))
         return laws
 
     def external_force(self, load: LoadState) -> np.ndarray:
         f = self.tip_force_vectors[0] * load.tip_force[0] + self.tip_force_vectors[1] * load.tip_force[1]
-        f = f + self.tip_moment_vector * load.tip_moment
-        if self.model.mae.magnetization == "linear":
-            f = f + (self.model.mae.Mr * load.Hy) * self.omega_vector
-        return f
+        return f + self.tip_moment_vector * load.tip_moment + self.magnetic_force(load)
+
+    def magnetic_force(self, load: LoadState) -> np.ndarray:
+        """The dead magnetic load of the ``linear`` or ``zhao`` term at the field of ``load`` (:func:`.forms.
+        magnetic_dead_load`, M_r at ``Mr_angle``); zero for ``polar``, whose energy is in the forms."""
+        mae_p = self.model.mae
+        if mae_p.magnetization == "polar" or self.gradient_vectors is None:
+            return np.zeros(self.ndof)
+        M = forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 2)
+        return forms.magnetic_dead_load(mae_p.magnetization, self.gradient_vectors, M, np.array([load.Hx, load.Hy]))
+
+    def niti_strain(self, u: np.ndarray) -> np.ndarray:
+        """Green–Lagrange strain of the NiTi group in the layout of its state ([xx, yy, zz = 0, xy])."""
+        return to4(forms.group_kinematics(self.g_niti, u).E)
 
     def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
         """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics.
@@ -431,16 +456,22 @@ class Cantilever:
         free = scatter.free
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
+        solver = self.linear_solver(c)
+        if predictor is None and st.predictor == "tangent" and self._converged_tangent.get(c.key):
+            t1 = time.perf_counter()
+            up = tangent_predictor(u, free, lambda v: self.residual_and_tangent(v, laws, f_ext, None, False)[0], solver)
+            self.counters.timing["solve"] += time.perf_counter() - t1   # (its residual is timed as assembly)
+            if up is not None:
+                u = up
+        self._converged_tangent[c.key] = False
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
         u, info = newton(u, free, lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise),
-                         self.linear_solver(c), st, f_scale, upper=scatter.upper, counters=self.counters)
+                         solver, st, f_scale, upper=scatter.upper, counters=self.counters)
+        self._converged_tangent[c.key] = True   # the solver holds K near the converged u: the next predictor's
         t0 = time.perf_counter()
         new_niti = a.niti
-        E4_niti = None
         if self.g_niti.n_elements:
-            k = forms.group_kinematics(self.g_niti, u)
-            E4_niti = to4(k.E)
-            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, E4_niti)
+            new_niti = niti.finish_step(self.model.niti, a.niti, coeffs, self.niti_strain(u))
         self.counters.timing["constitutive"] += time.perf_counter() - t0
         return SolverState(u, new_niti, load), info
 
@@ -498,6 +529,16 @@ class Cantilever:
                          negative_pivots=info["negative_pivots"])
         return rec
 
+    def reactions(self, r: np.ndarray, cons: Constraints) -> dict:
+        """(x, y) sums of the reaction r (the residual at the fixed dofs) at the clamp and at the held dofs
+        (fixed, not supports): forces per unit width."""
+        d = self.dim
+        held = cons.fixed.copy()
+        held[self.support_dofs] = False
+        hd = np.flatnonzero(held)
+        return {"clamp": (float(r[self.clamp_dofs[0::d]].sum()), float(r[self.clamp_dofs[1::d]].sum())),
+                "held": (float(r[hd[hd % d == 0]].sum()), float(r[hd[hd % d == 1]].sum()))}
+
     # ------------------------------------------------------------------ whole program
     def run(self, program: Program, state: SolverState | None = None, progress=None,
             keep_states: bool = False, on_step=None) -> ProgramResult:
@@ -524,7 +565,7 @@ class Cantilever:
             while not sc.done:
                 s_next = sc.propose()
                 load = ramp(start.load, seg, s_next)
-                pred = extrapolate(past, s_next) if st.extrapolate else None
+                pred = extrapolate(past, s_next) if st.predictor == "extrapolate" and st.extrapolate else None
                 try:
                     state_new, info = self.solve_step(state, load, cons, s_next, pred)
                 except StepFailure as f:
@@ -550,12 +591,7 @@ class Cantilever:
                     if progress is not None:
                         progress(1)
             stages[seg.name] = history[-1]
-            fixed_not_clamp = cons.fixed.copy()
-            fixed_not_clamp[self.clamp_dofs] = False
-            r = info["reaction"]
-            reactions[seg.name] = {"clamp": (float(r[self.clamp_dofs[0::2]].sum()), float(r[self.clamp_dofs[1::2]].sum())),
-                                   "held": (float(r[np.flatnonzero(fixed_not_clamp)[0::2]].sum()),
-                                            float(r[np.flatnonzero(fixed_not_clamp)[1::2]].sum()))}
+            reactions[seg.name] = self.reactions(info["reaction"], cons)
         wall = time.perf_counter() - t_start
         return ProgramResult(model=self.model, program=program, history=history, stages=stages,
                              reactions=reactions, fields=self.nodal_fields(state), final_state=state,
@@ -567,28 +603,13 @@ class Cantilever:
                              mesh_spec=self.mesh_spec)
 
 
-def extrapolate(past, s_next):
-    """Predictor: the line through the last two converged (s, u) of the segment, at s_next (None at its start).
-
-    ``past``: [(s, u), ...], newest last. Two entries with the same s (no longer produced by
-    :class:`StepControl`, whose step has a floor) give the last u instead of a division by zero.
-    A quadratic through three was measured: 112 instead of 114 Newton iterations for the paper's program
-    (the cooling steps' iterations are not spent on the predictor's error) and a different refusal on the
-    fine SVK corner mesh, so it is not offered."""
-    if len(past) < 2:
-        return None
-    (s0, u0), (s1, u1) = past[-2], past[-1]
-    if not s1 > s0:
-        return u1.copy()
-    return u1 + (s_next - s1) / (s1 - s0) * (u1 - u0)
-
-
 def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cuts: int | None = None) -> ConvergenceError:
     last = attempts[-1]
     cuts = len(attempts) - 1 if cuts is None else cuts
     reasons = []
     for a in attempts:
-        txt = a.reason + (f" at (x, y) = ({a.where[0]:.3f}, {a.where[1]:.3f}) h" if a.where else "")
+        txt = a.reason + (f" at ({', '.join('xyz'[:len(a.where)])}) = ({', '.join(f'{v:.3f}' for v in a.where)}) h"
+                          if a.where else "")
         if txt not in reasons:
             reasons.append(txt)
     min_stretch = min(a.min_stretch for a in attempts)
@@ -620,7 +641,9 @@ def _check_finite(rec: StepRecord, stage: str, step: int, load: LoadState, histo
 
 
 def run_program(model: Model | None = None, program: Program | None = None, **kw) -> ProgramResult:
-    """Convenience: build the cantilever for ``model`` and run ``program`` (default: the paper's)."""
+    """Convenience: build the finger for ``model`` (2-D or 3-D by its dimension) and run ``program`` (default:
+    the paper's)."""
+    from .finger3d import make_finger
     from .program import paper_program
 
-    return Cantilever(model).run(program or paper_program(), **kw)
+    return make_finger(model).run(program or paper_program(), **kw)
