@@ -169,15 +169,28 @@ def test_bad_model_input_is_one_line_and_exit_2(capsys, tmp_path, argv, needles)
         assert n in lines[0], (n, lines[0])
 
 
-def test_dimension_3_is_refused_until_the_3d_solver_exists(capsys):
+def test_dimension_3_runs_the_3d_finger_or_is_refused_never_2d(capsys):
     import gripper_twin.fe as fe
+    from gripper_twin.cli.common import finger_solver
 
+    sub = build_parser()._subparsers._group_actions[0].choices
+    mf = model_file_from_args(sub["program"].parse_args(["--model", PAPER, "--dimension", "3", "--mesh", "coarse"]))
+    assert mf.model.solver.dimension == 3 and mf.width_m == pytest.approx(0.010)
     if hasattr(fe, "make_finger"):
-        pytest.skip("the 3-D solver exists: dimension 3 runs it")
-    for cmd in ("program", "grip-force"):
-        assert main([cmd, *TINY, "--model", PAPER, "--dimension", "3"]) == 2
-        err = capsys.readouterr().err
-        assert "dimension 3 needs the 3-D solver" in err and len(err.strip().splitlines()) == 1
+        assert finger_solver(mf.model).dim == 3          # the 3-D finger, not the plane-strain Cantilever
+    else:
+        for cmd in ("program", "grip-force"):
+            assert main([cmd, *TINY, "--model", PAPER, "--dimension", "3"]) == 2
+            err = capsys.readouterr().err
+            assert "dimension 3 needs the 3-D solver" in err and len(err.strip().splitlines()) == 1
+
+
+def test_stages_on_the_2d_surrogate_refuse_a_3d_model_file(capsys, tmp_path):
+    p = tmp_path / "paper3d.toml"
+    p.write_text(Path(PAPER).read_text().replace("dimension = 2 ", "dimension = 3 "))
+    assert main(["surrogate", "query", "--model", str(p)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "dimension 3 is not wired into surrogate query" in err[0], err
 
 
 # ------------------------------------------------------------------ stages built on a table or a design

@@ -59,8 +59,9 @@ def add_model_args(p) -> None:
     p.add_argument("--order", type=int, default=None, choices=(1, 2), help="element order (default from --accuracy: 2)")
     p.add_argument("--mesh", default=None, help="mesh level (coarse, draft, default, medium, fine, xfine, xxfine) or nx,nN,nM")
     p.add_argument("--mae-law", default=None, choices=("svk", "neohooke"), help="MAE elastic law (default svk, the paper's)")
-    p.add_argument("--magnetization", default=None, choices=("linear", "polar"),
-                   help="magnetic term: the paper's linearised rotation (default) or the polar rotation of F")
+    p.add_argument("--magnetization", default=None, choices=("linear", "zhao", "polar"),
+                   help="magnetic term: the paper's linearised rotation (default), Zhao et al.'s -B.(F M_r) or the "
+                        "polar rotation of F")
     p.add_argument("--lam-mae", type=float, default=None, help="MAE Lamé parameter / G_MAE (default 100)")
     p.add_argument("--kappa", type=float, default=None, help="eq. (2) stress dependence of the transformation temperatures")
     p.add_argument("--linear-solver", default=None, choices=("auto", "superlu", "pardiso"))
@@ -166,25 +167,27 @@ def _builtin_model():
 
 
 def check_dimension(model, what: str) -> None:
-    """Refuse ``dimension = 3`` where ``what`` has only the 2-D plane-strain solver (one line, exit status 2)."""
+    """Refuse ``dimension = 3`` where ``what`` has only the 2-D plane-strain model (one line, exit status 2)."""
     from ..errors import ParameterError
 
     if model.solver.dimension == 3:
-        raise ParameterError(f"{what}: dimension 3 needs the 3-D solver (gripper_twin.fe.make_finger), which this "
-                             "version does not have; use --dimension 2 (plane strain)")
+        raise ParameterError(f"{what}: dimension 3 is not wired into {what} yet (it uses the 2-D plane-strain model); "
+                             "use --dimension 2 or solver.dimension = 2")
 
 
 def finger_solver(model):
-    """The solver of ``model``: the 2-D :class:`~gripper_twin.fe.Cantilever`, or the 3-D finger of
-    ``gripper_twin.fe.make_finger`` for dimension 3 when the package has it (else ParameterError)."""
+    """The solver of ``model``: :func:`gripper_twin.fe.make_finger` (2-D Cantilever or 3-D Finger3D by
+    ``model.solver.dimension``); without the 3-D solver in the package, dimension 3 is refused."""
     from .. import fe
+    from ..errors import ParameterError
 
-    if model.solver.dimension == 3:
-        make = getattr(fe, "make_finger", None)
-        if make is None:
-            check_dimension(model, "program")
-        return make(model)
-    return fe.Cantilever(model)
+    make = getattr(fe, "make_finger", None)
+    if make is None:
+        if model.solver.dimension == 3:
+            raise ParameterError("dimension 3 needs the 3-D solver (gripper_twin.fe.make_finger), which this version "
+                                 "does not have; use --dimension 2 (plane strain)")
+        return fe.Cantilever(model)
+    return make(model)
 
 
 # dimensionless model field -> the model-file key it comes from (for mismatch messages)

@@ -120,8 +120,10 @@ def run_grip_force(args) -> int:
 
     mf = model_file_from_args(args)
     sc, model = mf.scales, mf.model
-    if model.solver.dimension == 3:   # the 3-D solver's blocked force is not wired yet: refuse, never 2-D silently
-        check_dimension(model, "grip-force")
+    if model.solver.dimension == 3:   # grip_force runs the 3-D finger (make_finger); refuse if there is none
+        finger_solver(model)
+        if args.contact:
+            check_dimension(model, "grip-force --contact")
     if mf.width_m is not None:
         width_m = mf.width_m
     elif args.model:
@@ -138,7 +140,8 @@ def run_grip_force(args) -> int:
         return run_contact_grip(args, sc, width_m, H_grip, H_prog)
     g = grip_force(model, H_program=H_prog, H_grip=H_grip, patch=args.patch, steps=mf.steps)
     F = g.newtons(width_m, sc)
-    print(f"grip force: {F:.3f} N for a {width_mm:g} mm wide finger (plane strain x width; h = {sc.h_m * 1e3:g} mm, "
+    how = "3-D finite width" if model.solver.dimension == 3 else "plane strain x width"
+    print(f"grip force: {F:.3f} N for a {width_mm:g} mm wide finger ({how}; h = {sc.h_m * 1e3:g} mm, "
           f"l_c = h, G_MAE = {sc.G_MAE_Pa / 1e6:g} MPa, H = {args.H_kA_m:g} kA/m = {H_grip:.4f} dimensionless, "
           f"programmed at H = {H_prog:.4f})")
     print(f"  per unit width: {g.per_width_N_per_m(sc):.2f} N/m (dimensionless {g.magnitude:.5f}); components "
