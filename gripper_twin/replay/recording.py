@@ -32,7 +32,35 @@ def import_rerun():
     return rr
 
 
-class AtomicRecording:
+class _RecordingCalls:
+    """The few stream calls the recorders use, and the context manager (close on success, abort on error)."""
+
+    stream = None
+
+    def log(self, entity_path, entity, *, static: bool = False):
+        self.stream.log(entity_path, entity, static=static)
+
+    def set_time(self, timeline: str, **kw):
+        self.stream.set_time(timeline, **kw)
+
+    def send_columns(self, entity_path, indexes, columns):
+        self.stream.send_columns(entity_path, indexes=indexes, columns=columns)
+
+    def send_blueprint(self, blueprint):
+        self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+        return False
+
+
+class AtomicRecording(_RecordingCalls):
     """``RecordingStream(app_id)`` saving to ``path`` atomically, with an optional default blueprint."""
 
     def __init__(self, path, app_id: str, blueprint=None, recording_id: str | None = None):
@@ -53,19 +81,6 @@ class AtomicRecording:
             self.tmp.unlink(missing_ok=True)
             raise
         self.closed = False
-
-    # the few stream calls the recorders use
-    def log(self, entity_path, entity, *, static: bool = False):
-        self.stream.log(entity_path, entity, static=static)
-
-    def set_time(self, timeline: str, **kw):
-        self.stream.set_time(timeline, **kw)
-
-    def send_columns(self, entity_path, indexes, columns):
-        self.stream.send_columns(entity_path, indexes=indexes, columns=columns)
-
-    def send_blueprint(self, blueprint):
-        self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
 
     def close(self) -> Path:
         """Finish the file and move it into place. Returns the final path."""
@@ -92,18 +107,9 @@ class AtomicRecording:
         finally:
             self.tmp.unlink(missing_ok=True)
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
-        return False
 
 
-class StreamRecording:
+class StreamRecording(_RecordingCalls):
     """A caller's ``rr.RecordingStream`` behind the same calls as :class:`AtomicRecording`.
 
     The caller owns the stream: :meth:`close` flushes it but neither disconnects nor closes it, and
@@ -118,18 +124,6 @@ class StreamRecording:
         if blueprint is not None:
             stream.send_blueprint(blueprint, make_active=False, make_default=True)
 
-    def log(self, entity_path, entity, *, static: bool = False):
-        self.stream.log(entity_path, entity, static=static)
-
-    def set_time(self, timeline: str, **kw):
-        self.stream.set_time(timeline, **kw)
-
-    def send_columns(self, entity_path, indexes, columns):
-        self.stream.send_columns(entity_path, indexes=indexes, columns=columns)
-
-    def send_blueprint(self, blueprint):
-        self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
-
     def close(self):
         if not self.closed:
             self.closed = True
@@ -139,12 +133,6 @@ class StreamRecording:
     def abort(self) -> None:
         self.closed = True
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        self.close() if exc_type is None else self.abort()
-        return False
 
 
 def open_recording(target, app_id: str, blueprint=None, recording_id: str | None = None):
