@@ -158,47 +158,6 @@ def tip_jacobian_batch(layout: ChainLayout, q: np.ndarray) -> np.ndarray:
     return np.stack([-d[..., 1], d[..., 0], np.ones(q.shape)], -2)
 
 
-def calibrate_profile_exp(layout: ChainLayout, q: np.ndarray, k: np.ndarray, C_yy: np.ndarray, C_tt: np.ndarray,
-                      b_max: float = 3.0, a_max: float = math.log(10.0), iterations: int = 64):
-    """k_j·exp(a + b·s_j/L) with (a, b) per row such that the chain's C_yy and C_θθ equal the given ones.
-
-    q, k: (n, N) rest angles and stiffness profile; C_yy, C_tt: (n,) target tip compliances (the FE's, C =
-    inv(K_FE)). The chain's compliances at its rest shape are C_θθ = Σ 1/k_j and C_yy = Σ d_j²/k_j, with d_j
-    the axial lever arm from hinge j to the tip site (:func:`tip_jacobian`). With w_j = e^{−b x_j}/k_j,
-    x_j = s_j/L, their ratio C_yy/C_θθ = Σ w_j d_j² / Σ w_j depends on b alone and increases with it
-    (d/db = mean(x) − mean_{d²}(x) > 0 while d_j² decreases along the finger), so b is found by bisection
-    on [−b_max, b_max] and then a = ln(Σ w_j / C_θθ) in closed form. Rows whose target ratio lies outside
-    what |b| ≤ b_max reaches, or whose |a| > a_max, are returned unchanged.
-
-    Returns (k_new (n, N), ok (n,) bool, a (n,), b (n,)); a = b = 0 where not ok. Vectorised over the rows.
-    """
-    k = np.atleast_2d(np.asarray(k, dtype=float))
-    f = tip_jacobian_batch(layout, np.atleast_2d(q))[..., 1, :] ** 2       # d_j² (n, N)
-    x = layout.hinge_s / layout.length
-    w0 = 1.0 / k
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        target = np.log(np.asarray(C_yy, dtype=float) / np.asarray(C_tt, dtype=float))
-
-        def g(b):
-            e = w0 * np.exp(-b[:, None] * x)
-            return np.log(np.sum(e * f, -1) / np.sum(e, -1)) - target
-
-        lo = np.full(k.shape[0], -float(b_max))
-        hi = np.full(k.shape[0], float(b_max))
-        ok = np.isfinite(target) & (g(lo) <= 0.0) & (g(hi) >= 0.0)
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            up = g(mid) > 0.0
-            hi = np.where(up, mid, hi)
-            lo = np.where(up, lo, mid)
-        b = 0.5 * (lo + hi)
-        a = np.log(np.sum(w0 * np.exp(-b[:, None] * x), -1) / np.asarray(C_tt, dtype=float))
-    ok &= np.isfinite(a) & (np.abs(a) <= a_max)
-    a = np.where(ok, a, 0.0)
-    b = np.where(ok, b, 0.0)
-    return k * np.exp(a[:, None] + b[:, None] * x), ok, a, b
-
-
 def stiffness_calibrated(d0: np.ndarray, slope: np.ndarray, couple_per_area: float, f: np.ndarray, C_yy: np.ndarray,
                          C_tt: np.ndarray, k_ref: np.ndarray, bounds=(0.1, 10.0), max_iterations: int = 100):
     """The ``"calibrated"`` profile: k_j = M̄r(1 − h_N)·(α·d0_j + β)/s_j, with (α, β) per row from the FE compliance.
@@ -311,22 +270,3 @@ def _solve_end_load_ratio(d0, s, f, target, t_min, scale, max_iterations):
             break
         xi = new
     return t_min + scale * math.exp(xi), True
-
-
-def pin_rotational_compliance(k: np.ndarray, C_tt: float, min_share: float = 0.2) -> np.ndarray:
-    """Re-set the last (tip) joint so that Σ 1/k_j = C_θθ exactly, keeping the other joints.
-
-    The FE's response to the field includes a local rotation of the free end (the soft MAE near the end face),
-    which :func:`stiffness_field_response` attributes to the tip joint: its compliance then does not shrink
-    with the segment length and the chain's C_θθ grows with N (≈ −28 % + 3.7 %·N for the paper's finger). Pinning
-    the total to the FE tip compliance removes that N dependence. If the other joints alone already exceed
-    C_θθ − min_share·C_θθ/N, all joints are scaled instead.
-    """
-    k = np.array(k, dtype=float)
-    N = k.size
-    rest = C_tt - float(np.sum(1.0 / k[:-1]))
-    if rest > min_share * C_tt / N:
-        k[-1] = 1.0 / rest
-    else:
-        k *= float(np.sum(1.0 / k)) / C_tt
-    return k

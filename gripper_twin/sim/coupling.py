@@ -26,9 +26,6 @@ MuJoCo has no magnetic forces. The field acts through the FE surrogate of the pr
     Σ_{m≥j} l_m cos φ_m (the generalised force of the paper's uniform body couple on the rigid segments) and
     dq_j/dH from the surrogate (central differences of the C¹ slice). Values outside [0.1, 10]·(N / C_θθ) are
     clipped and counted.
-  - ``"calibrated-exp"``: that profile × exp(a + b·s_j/L), (a, b) solved per field for the FE's C_yy and C_θθ
-    (:func:`~gripper_twin.sim.chain.calibrate_profile_exp`).
-  - ``"hybrid"``: the field-response profile, with the tip joint re-set so that Σ 1/k̄_j = C_θθ exactly.
   - ``"tip-rotation"``: uniform k̄ = N / C_θθ. A hinge chain's rotation under a tip moment is Σ 1/k_j exactly,
     so the chain has the FE's tip-moment compliance; C_xx, C_yy then follow from the chain geometry.
 
@@ -44,17 +41,17 @@ MuJoCo has no magnetic forces. The field acts through the FE surrogate of the pr
   field-response  6   −6.5 … −3.3   −12.7 … −2.9   −6.0 … +8.5 %   −26.4 … +3.0°
   field-response  8   −5.8 … −2.8   −4.8 … +4.5    −5.6 … +8.4 %   −29.0 … +2.9°
   field-response  12  −5.1 … −2.5   +10.7 … +19.5  −4.8 … +8.4 %   −31.5 … +2.8°
-  calibrated-exp  6   ≤ 0.01 %      ≤ 0.01 %       −11.3 … +11.0   −38.3 … +8.2°
-  calibrated-exp  8   ≤ 0.01 %      ≤ 0.01 %       −10.4 … +5.7    −61.5 … −24.2°
-  calibrated-exp  12  ≤ 0.01 %      ≤ 0.01 %       +26.5 … +62.2   −84.8 … −72.8°
+  (calib.-exp)   6   ≤ 0.01 %      ≤ 0.01 %       −11.3 … +11.0   −38.3 … +8.2°
+  (calib.-exp)   8   ≤ 0.01 %      ≤ 0.01 %       −10.4 … +5.7    −61.5 … −24.2°
+  (calib.-exp)   12  ≤ 0.01 %      ≤ 0.01 %       +26.5 … +62.2   −84.8 … −72.8°
   ==============  ==  ============  =============  ==============  =================
 
   (free tip: 0.67 / 0.96 / 0.45 % of L at N = 8 / 6 / 12 for every rule: the settled free shape is the rest
   shape.) Why the end-load form and not a correction of the field-response profile: in a hinge chain the held
   (blocked) reaction is W = C(q0)⁻¹·J0·(q(H) − q(0)) with a nearly singular C (the chain is almost rigid along
   its chord), so any change of k̄ that is not of the end-load form deforms the held finger internally and turns
-  its reaction; ``"calibrated-exp"`` gets the compliance exactly and the blocked force up to 10–62 % off and
-  turned by up to 38–85°.
+  its reaction; a profile × exp(a + b·s_j/L) fitted to C_yy and C_θθ (the removed rule "calibrated-exp") got
+  the compliance exactly and the blocked force up to 10–62 % off and turned by up to 38–85°.
   Within the end-load form the blocked force is α·M̄r(1 − h_N)·H, a prediction: α = 0.896 … 0.953 for H in
   (0, 0.2] at N = 8, while the FE's held reaction is 0.914 … 0.916 of the rigid-section couple M̄r(1 − h_N)·H at
   every field; its direction stays within 3.5° of the FE's. (For H < 0, α = 0.95 … 1.15; the validation has no
@@ -98,7 +95,7 @@ import warnings
 import numpy as np
 
 from ..errors import ParameterError
-from .chain import (CentrelineFit, calibrate_profile_exp, pin_rotational_compliance, stiffness_calibrated,
+from .chain import (CentrelineFit, stiffness_calibrated,
                     stiffness_field_response, tip_jacobian_batch)
 from .mjcf import FIELD_AXIS, FINGER_AXES, MAGNETIZATION_SIGN, Scene
 
@@ -200,13 +197,7 @@ class SurrogateCoupling:
             return q, k_u
         e = self.FD_STEP
         if self.mode != "calibrated":
-            k = self._field_response(H, q, C_tt, k_u, np.ones(H.size, dtype=bool))
-            if self.mode == "calibrated-exp":
-                k_c, ok, a, b = calibrate_profile_exp(self.layout, q, k, C[:, 1, 1], C_tt)
-                self._count_failures(H, ok, "no factor exp(a + b s/L) of the field-response profile")
-                k = np.where(ok[:, None], k_c, k)
-                self.calibration = {"H": H, "a": a, "b": b, "ok": ok}
-            return q, k
+            return q, self._field_response(H, q, C_tt, k_u, np.ones(H.size, dtype=bool))
         # "calibrated": the secant slope from the programmed pose (dq/dH near H = 0)
         q0, d0 = self._programmed_pose()
         small = np.abs(H) < e
@@ -231,15 +222,13 @@ class SurrogateCoupling:
         return (qab[H.size:] - qab[:H.size]) / (Hb - Ha)[:, None]
 
     def _field_response(self, H, q, C_tt, k_u, rows) -> np.ndarray:
-        """The "field-response" (or "hybrid") profile on ``rows`` (bool mask); other rows NaN."""
+        """The "field-response" profile on ``rows`` (bool mask); other rows NaN."""
         k = np.full_like(q, np.nan)
         idx = np.flatnonzero(rows)
         dq = self._dq_dH(H[idx])
         for m, i in enumerate(idx):
             k[i], nclip = stiffness_field_response(self.layout, np.cumsum(q[i]), dq[m], self.couple_per_area, k_u[i])
             self.n_clipped += nclip
-            if self.mode == "hybrid":
-                k[i] = pin_rotational_compliance(k[i], C_tt[i])
         return k
 
     def _programmed_pose(self):

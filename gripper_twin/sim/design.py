@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from ..errors import ParameterError, check_range
 
 SHAPES = ("box", "sphere", "cylinder")
-STIFFNESS_MODES = ("calibrated", "field-response", "calibrated-exp", "hybrid", "tip-rotation")
+STIFFNESS_MODES = ("calibrated", "field-response", "tip-rotation")
 
 
 @dataclass(frozen=True)
@@ -118,9 +118,8 @@ class GripperDesign:
     stiffness     "calibrated" (default: the springs carry the field's load at the programmed pose as an end
                   force plus an end moment, whose two factors are set per field so that the chain's C_yy and C_θθ
                   equal the FE's), "field-response" (the profile implied by the FE's response to the field; the
-                  default before, C_yy −5.8 % at 178 kA/m), "calibrated-exp" (that profile × exp(a + b s/L), fitted
-                  to C_yy and C_θθ: blocked force off by 10–62 %), "hybrid" (field-response with the tip joint re-set
-                  so that Σ 1/k = C_θθ) or "tip-rotation" (uniform k = N / C_θθ); see :mod:`gripper_twin.sim.coupling`
+                  default before, C_yy −5.8 % at 178 kA/m; also the fallback of "calibrated") or "tip-rotation"
+                  (uniform k = N / C_θθ); see :mod:`gripper_twin.sim.coupling`
     damping_ratio of the first bending mode (stiffness-proportional joint damping)
     timestep      physics step (s)
     integrator    "discrete" (default): MuJoCo 4's integrator that solves the constraints in the metric
