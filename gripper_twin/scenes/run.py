@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError
 from .effects import LinearFieldResponse, ThermalFinger
 from .force_guard import ForceGuard
 from .schema import EFFECTS, SceneSpec, load_scene
@@ -447,7 +447,7 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
                     m.geom_pos[table, 2] = z_table + ph.table_shift_m * (u * u * (3.0 - 2.0 * u))
                 rt.step(on_force if rt.watch_force else None)
                 if not np.all(np.isfinite(data.qpos)):
-                    raise ParameterError(f"scene {spec.name}: the simulation went unstable in phase {ph.name!r}")
+                    raise SimulationError(f"scene {spec.name}: the simulation went unstable in phase {ph.name!r}")
                 if rt.reader is not None:
                     nn = rt.normals()
                     mx = max(nn.values()) if nn else 0.0
