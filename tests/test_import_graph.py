@@ -153,9 +153,8 @@ def test_importing_a_stage_registers_no_command():
 
 
 # known module edges that close a cycle between stages (not between modules); each is a move waiting to be
-# made. replay.bench.bench_scene_overhead times a scene run: it belongs with scenes (or bench), not in replay,
-# which scenes imports.
-KNOWN_STAGE_CYCLE_EDGES = {("gripper_twin.replay.bench", "gripper_twin.scenes.run")}
+# made (none left: the scene-recording benchmark moved from replay/bench.py to scenes/bench.py)
+KNOWN_STAGE_CYCLE_EDGES: set[tuple[str, str]] = set()
 
 
 def test_stages_form_a_pipeline_without_cycles():

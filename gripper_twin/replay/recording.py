@@ -32,8 +32,22 @@ def import_rerun():
     return rr
 
 
-class _RecordingCalls:
-    """The few stream calls the recorders use, and the context manager (close on success, abort on error)."""
+class CloseOnExit:
+    """Context manager of a recorder: ``close()`` on success, ``abort()`` on an exception."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+        return False
+
+
+class _RecordingCalls(CloseOnExit):
+    """The few stream calls the recorders use."""
 
     stream = None
 
@@ -49,15 +63,6 @@ class _RecordingCalls:
     def send_blueprint(self, blueprint):
         self.stream.send_blueprint(blueprint, make_active=True, make_default=True)
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
-        return False
 
 
 class AtomicRecording(_RecordingCalls):

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import blueprint as bp
+from .recording import CloseOnExit
 
 KINDS = ("box", "sphere", "cylinder", "capsule", "ellipsoid", "plane")
 
@@ -122,7 +123,7 @@ def _part(name: str) -> str:
     return escape_entity_path_part(str(name))
 
 
-class SimRecorder:
+class SimRecorder(CloseOnExit):
     """Records a simulation episode to ``target``: an .rrd path (written atomically at :meth:`close`) or an
     already configured ``rr.RecordingStream`` (e.g. from ``rr.script_setup``: live viewer, ``--connect``,
     ``--serve-web``; the caller keeps it open), or ``None`` (disabled: no rerun import, all methods are no-ops).
@@ -312,16 +313,6 @@ class SimRecorder:
         self._clear_buffers()
         if self._rec is not None:
             self._rec.abort()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
-        return False
 
 
 # ---------------------------------------------------------------------------------------------- MuJoCo
