@@ -27,6 +27,7 @@ Decimation: call :meth:`SimRecorder.log_frame` at every simulation step; it reco
 """
 from __future__ import annotations
 
+import time
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,27 +95,55 @@ def _rgba8(rgba) -> list:
     return [int(round(v * 255)) for v in c[:4]]
 
 
-def _archetype(rr, g: Geom):
-    """The rerun archetype of one geom (numpy arguments: rerun's fast conversion path)."""
-    s = np.atleast_1d(np.asarray(g.size, float))
-    f32 = lambda a: np.asarray(a, np.float32).reshape(1, -1)  # noqa: E731
-    common = {"quaternions": f32(_xyzw(g.quat)[0]), "colors": np.array([_rgba8(g.rgba)], np.uint8),
-              "fill_mode": rr.components.FillMode.Solid}
-    pos = np.asarray(g.pos, float)
-    if g.kind == "box":
-        return rr.Boxes3D(half_sizes=f32(s[:3]), centers=f32(pos), **common)
-    if g.kind == "plane":
-        hx = s[0] if s[0] > 0 else 5.0
-        hy = s[1] if s[1] > 0 else 5.0
-        return rr.Boxes3D(half_sizes=f32([hx, hy, 0.0]), centers=f32(pos), **common)
-    if g.kind in ("sphere", "ellipsoid"):
-        hs = [s[0]] * 3 if g.kind == "sphere" else s[:3]
-        return rr.Ellipsoids3D(half_sizes=f32(hs), centers=f32(pos), **common)
-    if g.kind == "cylinder":
-        return rr.Cylinders3D(lengths=f32([2 * s[1]]).ravel(), radii=f32([s[0]]).ravel(), centers=f32(pos), **common)
-    # capsule: rerun puts one end at the translation and the axis along local +z; MuJoCo centres it
-    start = pos + _rotate(g.quat, [0.0, 0.0, -s[1]])
-    return rr.Capsules3D(lengths=f32([2 * s[1]]).ravel(), radii=f32([s[0]]).ravel(), translations=f32(start), **common)
+class _Slice:
+    """One row of a component column, as ``send_columns`` reads a column (descriptor + arrow array)."""
+
+    __slots__ = ("descriptor", "array")
+
+    def __init__(self, descriptor, array):
+        self.descriptor, self.array = descriptor, array
+
+    def component_descriptor(self):
+        return self.descriptor
+
+    def as_arrow_array(self):
+        return self.array
+
+
+def _static_columns(rr, geoms: list) -> list:
+    """[(geom index, columns)]: each geom's archetype (its shape, pose in its body, colour, solid fill) as
+    one-row component columns. The archetype columns are built once per shape kind for all geoms of that kind
+    (numpy arguments: rerun's fast conversion path) and sliced per geom, which costs a fraction of one
+    archetype object per geom."""
+    groups: dict = {}
+    for i, g in enumerate(geoms):
+        groups.setdefault("box" if g.kind == "plane" else "ellipsoid" if g.kind == "sphere" else g.kind, []).append(i)
+    out = []
+    for kind, idx in groups.items():
+        gs = [geoms[i] for i in idx]
+        f32 = lambda rows: np.asarray(rows, np.float32).reshape(len(gs), -1)  # noqa: E731
+        size = [np.atleast_1d(np.asarray(g.size, float)) for g in gs]
+        pos = np.array([g.pos for g in gs], float).reshape(len(gs), 3)
+        common = {"quaternions": f32(_xyzw([g.quat for g in gs])),
+                  "colors": np.array([_rgba8(g.rgba) for g in gs], np.uint8),
+                  "fill_mode": [rr.components.FillMode.Solid] * len(gs)}
+        if kind == "box":   # a plane is a thin box (half sizes 0: 5 m)
+            hs = [s[:3] if g.kind == "box" else [s[0] if s[0] > 0 else 5.0, s[1] if s[1] > 0 else 5.0, 0.0]
+                  for g, s in zip(gs, size)]
+            cols = rr.Boxes3D.columns(half_sizes=f32(hs), centers=f32(pos), **common)
+        elif kind == "ellipsoid":
+            hs = [[s[0]] * 3 if g.kind == "sphere" else s[:3] for g, s in zip(gs, size)]
+            cols = rr.Ellipsoids3D.columns(half_sizes=f32(hs), centers=f32(pos), **common)
+        elif kind == "cylinder":
+            cols = rr.Cylinders3D.columns(lengths=f32([2 * s[1] for s in size]).ravel(),
+                                          radii=f32([s[0] for s in size]).ravel(), centers=f32(pos), **common)
+        else:   # capsule: rerun puts one end at the translation and the axis along local +z; MuJoCo centres it
+            start = [p + _rotate(g.quat, [0.0, 0.0, -s[1]]) for g, s, p in zip(gs, size, pos)]
+            cols = rr.Capsules3D.columns(lengths=f32([2 * s[1] for s in size]).ravel(),
+                                         radii=f32([s[0] for s in size]).ravel(), translations=f32(start), **common)
+        arrays = [(c.component_descriptor(), c.as_arrow_array()) for c in cols]
+        out += [(i, [_Slice(d, a.slice(j, 1)) for d, a in arrays]) for j, i in enumerate(idx)]
+    return sorted(out, key=lambda r: r[0])
 
 
 def _part(name: str) -> str:
@@ -134,12 +163,16 @@ class SimRecorder(CloseOnExit):
     ``force_scale``: arrow length per newton (m/N). Use as a context manager, or call :meth:`close`.
     """
 
+    LIVE_FLUSH_S = 0.2
+
     def __init__(self, target, every: int = 1, force_scale: float = 0.01, app_id: str = "gripper_twin_sim",
-                 scalar_groups=None, flush_frames: int = 2000):
+                 scalar_groups=None, flush_frames: int = 2000, flush_s: float | None = None):
         if int(every) != every or every < 1:
             raise ParameterError(f"every = {every!r}: must be a positive integer")
         if int(flush_frames) != flush_frames or flush_frames < 1:
             raise ParameterError(f"flush_frames = {flush_frames!r}: must be a positive integer")
+        if flush_s is not None and not flush_s > 0:
+            raise ParameterError(f"flush_s = {flush_s!r}: must be a positive number of seconds (or None)")
         self.every = int(every)
         self.flush_frames = int(flush_frames)
         self.force_scale = float(force_scale)
@@ -157,6 +190,12 @@ class SimRecorder(CloseOnExit):
             self._rr = self._rec.rr
             self._rec.log(bp.SIM_WORLD, self._rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self.path = None if self._rec is None else self._rec.path
+        #: a live stream (not a file): buffered frames go out every ``flush_s`` of wall time (default
+        #: LIVE_FLUSH_S) so that a viewer follows the run; a file is written in batches (``flush_frames``)
+        self.live = self._rec is not None and self.path is None
+        self.flush_s = flush_s if flush_s is not None else (self.LIVE_FLUSH_S if self.live else None)
+        self._flushed_at = time.perf_counter()
+        self._sent_groups = None
 
     def _clear_buffers(self):
         self._n_buffered = 0
@@ -176,13 +215,14 @@ class SimRecorder(CloseOnExit):
         """Log the shapes once (static). ``geoms``: iterable of :class:`Geom` or dicts with its fields."""
         if not self.enabled:
             return
-        rr = self._rr
-        for g in map(Geom.coerce, geoms):
+        geoms = [Geom.coerce(g) for g in geoms]
+        for i, cols in _static_columns(self._rr, geoms):
+            g = geoms[i]
             if g.body in (None, "world", ""):
                 entity = f"{bp.SIM_STATIC}/{_part(g.name)}"
             else:
                 entity = f"{bp.SIM_BODIES}/{_part(g.body)}/{_part(g.name)}"
-            self._rec.log(entity, _archetype(rr, g), static=True)
+            self._rec.send_columns(entity, [], cols)    # no index column: static data
 
     def log_frame(self, sim_time: float, poses=None, contacts=None, forces=None, scalars=None) -> bool:
         """Record one frame if due (returns whether it was recorded); always advances the call counter.
@@ -195,16 +235,43 @@ class SimRecorder(CloseOnExit):
         self.calls += 1
         if not self.enabled or k % self.every:
             return False
-        t = float(sim_time)
+        names = P = Q = None
         if poses:
             names = tuple(poses)
             pq = list(poses.values())
             P = np.array([p for p, _ in pq], dtype=float).reshape(len(names), 3)   # one copy per frame
             Q = np.array([q for _, q in pq], dtype=float).reshape(len(names), 4)
-            self._poses.append((k, t, names, P, Q))
+        pts = f = None
         if contacts is not None:
             pts = np.array(contacts, dtype=float).reshape(-1, 3)
             f = np.zeros_like(pts) if forces is None else np.array(forces, dtype=float).reshape(-1, 3)
+        self._append(k, float(sim_time), names, P, Q, pts, f, scalars)
+        return True
+
+    def log_bodies(self, sim_time: float, names: tuple, pos, quat, contacts=None, forces=None, scalars=None) -> bool:
+        """:meth:`log_frame` with the poses as arrays: ``names`` (tuple of body names), ``pos`` (nb, 3), ``quat``
+        (nb, 4) w x y z, rows in the order of ``names``. The caller passes arrays it will not change (e.g. fresh
+        copies of MuJoCo's ``xpos``/``xquat``); they are kept, not copied."""
+        k = self.calls
+        self.calls += 1
+        if not self.enabled or k % self.every:
+            return False
+        self._append(k, float(sim_time), names, pos, quat, contacts, forces, scalars)
+        return True
+
+    def log_mujoco(self, model, data, scalars=None) -> bool:
+        """:meth:`log_frame` of MuJoCo ``model``/``data`` (bodies, contacts and contact forces as
+        :func:`mujoco_frame` reads them), without building the frame dict."""
+        if not self.due():
+            self.calls += 1
+            return False
+        names, P, Q, pts, f = mujoco_state(model, data)
+        return self.log_bodies(float(data.time), names, P, Q, pts, f, scalars)
+
+    def _append(self, k, t, names, P, Q, pts, f, scalars) -> None:
+        if names:
+            self._poses.append((k, t, names, P, Q))
+        if pts is not None:
             if len(f) != len(pts):
                 raise ParameterError(f"{len(f)} force vectors for {len(pts)} contact points")
             c = self._contacts
@@ -222,12 +289,14 @@ class SimRecorder(CloseOnExit):
                 sc[2].append(float(v))
         self.frames += 1
         self._n_buffered += 1
-        if self._n_buffered >= self.flush_frames:
+        if self._n_buffered >= self.flush_frames or (
+                self.flush_s is not None and time.perf_counter() - self._flushed_at >= self.flush_s):
             self.flush()
-        return True
 
     def flush(self) -> None:
-        """Send the buffered frames (one ``send_columns`` per entity)."""
+        """Send the buffered frames (one ``send_columns`` per entity); a live stream gets the layout as soon as
+        its scalar groups are known (and again when a new group appears)."""
+        self._flushed_at = time.perf_counter()
         if not self.enabled or not self._n_buffered:
             return
         rr, rec = self._rr, self._rec
@@ -272,6 +341,13 @@ class SimRecorder(CloseOnExit):
             rec.send_columns(entity, index(ks, ts),
                              [rr.ComponentColumn(d_s, rr.components.ScalarBatch(np.asarray(vs, dtype=np.float64)))])
         self._clear_buffers()
+        if self.live:
+            self._send_layout()
+
+    def _send_layout(self) -> None:
+        if self._sent_groups != self._groups:
+            self._rec.send_blueprint(bp.sim_blueprint(self._groups))
+            self._sent_groups = list(self._groups)
 
     def _pose_columns(self) -> dict:
         """{body: (frames, times, pos (n, 3), quat (n, 4))} from the buffered frames; frames that logged the
@@ -303,7 +379,7 @@ class SimRecorder(CloseOnExit):
         if not self._rec.closed:
             try:
                 self.flush()
-                self._rec.send_blueprint(bp.sim_blueprint(self._groups))
+                self._send_layout()
             except BaseException:
                 self._rec.abort()
                 raise
@@ -341,14 +417,35 @@ def mujoco_geoms(model) -> list[Geom]:
 _BODY_NAMES = weakref.WeakKeyDictionary()   # model -> body names (index 0: the world)
 
 
-def _body_names(model) -> list:
+def _body_names(model) -> tuple:
     import mujoco
 
     names = _BODY_NAMES.get(model)
     if names is None or len(names) != model.nbody:
-        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}" for b in range(model.nbody)]
+        names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}" for b in range(model.nbody))
         _BODY_NAMES[model] = names
     return names
+
+
+def mujoco_state(model, data) -> tuple:
+    """(body names (world excluded), xpos (nb, 3), xquat (nb, 4) w x y z, contact points (n, 3), contact
+    forces (n, 3)) of MuJoCo ``model``/``data``, all fresh copies (see :func:`mujoco_frame` for the forces)."""
+    import mujoco
+
+    names = _body_names(model)
+    n = int(data.ncon)
+    forces = np.zeros((n, 3))
+    if n:
+        con = data.contact
+        pts = np.array(con.pos[:n], dtype=float)
+        frames = np.asarray(con.frame[:n], dtype=float).reshape(n, 3, 3)
+        f6 = np.zeros(6)
+        for i in range(n):
+            mujoco.mj_contactForce(model, data, i, f6)
+            forces[i] = frames[i].T @ f6[:3]
+    else:
+        pts = np.zeros((0, 3))
+    return names[1:], data.xpos[1:].copy(), data.xquat[1:].copy(), pts, forces
 
 
 def mujoco_frame(model, data, scalars=None, geoms: bool = False) -> dict:
@@ -358,20 +455,8 @@ def mujoco_frame(model, data, scalars=None, geoms: bool = False) -> dict:
     that geom 1 exerts on geom 2 (the contact normal points from geom 1 to geom 2), drawn at the contact point.
     ``geoms=True`` adds the ``geoms`` entry (:func:`mujoco_geoms`; do it at reset).
     """
-    import mujoco
-
-    names = _body_names(model)
-    xpos, xquat = data.xpos.copy(), data.xquat.copy()    # one copy each; the rows are views of the copies
-    bodies = {name: (xpos[b], xquat[b]) for b, name in enumerate(names) if b > 0}
-    n = int(data.ncon)
-    pts = np.zeros((n, 3))
-    forces = np.zeros((n, 3))
-    f6 = np.zeros(6)
-    for i in range(n):
-        c = data.contact[i]
-        pts[i] = c.pos
-        mujoco.mj_contactForce(model, data, i, f6)
-        forces[i] = np.asarray(c.frame, float).reshape(3, 3).T @ f6[:3]
+    names, xpos, xquat, pts, forces = mujoco_state(model, data)
+    bodies = {name: (xpos[b], xquat[b]) for b, name in enumerate(names)}   # rows: views of fresh copies
     frame = {"time": float(data.time), "bodies": bodies, "contacts": pts, "forces": forces,
              "scalars": dict(scalars or {})}
     if geoms:

@@ -16,7 +16,9 @@ def bench_scene_overhead(scene="paper_gripper", repeat: int = 5) -> dict:
     Each repetition runs the scene twice, unrecorded and recorded to a temporary .rrd (alternating order);
     the wall times are of the whole ``run_scene`` call (set-up, phase loop, opening and closing the
     recording). ``record_over_sim`` = median(recorded − unrecorded) / median(unrecorded phase loop): the
-    recording's cost in units of the simulation's own. CPU times (``time.process_time``: all threads of the
+    recording's cost in units of the simulation's own; ``pair_ratio_min`` / ``pair_ratio_median``: the same
+    ratio per repetition, (recorded − unrecorded) / its unrecorded phase loop, less sensitive to a slow
+    repetition on a shared machine. CPU times (``time.process_time``: all threads of the
     process, rerun's encoder included) are reported too; they depend less on other load on the machine than
     wall times. One unrecorded and one recorded warm-up run (imports,
     the surrogate's cache, rerun's first stream) are not counted.
@@ -44,11 +46,13 @@ def bench_scene_overhead(scene="paper_gripper", repeat: int = 5) -> dict:
         size = out.stat().st_size
     med = statistics.median
     extra = [r - p for r, p in zip(recorded, plain)]
+    pair = [e / lp for e, lp in zip(extra, loop)]
     return {"scene": str(path), "repeat": repeat, "sim_time_s": sim_s,
             "plain_s": med(plain), "recorded_s": med(recorded), "phase_loop_s": med(loop),
             "record_s": med(extra), "record_over_sim": med(extra) / med(loop),
+            "pair_ratio_min": min(pair), "pair_ratio_median": med(pair),
             "sim_wall_per_sim_s": med(loop) / sim_s, "record_wall_per_sim_s": med(extra) / sim_s,
             "cpu_plain_s": med(cpu["plain"]), "cpu_recorded_s": med(cpu["recorded"]),
             "cpu_record_over_plain_run": (med(cpu["recorded"]) - med(cpu["plain"])) / med(cpu["plain"]),
             "file_bytes": size, "same_answer": len(set(grips)) == 1,
-            "samples": {"plain_s": plain, "recorded_s": recorded, "phase_loop_s": loop}}
+            "samples": {"plain_s": plain, "recorded_s": recorded, "phase_loop_s": loop, "pair_ratio": pair}}

@@ -291,29 +291,45 @@ class SceneRuntime:
 
 # ---------------------------------------------------------------------------------------------- recording
 class _Recorder:
-    def __init__(self, path, every, rt: SceneRuntime):
+    """A scene's replay (:class:`~gripper_twin.replay.sim.SimRecorder`): bodies, contacts and their forces every
+    ``every`` control steps, and the scalars field, thermal state, each finger's normal force and tip y.
+    ``target``: an .rrd path, or a live ``rr.RecordingStream`` (then the frames go out while the scene runs:
+    every ``SimRecorder.LIVE_FLUSH_S`` of wall time and at the end of every phase)."""
+
+    def __init__(self, target, every, rt: SceneRuntime):
         from ..replay.sim import SimRecorder, mujoco_geoms
+        from ..sim.simulator import FINGER_AXES
 
-        self.rec = SimRecorder(path, every=every, force_scale=0.02, app_id="gripper_twin_scene")
+        self.rec = SimRecorder(target, every=every, force_scale=0.02, app_id="gripper_twin_scene")
         self.rec.log_geometry(mujoco_geoms(rt.sim.model))
-
-    def log(self, rt: SceneRuntime, phase: str):
-        if not self.rec.due():
-            self.rec.log_frame(float(rt.sim.data.time))
-            return
-        from ..replay.sim import mujoco_frame
-
         sim = rt.sim
+        # tip y in the finger frame (GripperSim.tip(F)[1]) as one dot product: y axis · (site − base offset)
+        self._tips = [(f"tip/{F}_y_mm", sim.site_tip[F], FINGER_AXES[F][:, 1],
+                       sim.scene.finger_origin[F] - sim.scene.base_pos) for F in sim.fingers]
+
+    def log(self, rt: SceneRuntime, normals: dict | None = None):
+        """One control step. ``normals``: the fingers' normal forces (``rt.normals()``) if the caller has them
+        for this state already."""
+        rec = self.rec
+        if not rec.due():
+            rec.log_frame(0.0)     # not due: only advances the counter
+            return
+        sim, data = rt.sim, rt.sim.data
         sc = {"field/kA_m": sim.scales.field_to_kA_m(rt.H)}
         if rt.thermal is not None:
             sc["thermal/T_K"] = rt.thermal.T
             sc["thermal/retention"] = rt.thermal.retention
-        for F, v in rt.normals().items():
+        for F, v in (rt.normals() if normals is None else normals).items():
             sc[f"grip/normal_{F}_N"] = v
-        for F in sim.fingers:
-            sc[f"tip/{F}_y_mm"] = 1e3 * float(sim.tip(F)[1])
-        fr = mujoco_frame(sim.model, sim.data, scalars=sc)
-        self.rec.log_frame(fr["time"], fr["bodies"], fr["contacts"], fr["forces"], fr["scalars"])
+        base = data.mocap_pos[sim.base_mocap]
+        for name, site, ey, off in self._tips:
+            sc[name] = 1e3 * float(ey @ (data.site_xpos[site] - base - off))
+        rec.log_mujoco(sim.model, data, scalars=sc)
+
+    def phase_done(self):
+        """End of a phase: a live stream gets what is buffered now."""
+        if self.rec.live:
+            self.rec.flush()
 
     def close(self):
         return self.rec.close()
@@ -448,13 +464,16 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
                 rt.step(on_force if rt.watch_force else None)
                 if not np.all(np.isfinite(data.qpos)):
                     raise SimulationError(f"scene {spec.name}: the simulation went unstable in phase {ph.name!r}")
+                nn = None
                 if rt.reader is not None:
                     nn = rt.normals()
                     mx = max(nn.values()) if nn else 0.0
                     peak = max(peak, mx)
                 if rec is not None:
-                    rec.log(rt, ph.name)
+                    rec.log(rt, nn)
             phases.append(_phase_state(rt, ph.name, guard.took_over))
+            if rec is not None:
+                rec.phase_done()
             if ph.release and sim.object_body >= 0:
                 rel_hold = sim.object_pos() - data.mocap_pos[sim.base_mocap]
             say(f"[{spec.name}] phase {ph.name} done at t = {data.time:.3f} s")
@@ -463,7 +482,8 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
             rec.abort()
         raise
     wall = time.perf_counter() - w0
-    written = str(rec.close()) if rec is not None else None
+    written = rec.close() if rec is not None else None
+    written = None if written is None else str(written)
     grip, held = _final_grip(rt, rel_hold) if rt.reader is not None else (None, None)
     eff = {e: getattr(spec.effects, e) for e in EFFECTS}
     c = rt.counters()

@@ -41,15 +41,19 @@ class TrajectoryRecorder:
         self.normal_N = {F: [] for F in sim.fingers}
 
     def log(self, sim, phase: str):
-        self._n += 1
-        if self._n % self.every:
+        rec = self.rec
+        if rec.live and phase != self._phase:     # a live stream gets each finished phase at once
+            rec.flush()
+        self._phase = phase
+        if not rec.due():
+            rec.log_frame(0.0)     # not due: only advances the counter
             return
-        self.t.append(float(sim.data.time))
-        self.H.append(float(sim.H))
-        self.qpos.append(sim.data.qpos.copy())
-        self.phase.append(phase)
-        for F, fc in self._reader.read(sim.data).items():
-            self.normal_N[F].append(fc.normal_N)
+        fc = self._reader.read(sim.data)
+        scalars = {"field/kA_m": sim.scales.field_to_kA_m(sim.H)}
+        scalars.update({f"grip/normal_{F}_N": c.normal_N for F, c in fc.items()})
+        if sim.object_body >= 0:
+            scalars["object/z_mm"] = 1e3 * float(sim.data.xpos[sim.object_body, 2])
+        rec.log_mujoco(sim.model, sim.data, scalars=scalars)
 
     def end(self, sim, result):
         self.result = result
@@ -81,6 +85,7 @@ class RerunGraspRecorder:
             raise ParameterError("rerun recording needs gripper_twin.replay (and rerun-sdk)") from None
         self.rec = SimRecorder(path, every=every, force_scale=0.02, app_id="gripper_twin_grasp")
         self._reader = None
+        self._phase = None
         self.path = path
 
     def begin(self, sim):
