@@ -41,19 +41,15 @@ class TrajectoryRecorder:
         self.normal_N = {F: [] for F in sim.fingers}
 
     def log(self, sim, phase: str):
-        rec = self.rec
-        if rec.live and phase != self._phase:     # a live stream gets each finished phase at once
-            rec.flush()
-        self._phase = phase
-        if not rec.due():
-            rec.log_frame(0.0)     # not due: only advances the counter
+        self._n += 1
+        if self._n % self.every:
             return
-        fc = self._reader.read(sim.data)
-        scalars = {"field/kA_m": sim.scales.field_to_kA_m(sim.H)}
-        scalars.update({f"grip/normal_{F}_N": c.normal_N for F, c in fc.items()})
-        if sim.object_body >= 0:
-            scalars["object/z_mm"] = 1e3 * float(sim.data.xpos[sim.object_body, 2])
-        rec.log_mujoco(sim.model, sim.data, scalars=scalars)
+        self.t.append(float(sim.data.time))
+        self.H.append(float(sim.H))
+        self.qpos.append(sim.data.qpos.copy())
+        self.phase.append(phase)
+        for F, fc in self._reader.read(sim.data).items():
+            self.normal_N[F].append(fc.normal_N)
 
     def end(self, sim, result):
         self.result = result
@@ -96,18 +92,19 @@ class RerunGraspRecorder:
         self.rec.log_geometry(mujoco_geoms(sim.model))
 
     def log(self, sim, phase: str):
-        if not self.rec.due():
-            self.rec.log_frame(float(sim.data.time))
+        rec = self.rec
+        if rec.live and phase != self._phase:     # a live stream gets each finished phase at once
+            rec.flush()
+        self._phase = phase
+        if not rec.due():
+            rec.log_frame(0.0)     # not due: only advances the counter
             return
-        from ..replay.sim import mujoco_frame
-
         fc = self._reader.read(sim.data)
         scalars = {"field/kA_m": sim.scales.field_to_kA_m(sim.H)}
         scalars.update({f"grip/normal_{F}_N": c.normal_N for F, c in fc.items()})
         if sim.object_body >= 0:
             scalars["object/z_mm"] = 1e3 * float(sim.data.xpos[sim.object_body, 2])
-        fr = mujoco_frame(sim.model, sim.data, scalars=scalars)
-        self.rec.log_frame(fr["time"], fr["bodies"], fr["contacts"], fr["forces"], fr["scalars"])
+        rec.log_mujoco(sim.model, sim.data, scalars=scalars)
 
     def end(self, sim, result):
         self.rec.close()
