@@ -3,6 +3,7 @@ exit statuses (2 bad input, 1 runtime failure, 130 interrupt), a broken pipe, th
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -250,16 +251,14 @@ def test_grasp_programming_field_in_kA_m_uses_the_design_scales(tmp_path):
     assert _design_from_args(sub["grasp"].parse_args(["--H-program", "0.05"])).H_program == 0.05
 
 
-@pytest.mark.slow
-def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
-    # a headless rerun server that saves what it receives stands in for the viewer
+@contextlib.contextmanager
+def _headless_viewer(tmp_path):
+    """A headless rerun server that saves what it receives (stands in for the viewer). Yields (url, saved .rrd);
+    the file is complete once the block exits (the server flushes it when interrupted)."""
     import shutil
     import signal
     import socket
     import time
-
-    from gripper_twin.replay import blueprint as bp
-    from gripper_twin.replay.read import summarize
 
     exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
     if exe is None:
@@ -278,11 +277,42 @@ def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
             time.sleep(0.1)
         else:
             pytest.fail("the headless rerun server did not start listening within 60 s")
-        assert main(["program", *TINY, "--connect", "--url", f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
-        assert "to the rerun viewer (connect)" in capsys.readouterr().out
+        yield f"rerun+http://127.0.0.1:{port}/proxy", got
         time.sleep(0.5)
     finally:
         srv.send_signal(signal.SIGINT)
         srv.wait(timeout=120)                                  # it flushes the .rrd before it exits
+
+
+@pytest.mark.slow
+def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
+    from gripper_twin.replay import blueprint as bp
+    from gripper_twin.replay.read import summarize
+
+    with _headless_viewer(tmp_path) as (url, got):
+        assert main(["program", *TINY, "--connect", "--url", url]) == 0
+        assert "to the rerun viewer (connect)" in capsys.readouterr().out
     s = summarize(got)
     assert s.timeline_length("step", bp.FE_MESH) == 3        # one mesh per load step: field on, cooled, field off
+
+
+@pytest.mark.slow
+def test_scene_run_connect_streams_while_it_runs(tmp_path, capsys, monkeypatch):
+    # the scene's frames go to the viewer during the run (no .rrd file is made); the viewer gets every
+    # recorded frame of every body, the plots and the layout
+    from gripper_twin.replay import blueprint as bp
+    from gripper_twin.replay.read import summarize
+    from gripper_twin.scenes import load_scene
+
+    spec = load_scene(REPO / "envs" / "paper_gripper.toml")
+    monkeypatch.chdir(tmp_path)
+    with _headless_viewer(tmp_path) as (url, got):
+        assert main(["scene", "run", str(REPO / "envs" / "paper_gripper.toml"), "--connect", "--url", url]) == 0
+        assert "streamed the replay to the rerun viewer (connect)" in capsys.readouterr().out
+    assert [p.name for p in tmp_path.rglob("*.rrd")] == ["received.rrd"]   # nothing written but the server's file
+    n = sum(max(1, round(p.duration_s / spec.control_dt_s)) for p in spec.phases)
+    s = summarize(got)
+    assert s.application_id == "gripper_twin_scene"
+    for e in ("/world/bodies/object", "/world/bodies/A_seg8", "/plots/grip/normal_A_N", "/plots/field/kA_m"):
+        assert sorted(s.entities[e].times[bp.SIM_FRAME_TIMELINE]) == list(range(0, n, spec.replay.every)), e
+    assert s.entities["/world/static/floor"].static and s.blueprints >= 1

@@ -271,3 +271,26 @@ def test_recording_into_a_callers_stream(tmp_path):
     assert sorted(tr) == sorted(truth) and all(np.allclose(tr[k][0], truth[k][0], atol=1e-6) for k in truth)
     with pytest.raises(ParameterError, match="rr.RecordingStream"):
         SimRecorder(42)
+
+
+def test_a_file_and_a_live_stream_get_the_same_frames(tmp_path):
+    # (path, stream): the .rrd file (written atomically at close) and a live stream (fed while frames come)
+    stream = rr.RecordingStream("gripper_twin_test_tee")
+    stream.set_log_time_enabled(False)
+    stream.set_log_tick_enabled(False)
+    sink = stream.memory_recording()
+    rec = SimRecorder((tmp_path / "both.rrd", stream), flush_s=1e9)
+    assert rec.live and rec.path == tmp_path / "both.rrd"
+    rec.log_geometry([Geom("floor", "plane", (1.0, 1.0, 0.1))])
+    for i in range(4):
+        rec.log_frame(0.01 * i, {"obj": ([0.0, 0.0, 0.1 * i], _quat_z(0.0))}, scalars={"g/x": float(i)})
+        if i == 1:
+            rec.flush()            # what a live recorder does at a phase's end
+    assert rec.close() == tmp_path / "both.rrd"
+    (tmp_path / "live.rrd").write_bytes(sink.drain_as_bytes())
+    for p in (tmp_path / "both.rrd", tmp_path / "live.rrd"):
+        t, x = scalar_series(p, "plots/g/x", bp.SIM_FRAME_TIMELINE)
+        assert np.array_equal(t, [0, 1, 2, 3]) and np.array_equal(x, [0.0, 1.0, 2.0, 3.0]), p
+        assert summarize(p).entities["/world/static/floor"].static
+    with pytest.raises(ParameterError, match="flush_s"):
+        SimRecorder(None, flush_s=0.0)

@@ -236,3 +236,37 @@ def test_gravity_off_zero_gravity_same_field_path():
     assert off.counters["magnetic"] == on.counters["magnetic"]
     # no sag: the programmed finger hangs a little differently without its weight
     assert off.phases[-1]["tip_y_mm"]["A"] != on.phases[-1]["tip_y_mm"]["A"]
+
+
+def test_a_live_stream_gets_every_phase_while_the_scene_runs(tmp_path):
+    # a live stream (here rerun's in-memory sink) must receive each phase's frames before the next phase runs,
+    # not the whole recording at the end; read what arrived after each phase from the sink's bytes
+    import rerun as rr
+    from rerun.chunk import RrdReader
+
+    spec = load_scene(ENVS / "paper_gripper.toml")
+    stream = rr.RecordingStream("gripper_twin_test_live")
+    stream.set_log_time_enabled(False)
+    stream.set_log_tick_enabled(False)
+    sink = stream.memory_recording()
+    received = []            # per phase end: the object's frame indices that had arrived since the last one
+
+    def on_phase(msg):
+        part = tmp_path / f"part{len(received)}.rrd"
+        part.write_bytes(sink.drain_as_bytes())
+        got = []
+        for ch in RrdReader(part).stream():
+            if str(ch.entity_path) == "/world/bodies/object" and not ch.is_static:
+                got += ch.to_record_batch().column("frame").to_pylist()
+        received.append(sorted(got))
+
+    r = run_scene(spec, rerun=stream, log=on_phase)
+    assert r.rerun is None                                   # a caller's stream: nothing written
+    every = spec.replay.every
+    steps = np.cumsum([max(1, round(p.duration_s / spec.control_dt_s)) for p in spec.phases])
+    assert len(received) == len(spec.phases)
+    first = 0
+    for got, n in zip(received, steps):
+        want = list(range(first, int(n), every))                # control steps of this phase that are recorded
+        assert got == want, (got[:3], got[-3:], want[:3], want[-3:])
+        first = want[-1] + every

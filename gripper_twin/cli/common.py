@@ -428,12 +428,24 @@ def rerun_stream(args, app_id: str = "gripper_twin"):
     return rec
 
 
-def close_rerun_stream(args, rec) -> None:
-    """Flush and disconnect; with ``--serve`` keep serving until Ctrl-C (what ``rr.script_teardown`` does)."""
+def live_target(args, path: str | None, app_id: str):
+    """(target, stream) of a command that records while it runs (scene run, grasp): for the file sink
+    (``path``, None); for a live sink the stream of :func:`rerun_stream`, which the recorder feeds during the
+    run, and with ``path`` as well the pair ``(path, stream)`` (file and viewer). End the stream with
+    :func:`close_rerun_stream`."""
+    if rerun_sink(args) == "file":
+        return path, None
+    stream = rerun_stream(args, app_id)
+    return ((path, stream) if path else stream), stream
+
+
+def close_rerun_stream(args, rec, wait: bool = True) -> None:
+    """Flush and disconnect; with ``--serve`` keep serving until Ctrl-C (what ``rr.script_teardown`` does),
+    unless ``wait`` is False (a failed run)."""
     if rec is None:
         return
     rec.flush()
-    if rerun_sink(args) == "serve":
+    if wait and rerun_sink(args) == "serve":
         import time
 
         print("serving the web viewer; Ctrl-C to stop", file=sys.stderr)

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import (add_json_arg, add_model_file_arg, add_rerun_sink_args, deliver_recording, recording_target,
-                     rerun_sink, write_json)
+from .common import (add_json_arg, add_model_file_arg, add_rerun_sink_args, close_rerun_stream, live_target, rerun_sink,
+                     write_json)
 
 SCENE_HELP = "scenes (envs/*.toml): run one with only the effects it calls for, or list them"
 DEFAULT_SCENE = "paper_gripper.toml"
@@ -55,17 +55,25 @@ def run_scene(args) -> int:
     if args.model:
         _check_model(args, path)
     live = rerun_sink(args) != "file"
+    stream = None
     if args.no_rerun:
         if live:
             raise ParameterError(f"--no-rerun with --{rerun_sink(args)}: give one or the other")
         rerun = False
     else:
-        rerun = recording_target(args, args.rerun, path.stem) if live else args.rerun
-    res = run(path, rerun=rerun, log=print)
+        # a live viewer is fed while the scene runs (every 0.2 s of wall time and at each phase's end)
+        rerun, stream = live_target(args, args.rerun, "gripper_twin_scene")
+    try:
+        res = run(path, rerun=rerun, log=print)
+    except BaseException:
+        close_rerun_stream(args, stream, wait=False)
+        raise
     print(res.summary())
     if args.json:
         write_json(args.json, res.to_dict())
-    deliver_recording(args, res.rerun, "gripper_twin_scene")
+    if stream is not None:
+        print(f"streamed the replay to the rerun viewer ({rerun_sink(args)})")
+    close_rerun_stream(args, stream)
     return 0
 
 

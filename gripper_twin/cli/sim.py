@@ -6,8 +6,8 @@ import time
 from pathlib import Path
 
 from ..errors import ParameterError
-from .common import (add_field_args, add_model_file_arg, add_rerun_sink_args, deliver_recording, field_from_args,
-                     model_file_from_args, recording_target, require_finger, write_json)
+from .common import (add_field_args, add_model_file_arg, add_rerun_sink_args, close_rerun_stream, field_from_args,
+                     live_target, model_file_from_args, require_finger, rerun_sink, write_json)
 
 GRASP_HELP = "MuJoCo gripper: program, close on an object with the field, report the grip force (N)"
 SIM_HELP = "MuJoCo gripper: validate against the FE, bench, write the model, render"
@@ -152,12 +152,18 @@ def run_grasp(args) -> int:
         log(f"wrote {args.write_scene}")
     log(f"gripper-twin grasp: model ready in {time.perf_counter() - t0:.2f} s")
     recorder = None
-    rrd = recording_target(args, args.rrd, "grasp")
-    if rrd:
-        from ..sim.recording import make_recorder
+    # a live viewer is fed while the grasp runs (every 0.2 s of wall time and at each phase's end)
+    target, stream = live_target(args, args.rrd, "gripper_twin_grasp")
+    try:
+        if target:
+            from ..sim.recording import make_recorder
 
-        recorder = make_recorder(rrd)
-    res = grasp_run(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log, recorder=recorder)
+            recorder = make_recorder(target)
+        res = grasp_run(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log,
+                        recorder=recorder)
+    except BaseException:
+        close_rerun_stream(args, stream, wait=False)
+        raise
     w = design.finger.width_m
     print(f"grip force: {res.grip_force_N:.3f} N per finger (mean normal force; "
           + ", ".join(f"{F}: {fc.normal_N:.3f} N" for F, fc in res.fingers.items())
@@ -173,7 +179,9 @@ def run_grasp(args) -> int:
         log(f"wrote {args.png}")
     if args.json:
         write_json(args.json, res.to_dict())
-    deliver_recording(args, rrd, "gripper_twin_grasp")
+    if stream is not None:
+        print(f"streamed the replay to the rerun viewer ({rerun_sink(args)})")
+    close_rerun_stream(args, stream)
     return 0
 
 

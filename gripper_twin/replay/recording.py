@@ -1,6 +1,8 @@
 """Where recordings go: an .rrd file written atomically (:class:`AtomicRecording`, the one place a
 ``RecordingStream`` is opened here) or a stream the caller configured (:class:`StreamRecording`, e.g. from
-``rr.script_setup`` for ``--connect`` / ``--spawn`` / ``--serve-web``); :func:`open_recording` picks one.
+``rr.script_setup`` for ``--connect`` / ``--spawn`` / ``--serve-web``), or both at once (:class:`TeeRecording`:
+a file and a live viewer); :func:`open_recording` picks one. ``live`` is True when a viewer is fed: recorders
+then send what they buffered while the run goes on (:class:`~gripper_twin.replay.sim.SimRecorder`).
 
 The stream saves to a temporary file in the target's folder (``.NAME.XXXX.rrd.tmp``); :meth:`close`
 flushes, disconnects (which writes the footer) and renames it over the target with ``os.replace``, so a
@@ -68,6 +70,8 @@ class _RecordingCalls(CloseOnExit):
 class AtomicRecording(_RecordingCalls):
     """``RecordingStream(app_id)`` saving to ``path`` atomically, with an optional default blueprint."""
 
+    live = False
+
     def __init__(self, path, app_id: str, blueprint=None, recording_id: str | None = None):
         rr = import_rerun()
         self.path = Path(path)
@@ -121,6 +125,8 @@ class StreamRecording(_RecordingCalls):
     :attr:`path` is None. ``blueprint`` is sent as the default layout (``make_active=False``).
     """
 
+    live = True
+
     def __init__(self, stream, blueprint=None):
         self.rr = import_rerun()
         self.stream = stream
@@ -140,9 +146,55 @@ class StreamRecording(_RecordingCalls):
 
 
 
+class TeeRecording(CloseOnExit):
+    """Every call to a file (:class:`AtomicRecording`) and to a caller's stream (:class:`StreamRecording`):
+    ``--rerun FILE`` together with ``--connect``. :attr:`path` is the file's."""
+
+    live = True
+
+    def __init__(self, file: AtomicRecording, stream: StreamRecording):
+        self.parts = (file, stream)
+        self.rr, self.path = file.rr, file.path
+
+    @property
+    def closed(self) -> bool:
+        return self.parts[0].closed
+
+    def log(self, entity_path, entity, *, static: bool = False):
+        for r in self.parts:
+            r.log(entity_path, entity, static=static)
+
+    def set_time(self, timeline: str, **kw):
+        for r in self.parts:
+            r.set_time(timeline, **kw)
+
+    def send_columns(self, entity_path, indexes, columns):
+        for r in self.parts:
+            r.send_columns(entity_path, indexes, columns)
+
+    def send_blueprint(self, blueprint):
+        for r in self.parts:
+            r.send_blueprint(blueprint)
+
+    def close(self):
+        self.parts[1].close()
+        return self.parts[0].close()
+
+    def abort(self) -> None:
+        for r in self.parts:
+            r.abort()
+
+
 def open_recording(target, app_id: str, blueprint=None, recording_id: str | None = None):
-    """``target``: an .rrd path (→ :class:`AtomicRecording`) or an ``rr.RecordingStream`` (→
-    :class:`StreamRecording`; ``app_id`` and ``recording_id`` are then the stream's own)."""
+    """``target``: an .rrd path (→ :class:`AtomicRecording`), an ``rr.RecordingStream`` (→
+    :class:`StreamRecording`; ``app_id`` and ``recording_id`` are then the stream's own), or a pair (path,
+    stream) (→ :class:`TeeRecording`: the file and the stream)."""
+    if isinstance(target, tuple) and len(target) == 2:
+        file = open_recording(target[0], app_id, blueprint=blueprint, recording_id=recording_id)
+        stream = open_recording(target[1], app_id, blueprint=blueprint)
+        if not isinstance(file, AtomicRecording) or not isinstance(stream, StreamRecording):
+            raise ParameterError("a (file, stream) recording target needs an .rrd path and an rr.RecordingStream")
+        return TeeRecording(file, stream)
     if isinstance(target, (str, os.PathLike)):
         return AtomicRecording(target, app_id, blueprint=blueprint, recording_id=recording_id)
     rr = import_rerun()

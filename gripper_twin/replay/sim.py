@@ -6,7 +6,11 @@ stream. A recorder opened with ``None`` is disabled: every method returns at onc
 
 Cost: frames are buffered (a few small array copies per frame) and sent with ``send_columns``, one chunk per
 entity, at :meth:`SimRecorder.close` (or every ``flush_frames`` frames), so the number of rerun calls does
-not grow with the number of frames; per-frame ``log`` calls cost ~10× the simulation of the main job.
+not grow with the number of frames; per-frame ``log`` calls cost ~10× the simulation of the main job. A live
+stream (``--connect``, ``--spawn``, ``--serve``) gets the buffered frames every ``flush_s`` of wall time
+(default 0.2 s) and whenever the caller calls :meth:`SimRecorder.flush` (the scene and grasp recorders do at
+each phase's end), so a viewer follows the run. The static shapes go out as one-row columns built once per
+shape kind (:func:`_static_columns`), not as one archetype object per geom.
 
 Conventions (MuJoCo's, so that ``model``/``data`` arrays can be passed straight in):
 
@@ -159,7 +163,8 @@ class SimRecorder(CloseOnExit):
 
     Frames are buffered as columns and sent with ``send_columns`` (one chunk per entity) every
     ``flush_frames`` recorded frames and at :meth:`close`: logging a frame costs a few array copies, not a
-    rerun call per entity. ``every``: record every k-th :meth:`log_frame` call (see the module doc).
+    rerun call per entity. ``target`` may also be a pair (path, stream): the file and a live viewer. A live
+    target also gets them every ``flush_s`` seconds of wall time (default ``LIVE_FLUSH_S``; a file: None, batched). ``every``: record every k-th :meth:`log_frame` call (see the module doc).
     ``force_scale``: arrow length per newton (m/N). Use as a context manager, or call :meth:`close`.
     """
 
@@ -192,7 +197,7 @@ class SimRecorder(CloseOnExit):
         self.path = None if self._rec is None else self._rec.path
         #: a live stream (not a file): buffered frames go out every ``flush_s`` of wall time (default
         #: LIVE_FLUSH_S) so that a viewer follows the run; a file is written in batches (``flush_frames``)
-        self.live = self._rec is not None and self.path is None
+        self.live = self._rec is not None and self._rec.live
         self.flush_s = flush_s if flush_s is not None else (self.LIVE_FLUSH_S if self.live else None)
         self._flushed_at = time.perf_counter()
         self._sent_groups = None
