@@ -16,14 +16,12 @@ from sim_support import tiny_sur  # noqa: F401
 N_STEPS = 100_000       # physics steps per episode (dt = 1 ms: 100 s simulated)
 CONTROL_EVERY = 5       # physics steps per control step: the field changes at every one of them
 # Stated tolerance on contact interpenetration: half the finger thickness (2.5 mm), after every physics step.
-# MuJoCo's soft contact is scaled by the effective mass, so very light objects are the softest; the contact is
-# already at its stiffest mass-scaled setting (timeconst = 2·dt). Known exception (KNOWN_DEEPER): the 0.5 g,
-# 8 mm sphere under this harshest switching (the fingers slam into it at up to 15 rad/s) exceeds it in 10 of
-# the 10^5 steps, in spikes of 1–4 ms, worst 3.34 mm (sampled every 1000 steps, this used to read 2.2 mm). A
-# bound that holds for it would need mass-independent contact stiffness (solref < 0), which changes every
-# grasp force: not done. The test reports that case as xfail and fails once it is within the bound.
+# The 0.5 g, 8 mm sphere was the hardest case: its placement weld flings it back into a finger at up to 2.6 m/s,
+# 2.6 mm deep in the step before the contact is found, and with MuJoCo's time constant clamped at 2·dt
+# (refsafe) it reached 3.34–3.39 mm. The object contact now uses a time constant of one step, in MuJoCo's
+# direct (−stiffness, −damping) form that is not clamped (GripperDesign.contact_solref_mujoco): measured
+# 2.27 mm for it and 1.47–1.70 mm for the others (2.2 mm before for the boxes).
 PENETRATION_TOL_M = 2.5e-3
-KNOWN_DEEPER = {"light small sphere"}
 
 OBJECTS = {
     "default box": ObjectSpec(),
@@ -63,10 +61,5 @@ def test_long_episode_with_field_switching_every_control_step(tiny_sur, name):  
     # no energy blow-up: joint/body speeds stay physical (a free-falling object reaches ~2 m/s on this rig;
     # the fingers' first mode at full stroke ~ 240 rad/s × O(1) rad)
     assert max_speed < 1e3, max_speed
-    within = min_dist > -PENETRATION_TOL_M
-    if name in KNOWN_DEEPER:
-        assert not within, (f"{name}: now within {PENETRATION_TOL_M * 1e3:g} mm ({-min_dist * 1e3:.2f} mm): remove it "
-                            "from KNOWN_DEEPER and update the README")
-        pytest.xfail(f"known limitation: {name} penetrates {-min_dist * 1e3:.2f} mm at step {worst_at} "
-                     f"(> {PENETRATION_TOL_M * 1e3:g} mm; MuJoCo's mass-scaled soft contact)")
-    assert within, (min_dist, worst_at)
+    assert min_dist > -PENETRATION_TOL_M, (f"{name}: {-min_dist * 1e3:.2f} mm deep at step {worst_at} "
+                                           f"(> {PENETRATION_TOL_M * 1e3:g} mm)")

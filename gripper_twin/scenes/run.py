@@ -450,8 +450,9 @@ def run_scene(path, rerun=None, surrogate=None, effects: dict | None = None, log
             guard.start_phase(sets_field=ph.field_kA_m is not None, limit_N=ph.force_limit_N)
             for i in range(1, n + 1):
                 H_before[0] = sim.scales.field_to_kA_m(rt.H)
-                if not guard.took_over:
-                    rt.apply(H_kA_m=H0 + (Ht - H0) * min(1.0, i / n_ramp), T_set_K=ph.T_set_K)
+                H_next = H0 + (Ht - H0) * min(1.0, i / n_ramp)
+                if not guard.took_over and (not rt.watch_force or guard.allows(H_next, H_before[0])):
+                    rt.apply(H_kA_m=H_next, T_set_K=ph.T_set_K)
                 else:
                     rt.apply(T_set_K=ph.T_set_K)
                 if weld is not None:

@@ -143,7 +143,7 @@ class GripperDesign:
     stiffness: str = "calibrated"
     damping_ratio: float = 1.0
     base_height_m: float = 0.15
-    contact_solref: tuple = (0.0, 1.0)          # (timeconst, dampratio); timeconst 0 = 2·timestep (the safe minimum)
+    contact_solref: tuple = (0.0, 1.0)          # (timeconst, dampratio); timeconst 0 = one timestep (see contact_timeconst)
     contact_solimp: tuple = (0.99, 0.9999, 0.0005, 0.5, 2.0)
     fingers: str = "AB"                          # "A", "B" or "AB"
     surrogate: str | None = None                 # table path; None = the shipped paper finger
@@ -173,6 +173,8 @@ class GripperDesign:
         object.__setattr__(self, "contact_solimp", tuple(float(v) for v in self.contact_solimp))
         if len(self.contact_solref) != 2 or len(self.contact_solimp) != 5:
             raise ParameterError("contact_solref needs 2 values and contact_solimp 5 (MuJoCo's solref/solimp)")
+        check_range("contact_solref[0] (time constant; 0 = one timestep)", self.contact_solref[0], 0.0, 10.0, unit="s")
+        check_range("contact_solref[1] (damping ratio)", self.contact_solref[1], 1e-3, 100.0)
 
     # ------------------------------------------------------------------ (de)serialisation
     def to_dict(self) -> dict:
@@ -207,8 +209,24 @@ class GripperDesign:
 
     @property
     def contact_timeconst(self) -> float:
+        """The object contact's time constant (s): ``contact_solref[0]``, at least one timestep (0: one timestep).
+
+        MuJoCo clamps a positive solref time constant at 2·timestep ("refsafe"); at 2 ms a 0.5 g sphere flung
+        back into a finger by its placement weld went 3.4 mm deep (2.6 mm of it in the one step before the
+        contact is found, the rest while the 2 ms reference response stopped it). The contact is therefore
+        written in MuJoCo's direct form (:attr:`contact_solref_mujoco`), which is not clamped; one timestep
+        keeps every tested object within 1.7–2.3 mm (tests/test_sim_stability.py)."""
         tc = self.contact_solref[0]
-        return 2.0 * self.timestep if tc <= 0 else max(tc, 2.0 * self.timestep)
+        return self.timestep if tc <= 0 else max(tc, self.timestep)
+
+    @property
+    def contact_solref_mujoco(self) -> tuple:
+        """MuJoCo's direct solref (−stiffness, −damping) = (−1/(τ·ζ)², −2/τ) for τ = :attr:`contact_timeconst`,
+        ζ = ``contact_solref[1]``: the same reference acceleration as the standard (τ, ζ) form (MuJoCo's
+        mj_makeImpedance: K = 1/(d_max² τ² ζ²), B = 2/(d_max τ) for (τ, ζ); K = −solref[0]/d_max²,
+        B = −solref[1]/d_max for the direct form), without the clamp at 2·timestep."""
+        tc, dr = self.contact_timeconst, self.contact_solref[1]
+        return (-1.0 / (tc * dr) ** 2, -2.0 / tc)
 
 
 def load_design(path) -> GripperDesign:

@@ -225,9 +225,8 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
 def _object_xml(scene: Scene, indent: str) -> str:
     ob = scene.design.object
     d = scene.design
-    tc = d.contact_timeconst
     common = (f'mass="{_f(ob.mass_kg)}" friction="{_f([ob.friction, 0.005, 0.0001])}" priority="1" condim="{OBJECT_CONDIM}" '
-              f'contype="{CONTYPE_OBJECT}" conaffinity="{CONAFFINITY_OBJECT}" solref="{_f([tc, d.contact_solref[1]])}" '
+              f'contype="{CONTYPE_OBJECT}" conaffinity="{CONAFFINITY_OBJECT}" solref="{_f(d.contact_solref_mujoco)}" '
               f'solimp="{_f(d.contact_solimp)}" material="object"')
     if ob.shape == "box":
         geom = f'<geom name="object" type="box" size="{_f(np.array(ob.size_m) / 2)}" {common}/>'
