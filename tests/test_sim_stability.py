@@ -18,9 +18,9 @@ CONTROL_EVERY = 5       # physics steps per control step: the field changes at e
 # Stated tolerance on contact interpenetration: half the finger thickness (2.5 mm), after every physics step.
 # The 0.5 g, 8 mm sphere was the hardest case: its placement weld flings it back into a finger at up to 2.6 m/s,
 # 2.6 mm deep in the step before the contact is found, and with MuJoCo's time constant clamped at 2·dt
-# (refsafe) it reached 3.34–3.39 mm. The object contact now uses a time constant of one step, in MuJoCo's
-# direct (−stiffness, −damping) form that is not clamped (GripperDesign.contact_solref_mujoco): measured
-# 2.27 mm for it and 1.47–1.70 mm for the others (2.2 mm before for the boxes).
+# (refsafe) it reached 3.34–3.39 mm. Box and sphere contacts now use a time constant of one step, in MuJoCo's
+# direct (−stiffness, −damping) form that is not clamped (GripperDesign.contact_timeconst): measured 2.27 mm
+# for it and 1.69–1.70 mm for the boxes (2.21–2.22 mm before); the cylinder keeps two steps.
 PENETRATION_TOL_M = 2.5e-3
 
 OBJECTS = {

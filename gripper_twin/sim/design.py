@@ -143,7 +143,7 @@ class GripperDesign:
     stiffness: str = "calibrated"
     damping_ratio: float = 1.0
     base_height_m: float = 0.15
-    contact_solref: tuple = (0.0, 1.0)          # (timeconst, dampratio); timeconst 0 = one timestep (see contact_timeconst)
+    contact_solref: tuple = (0.0, 1.0)          # (timeconst, dampratio); timeconst 0 = one timestep, two for a cylinder (contact_timeconst)
     contact_solimp: tuple = (0.99, 0.9999, 0.0005, 0.5, 2.0)
     fingers: str = "AB"                          # "A", "B" or "AB"
     surrogate: str | None = None                 # table path; None = the shipped paper finger
@@ -209,15 +209,22 @@ class GripperDesign:
 
     @property
     def contact_timeconst(self) -> float:
-        """The object contact's time constant (s): ``contact_solref[0]``, at least one timestep (0: one timestep).
+        """The object contact's time constant (s): ``contact_solref[0]``, at least one timestep; 0 (default):
+        one timestep for a box or a sphere, two for a cylinder.
 
         MuJoCo clamps a positive solref time constant at 2·timestep ("refsafe"); at 2 ms a 0.5 g sphere flung
         back into a finger by its placement weld went 3.4 mm deep (2.6 mm of it in the one step before the
         contact is found, the rest while the 2 ms reference response stopped it). The contact is therefore
         written in MuJoCo's direct form (:attr:`contact_solref_mujoco`), which is not clamped; one timestep
-        keeps every tested object within 1.7–2.3 mm (tests/test_sim_stability.py)."""
+        keeps the tested boxes and spheres within 1.7–2.3 mm (tests/test_sim_stability.py). A cylinder keeps
+        two: MuJoCo's convex collider gives it one contact point per finger geom, and at one step (or 1.25)
+        that point chatters and a 20 mm cylinder slides 10 mm (3.3 mm) out of the grasp (measured with
+        tests/test_sim_grasp.py's cylinder; 0.01 mm at two steps)."""
         tc = self.contact_solref[0]
-        return self.timestep if tc <= 0 else max(tc, self.timestep)
+        if tc <= 0:
+            steps = 2.0 if self.object is not None and self.object.shape == "cylinder" else 1.0
+            return steps * self.timestep
+        return max(tc, self.timestep)
 
     @property
     def contact_solref_mujoco(self) -> tuple:
