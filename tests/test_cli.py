@@ -284,6 +284,21 @@ def _headless_viewer(tmp_path):
         srv.wait(timeout=120)                                  # it flushes the .rrd before it exits
 
 
+@pytest.mark.parametrize("command", [["scene", "run"], ["grasp"], ["program", *TINY]])
+def test_connect_without_a_viewer_is_one_line_before_the_run(command, capsys):
+    import socket
+
+    with socket.socket() as s:           # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    assert main([*command, "--connect", "--url", url]) == 1
+    out, err = capsys.readouterr()
+    assert err.strip().splitlines() == [f"gripper-twin {command[0]}: error: no rerun viewer is listening at {url} "
+                                        "(start one with `rerun`, or use --spawn / --serve)"]
+    assert "phase" not in out and "grip force" not in out       # refused before anything ran
+
+
 @pytest.mark.slow
 def test_connect_streams_the_replay_to_a_running_viewer(tmp_path, capsys):
     from gripper_twin.replay import blueprint as bp

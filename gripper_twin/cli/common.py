@@ -394,6 +394,8 @@ def rerun_sink(args) -> str:
 def recording_target(args, path: str | None, name: str) -> str | None:
     """The ``.rrd`` file a command records into: ``path`` for the file sink; for a live sink ``path`` or, without
     one, a temporary file (:func:`deliver_recording` sends it, then deletes the temporary one)."""
+    if rerun_sink(args) == "connect":
+        check_viewer(getattr(args, "url", None))    # before the run, not after it
     if rerun_sink(args) == "file" or path:
         return path
     import tempfile
@@ -416,6 +418,8 @@ def rerun_stream(args, app_id: str = "gripper_twin"):
         import rerun as rr
     except ImportError:  # pragma: no cover - rerun-sdk is a dependency
         raise ParameterError("live viewing needs rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')") from None
+    if sink == "connect":
+        check_viewer(getattr(args, "url", None))
     rec = rr.RecordingStream(app_id)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
@@ -439,12 +443,32 @@ def live_target(args, path: str | None, app_id: str):
     return ((path, stream) if path else stream), stream
 
 
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"
+FLUSH_TIMEOUT_S = 60.0     # a live stream's flush gives up after this (rerun's default waits forever)
+
+
+def check_viewer(url: str | None, timeout_s: float = 5.0) -> None:
+    """Refuse ``--connect`` in one line when nothing listens at the viewer's address (rerun itself would keep
+    the data queued and a flush would wait for a viewer for ever)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    u = urlsplit((url or DEFAULT_VIEWER_URL).removeprefix("rerun+"))
+    host, port = u.hostname or "127.0.0.1", u.port or 9876
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError:
+        raise ConnectionError(f"no rerun viewer is listening at {url or DEFAULT_VIEWER_URL} (start one with "
+                              "`rerun`, or use --spawn / --serve)") from None
+
+
 def close_rerun_stream(args, rec, wait: bool = True) -> None:
     """Flush and disconnect; with ``--serve`` keep serving until Ctrl-C (what ``rr.script_teardown`` does),
     unless ``wait`` is False (a failed run)."""
     if rec is None:
         return
-    rec.flush()
+    rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
     if wait and rerun_sink(args) == "serve":
         import time
 

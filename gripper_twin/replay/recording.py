@@ -135,10 +135,12 @@ class StreamRecording(_RecordingCalls):
         if blueprint is not None:
             stream.send_blueprint(blueprint, make_active=False, make_default=True)
 
+    FLUSH_TIMEOUT_S = 60.0    # rerun's default waits for ever (e.g. for a viewer that never connects)
+
     def close(self):
         if not self.closed:
             self.closed = True
-            self.stream.flush()
+            self.stream.flush(timeout_sec=self.FLUSH_TIMEOUT_S)
         return None
 
     def abort(self) -> None:
