@@ -426,7 +426,16 @@ def rerun_stream(args, app_id: str = "gripper_twin"):
     if sink == "connect":
         rec.connect_grpc(getattr(args, "url", None))
     elif sink == "spawn":
-        rec.spawn()
+        # the viewer of this environment's rerun-sdk (its bin folder need not be on PATH)
+        import shutil
+
+        exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+        if exe is None:
+            raise OSError("--spawn: no rerun viewer executable next to this Python or on PATH (rerun-sdk installs one)")
+        try:
+            rr.spawn(executable_path=exe, recording=rec)
+        except RuntimeError as e:
+            raise OSError(f"--spawn: the rerun viewer did not start ({str(e).splitlines()[0]})") from None
     else:
         rr.serve_web_viewer(open_browser=True, connect_to=rec.serve_grpc())
     return rec
@@ -468,7 +477,13 @@ def close_rerun_stream(args, rec, wait: bool = True) -> None:
     unless ``wait`` is False (a failed run)."""
     if rec is None:
         return
-    rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+    from ..replay.recording import flush_stream
+
+    if wait:
+        flush_stream(rec, FLUSH_TIMEOUT_S)
+    else:                   # a failed run: its own error is the one to report
+        with contextlib.suppress(OSError):
+            flush_stream(rec, FLUSH_TIMEOUT_S)
     if wait and rerun_sink(args) == "serve":
         import time
 

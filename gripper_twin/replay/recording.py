@@ -118,6 +118,15 @@ class AtomicRecording(_RecordingCalls):
 
 
 
+def flush_stream(stream, timeout_s: float) -> None:
+    """``stream.flush`` with a timeout; a viewer that went away (rerun's RuntimeError "gRPC connection
+    severed", e.g. a spawned viewer that found no display) is a ``ConnectionError`` with one line."""
+    try:
+        stream.flush(timeout_sec=timeout_s)
+    except RuntimeError as e:
+        raise ConnectionError(f"the live rerun viewer stopped receiving: {str(e).splitlines()[0]}") from None
+
+
 class StreamRecording(_RecordingCalls):
     """A caller's ``rr.RecordingStream`` behind the same calls as :class:`AtomicRecording`.
 
@@ -140,7 +149,7 @@ class StreamRecording(_RecordingCalls):
     def close(self):
         if not self.closed:
             self.closed = True
-            self.stream.flush(timeout_sec=self.FLUSH_TIMEOUT_S)
+            flush_stream(self.stream, self.FLUSH_TIMEOUT_S)
         return None
 
     def abort(self) -> None:
