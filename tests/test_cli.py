@@ -222,7 +222,7 @@ def test_live_rerun_options_are_exclusive_and_imply_a_recording(capsys):
     sub = build_parser()._subparsers._group_actions[0].choices
     args = sub["program"].parse_args(["--connect", "--url", "rerun+http://127.0.0.1:9/proxy"])
     assert common.rerun_sink(args) == "connect" and wants_recording(args)
-    target = Path(common.recording_target(args, None, "program"))
+    target = Path(common.recording_target(sub["program"].parse_args(["--spawn"]), None, "program"))
     assert target.suffix == ".rrd" and target.parent.is_dir()
     target.parent.rmdir()
     assert common.rerun_sink(sub["program"].parse_args([])) == "file"
