@@ -7,8 +7,8 @@ import pytest
 
 import gripper_twin.env  # noqa: F401  (registers the ids)
 from gripper_twin.env.baselines import EvalResult, ScriptedController, run_episode
-from gripper_twin.env.oracle import (OracleController, feasibility, force_map_for, lift_acceleration,
-                                     required_grip_N)
+from gripper_twin.env.oracle import (OracleController, feasibility, force_map_for, hold_limit_ok, label_episode,
+                                     lift_acceleration, required_grip_N)
 from gripper_twin.errors import ParameterError
 
 ID = "GripperTwin/Grasp-v0"
@@ -79,23 +79,28 @@ def test_lift_acceleration_matches_the_schedules_second_derivative(env):
 
 
 def test_obviously_infeasible_episode_is_labelled_so_and_no_policy_succeeds(env):
-    """50 g, μ = 0.3: 2μN ≥ m(g + a) needs 0.95 N per finger, above a 0.5 N force limit. Neither the oracle's
-    search over field schedules nor the scripted controller succeeds."""
+    """50 g, μ = 0.3, 0.5 N limit: friction can carry at most 2μF_lim = 0.30 N of the 0.49 N weight, so eq. (2)
+    labels it infeasible (and the Coulomb heuristic too: 0.95 N needed per finger). Independently, the planner's
+    search over field schedules finds none and the scripted controller fails."""
     opts = dict(randomize=False, mass_kg=0.05, friction=0.3, force_limit_N=0.5, object_scale=1.0, x_offset_m=0.0)
     env.reset(seed=0, options=opts)
-    lab = feasibility(env.params, env, force_map_for(env))
-    assert not lab.feasible and lab.reason == "window"
-    assert lab.required_N == pytest.approx(0.05 * (9.81 + lift_acceleration(env.schedule)) / 0.6)
-    oracle = OracleController(levels=np.arange(0.3, 1.01, 0.1), release_offsets=(0, 4), refine=3)
+    lab, plan = label_episode(env)
+    assert lab.label == "infeasible" and lab.reason == "hold" and plan is None and lab.rollouts == 0
+    assert not lab.coulomb.feasible and lab.coulomb.reason == "window"
+    assert lab.coulomb.required_N == pytest.approx(0.05 * (9.81 + lift_acceleration(env.schedule)) / 0.6)
+    search = OracleController(levels=np.arange(0.3, 1.01, 0.1), ramp_steps=10, release_offsets=(0,), refine=3)
+    env.reset(seed=0, options=opts)
+    assert search.plan(env)[1] is False and search.rollouts >= 8
+    oracle = OracleController()
     for policy in (oracle, ScriptedController()):
         _, ok, *_ = run_episode(env, policy, seed=0, options=opts)
         assert not ok
-    assert not oracle.found
+    assert not oracle.found and oracle.label.label == "infeasible"
 
 
 def test_obviously_feasible_episode_is_labelled_so_and_the_oracle_succeeds(env):
-    """10 g, μ = 0.8, 1.5 N limit: 0.07 N needed per finger, a twenty-fold window; the oracle's plan succeeds,
-    also with a 15 % calibration error it corrects for."""
+    """10 g, μ = 0.8, 1.5 N limit: 0.07 N needed per finger, a twenty-fold window; the planner finds a schedule
+    (label feasible), and executing it succeeds, also with a 15 % calibration error it corrects for."""
     for err in (0.0, -0.15):
         opts = dict(randomize=False, mass_kg=0.01, friction=0.8, force_limit_N=1.5, field_error=err)
         env.reset(seed=0, options=opts)
@@ -103,7 +108,32 @@ def test_obviously_feasible_episode_is_labelled_so_and_the_oracle_succeeds(env):
         assert lab.feasible and lab.reason == "ok" and lab.required_N < 0.1
         oracle = OracleController(levels=np.arange(0.3, 0.81, 0.1))    # a coarse search keeps the test short
         _, ok, peak, outcome, _ = run_episode(env, oracle, seed=0, options=opts)
+        assert oracle.label.label == "feasible" and oracle.label.reason == "planned"
         assert ok and oracle.found and outcome == "released" and peak < 1.5
+
+
+def test_hold_condition_is_eq2_at_its_boundary(env):
+    """Eq. (2) by hand: 2μF_lim against m(g − 2δ/T_h²), δ = 1 cm, T_h = 0.5 s: g_eff = 9.81 − 0.08 = 9.73 m/s²."""
+    env.reset(seed=0, options=dict(randomize=False, mass_kg=0.02, force_limit_N=0.5))
+    p = env.params
+    mu0 = 0.02 * 9.73 / (2 * 0.5)
+    from dataclasses import replace
+    assert hold_limit_ok(replace(p, friction=mu0 * 1.001), env)
+    assert not hold_limit_ok(replace(p, friction=mu0 * 0.999), env)
+    # a sphere or a cylinder can be carried by tilted contact normals: no condition is stated
+    assert hold_limit_ok(replace(p, friction=mu0 * 0.5, object_shape="sphere"), env)
+    assert hold_limit_ok(replace(p, friction=mu0 * 0.5, object_shape="cylinder"), env)
+
+
+def test_a_cylinder_the_planner_cannot_hold_is_undecided_not_infeasible(env):
+    """The same heavy, slippery object as a cylinder: no necessary condition is stated for it, and the (coarse)
+    planner finds no schedule, so the label is the third class."""
+    opts = dict(randomize=False, mass_kg=0.05, friction=0.3, force_limit_N=0.5, object_shape="cylinder")
+    env.reset(seed=0, options=opts)
+    search = OracleController(levels=np.arange(0.3, 1.01, 0.1), ramp_steps=10, release_offsets=(0,), refine=2,
+                              exhaustive=False)
+    lab, plan = label_episode(env, search)
+    assert lab.label == "undecided" and lab.reason == "no schedule found" and plan is None and lab.rollouts > 0
 
 
 def test_field_label_when_the_largest_field_grips_too_little(env):
@@ -126,6 +156,17 @@ def test_feasibility_summary_by_hand():
     assert s["successes_infeasible"] == 0
 
 
+def test_label_summary_by_hand():
+    r = EvalResult(episodes=5, successes=3, success_flags=[True, True, False, True, False],
+                   labels=["feasible", "feasible", "undecided", "undecided", "infeasible"])
+    s = r.label_summary()
+    assert (s["planner_feasible"], s["planner_infeasible"], s["planner_undecided"]) == (2, 1, 2)
+    assert s["planner_undecided_fraction_se"] == pytest.approx(math.sqrt(0.4 * 0.6 / 5))
+    assert s["success_rate_planner_feasible"] == 1.0 and s["success_rate_planner_undecided"] == 0.5
+    assert s["success_rate_planner_undecided_se"] == pytest.approx(0.5 / math.sqrt(2))
+    assert EvalResult(episodes=1, successes=0).label_summary() == {}
+
+
 def test_evaluate_cli_reports_feasibility(capsys, tmp_path):
     """The adapter prints the feasible fraction and the success over feasible episodes, and writes them."""
     import json
@@ -135,6 +176,19 @@ def test_evaluate_cli_reports_feasibility(capsys, tmp_path):
     out = tmp_path / "s.json"
     assert main(["evaluate", "--policy", "scripted", "--episodes", "2", "--no-randomize", "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "feasible     100.0 %" in text and "on feasible  100.0 %" in text
+    assert "Coulomb      100.0 %" in text and "on those     100.0 %" in text
     s = json.loads(out.read_text())
     assert s["feasible"] == 2 and s["success_rate_feasible"] == s["success_rate"] == 1.0
+    assert s["per_episode"]["seed"] == [1_000_000, 1_000_001] and s["per_episode"]["success"] == [True, True]
+
+
+def test_evaluate_with_planner_labels_runs_the_planner_for_any_policy(tmp_path):
+    """--label planner for the scripted controller: the planner labels the nominal episode feasible from the same
+    reset state, and the scripted episode that follows is the one it would run unlabelled."""
+    from gripper_twin.env.baselines import evaluate
+
+    plain = evaluate(ScriptedController(), episodes=1, randomize=False, label=False)
+    labelled = evaluate(ScriptedController(), episodes=1, randomize=False, label="planner")
+    assert labelled.labels == ["feasible"] and labelled.returns == plain.returns
+    with pytest.raises(ParameterError, match="label"):
+        evaluate(ScriptedController(), episodes=1, label="maybe")

@@ -13,43 +13,69 @@ ENV_HELP = "grasp env: throughput bench, gymnasium check_env, render an episode"
 def add_evaluate_args(p) -> None:
     p.add_argument("--policy", default="scripted", help="scripted | random | trained (the shipped CEM policy, models/grasp_cem) | "
                         "oracle (privileged planner, Grasp-v0 only) | FILE (.npz from train --algo cem, .zip from PPO)")
-    p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
+    p.add_argument("--episodes", type=int, default=None, help="episodes (default 100; 1 with --rerun)")
     p.add_argument("--seed", type=int, default=1_000_000,
                    help="first episode seed (default 1000000: held out, training uses seeds below it)")
     p.add_argument("--env", default="GripperTwin/Grasp-v0", choices=("GripperTwin/Grasp-v0", "GripperTwin/GraspSwitch-v0"))
     p.add_argument("--no-randomize", action="store_true", help="nominal object and calibration (default: randomised)")
     p.add_argument("--sim-to-real", action="store_true",
                    help="also randomise the sim-to-real options over their documented ranges (gripper_twin.env.grasp.SIM_TO_REAL)")
-    add_json_arg(p, help="write the summary as JSON")
+    p.add_argument("--label", default="auto", choices=("auto", "coulomb", "planner"),
+                   help="feasibility labels: coulomb (the Coulomb heuristic, from the parameters), planner (also "
+                        "feasible / infeasible / undecided: a planner run per episode, ~1-10 s each); auto (default): "
+                        "planner for --policy oracle (its own plan, no extra cost), coulomb otherwise")
+    p.add_argument("--rerun", default=None, metavar="OUT.rrd",
+                   help="record the evaluated episode(s) as rerun replays (several episodes: put {seed} in the name)")
+    add_json_arg(p, help="write the summary (and per-episode seeds, successes, labels) as JSON")
 
 
 def run_evaluate(args) -> int:
     from ..env.baselines import evaluate, load_policy
-    from ..errors import check_range
+    from ..errors import ParameterError, check_range
 
-    check_range("--episodes", args.episodes, 1, 1e7)
+    episodes = args.episodes if args.episodes is not None else (1 if args.rerun else 100)
+    check_range("--episodes", episodes, 1, 1e7)
+    record = None
+    if args.rerun:
+        if episodes > 1 and "{seed}" not in args.rerun:
+            raise ParameterError(f"--rerun {args.rerun!r}: with --episodes {episodes} the name needs {{seed}} "
+                                 "(one file per episode), or record one episode (--episodes 1)")
+        record = lambda s: args.rerun.replace("{seed}", str(s))  # noqa: E731
     policy = load_policy(args.policy)
     from ..env.grasp import SIM_TO_REAL
 
+    label = args.label if args.label != "auto" else ("planner" if args.policy == "oracle" else "coulomb")
     kw = dict(randomization=SIM_TO_REAL) if args.sim_to_real else None
-    res = evaluate(policy, args.env, args.episodes, args.seed, randomize=not args.no_randomize, progress=True,
-                   env_kwargs=kw)
+    res = evaluate(policy, args.env, episodes, args.seed, randomize=not args.no_randomize, progress=True,
+                   env_kwargs=kw, label=label, record=record)
     s = res.summary()
     print(f"gripper-twin evaluate: policy {args.policy}, {args.env}, {s['episodes']} episodes from seed {args.seed}, "
           f"randomisation {'off' if args.no_randomize else 'on'}{', sim-to-real on' if args.sim_to_real else ''}")
     print(f"  success rate {s['success_rate'] * 100:.1f} % ± {s['success_rate_se'] * 100:.1f} ({res.successes}/{res.episodes})")
-    print(f"  feasible     {s['feasible_fraction'] * 100:.1f} % ± {s['feasible_fraction_se'] * 100:.1f} of the episodes "
-          f"(2μN ≥ m(g + a) within the force limit and the field's reach: gripper_twin.env.oracle)")
-    print(f"  on feasible  {s['success_rate_feasible'] * 100:.1f} % ± {s['success_rate_feasible_se'] * 100:.1f} "
-          f"({round(s['success_rate_feasible'] * s['feasible'])}/{s['feasible']}); successes on infeasible ones: "
+    print(f"  Coulomb      {s['feasible_fraction'] * 100:.1f} % ± {s['feasible_fraction_se'] * 100:.1f} of the episodes "
+          f"pass the heuristic 2μN ≥ m(g + a) within the force limit and the field's reach (gripper_twin.env.oracle)")
+    print(f"  on those     {s['success_rate_feasible'] * 100:.1f} % ± {s['success_rate_feasible_se'] * 100:.1f} "
+          f"({round(s['success_rate_feasible'] * s['feasible'])}/{s['feasible']}); successes on the others: "
           f"{s['successes_infeasible']}")
+    if label == "planner":
+        for c, what in (("feasible", "a planned schedule succeeded in simulation"),
+                        ("infeasible", "the hold condition 2μF_lim > m(g - 2δ/T_h²) fails"),
+                        ("undecided", "neither")):
+            k = s[f"planner_{c}"]
+            q = s[f"success_rate_planner_{c}"]
+            on = f"; success on them {q * 100:.1f} % ± {s[f'success_rate_planner_{c}_se'] * 100:.1f}" if k else ""
+            print(f"  {c:<12} {s[f'planner_{c}_fraction'] * 100:.1f} % ± {s[f'planner_{c}_fraction_se'] * 100:.1f} "
+                  f"({k}/{res.episodes}: {what}){on}")
     print(f"  mean return  {s['mean_return']:.2f} (std {s['std_return']:.2f})")
     print(f"  max force    {s['max_force_N']:.3f} N (mean of the episodes' maxima {s['mean_max_force_N']:.3f} N)")
     print("  outcomes     " + ", ".join(f"{k} {v}" for k, v in sorted(s["outcomes"].items())))
     print(f"  {s['steps']} env steps in {s['wall_s']:.1f} s ({s['steps'] / max(s['wall_s'], 1e-9):.0f} steps/s)")
+    if record is not None:
+        print("  recorded     " + ", ".join(record(x) for x in res.seeds))
     if args.json:
         write_json(args.json, {"policy": args.policy, "env": args.env, "seed": args.seed,
-                               "randomize": not args.no_randomize, "sim_to_real": args.sim_to_real, **s})
+                               "randomize": not args.no_randomize, "sim_to_real": args.sim_to_real, "label": label,
+                               **s, "per_episode": res.per_episode()})
     return 0
 
 

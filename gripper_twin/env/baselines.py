@@ -96,7 +96,9 @@ class EvalResult:
     max_force_N: list = field(default_factory=list)
     outcomes: dict = field(default_factory=dict)     # crushed / dropped / released / timeout counts
     success_flags: list = field(default_factory=list)   # per episode, in seed order (paired comparisons)
-    feasible_flags: list = field(default_factory=list)  # per episode: the oracle's label (env.oracle.feasibility)
+    feasible_flags: list = field(default_factory=list)  # per episode: the Coulomb heuristic (env.oracle.feasibility)
+    labels: list = field(default_factory=list)          # per episode: "feasible" | "infeasible" | "undecided"
+    seeds: list = field(default_factory=list)
     steps: int = 0
     wall_s: float = 0.0
 
@@ -119,6 +121,31 @@ class EvalResult:
                 "success_rate_se": se(p, n), "success_rate_feasible": pk, "success_rate_feasible_se": se(pk, nf),
                 "successes_infeasible": int(ok[~f].sum())}
 
+    def label_summary(self) -> dict:
+        """The three-class labels (:func:`gripper_twin.env.oracle.label_episode`): the fraction of each class and
+        the success over each, with binomial standard errors (empty if the episodes were not labelled so)."""
+        if not self.labels:
+            return {}
+        lab = np.asarray(self.labels)
+        ok = np.asarray(self.success_flags, dtype=bool)
+        n, out = lab.size, {}
+        for c in ("feasible", "infeasible", "undecided"):
+            m = lab == c
+            k = int(m.sum())
+            p = k / n
+            q = float(ok[m].mean()) if k else float("nan")
+            out[f"planner_{c}"] = k
+            out[f"planner_{c}_fraction"] = p
+            out[f"planner_{c}_fraction_se"] = float(np.sqrt(p * (1 - p) / n))
+            out[f"success_rate_planner_{c}"] = q
+            out[f"success_rate_planner_{c}_se"] = float(np.sqrt(q * (1 - q) / k)) if k else float("nan")
+        return out
+
+    def per_episode(self) -> dict:
+        """Seeds, successes and labels per episode (for paired comparisons across runs)."""
+        return {"seed": list(self.seeds), "success": [bool(x) for x in self.success_flags],
+                "coulomb_feasible": [bool(x) for x in self.feasible_flags], "label": list(self.labels)}
+
     def summary(self) -> dict:
         r = np.asarray(self.returns, dtype=float)
         return {"episodes": self.episodes, "success_rate": self.success_rate,
@@ -127,7 +154,7 @@ class EvalResult:
                 "max_force_N": float(np.max(self.max_force_N)) if self.max_force_N else float("nan"),
                 "mean_max_force_N": float(np.mean(self.max_force_N)) if self.max_force_N else float("nan"),
                 "outcomes": dict(self.outcomes), "steps": self.steps, "wall_s": self.wall_s,
-                **self.feasibility_summary()}
+                **self.feasibility_summary(), **self.label_summary()}
 
 
 def run_episode(env, policy, seed=None, options=None):
@@ -148,24 +175,30 @@ def run_episode(env, policy, seed=None, options=None):
 
 def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, seed: int = 1_000_000,
              randomize: bool = True, env=None, progress: bool = False, env_kwargs=None,
-             label: bool = True) -> EvalResult:
+             label=True, record=None) -> EvalResult:
     """Run ``episodes`` episodes with seeds ``seed``, ``seed + 1``, …; randomisation on by default. The default
-    seeds (from 10⁶) are held out: :mod:`.train` draws its training seeds from [0, 10⁶). With ``label`` each
-    episode is labelled feasible or not (:func:`gripper_twin.env.oracle.feasibility`, from its parameters) and
-    the summary reports success over all and over feasible episodes."""
+    seeds (from 10⁶) are held out: :mod:`.train` draws its training seeds from [0, 10⁶).
+
+    ``label``: False (none), True or "coulomb" (the Coulomb heuristic :func:`gripper_twin.env.oracle.feasibility`,
+    from the parameters), "planner" (also the three-class label of :func:`gripper_twin.env.oracle.label_episode`:
+    for the oracle policy its own plan, for any other policy a planner run from the same reset state before the
+    episode). ``record``: a function seed → .rrd path (or None): that episode is recorded with
+    :class:`gripper_twin.replay.sim.RecordEpisode` (recording only reads the state: the episode is the same)."""
     import gymnasium as gym
 
     from . import register_envs
+    from .oracle import OracleController, feasibility, force_map_for, label_episode
 
+    if label not in (False, None, True, "coulomb", "planner"):
+        raise ParameterError(f"label = {label!r}; allowed: False, True, 'coulomb', 'planner'")
     register_envs()
     own = env is None
     if own:
         env = gym.make(env_id, randomize=randomize, **(env_kwargs or {}))
     res = EvalResult(episodes=int(episodes), successes=0)
-    if label:
-        from .oracle import feasibility, force_map_for
-
-        fmap = force_map_for(env)
+    fmap = force_map_for(env) if label else None
+    own_plan = isinstance(policy, OracleController)
+    planner = OracleController() if label == "planner" and not own_plan else None
     it = range(int(episodes))
     if progress:
         from tqdm import tqdm
@@ -174,13 +207,28 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
     t0 = time.perf_counter()
     try:
         for i in it:
-            ret, ok, peak, outcome, steps = run_episode(env, policy, seed=seed + i)
+            s = seed + i
+            if planner is not None:
+                env.reset(seed=s)
+                lab = label_episode(env, planner, fmap)[0]
+            run_env = env
+            path = record(s) if record is not None else None
+            if path is not None:
+                from ..replay.sim import RecordEpisode
+
+                run_env = RecordEpisode(env, str(path).replace("{", "{{").replace("}", "}}"))
+            ret, ok, peak, outcome, steps = run_episode(run_env, policy, seed=s)
+            if path is not None:
+                run_env._finish()
+            res.seeds.append(s)
             res.returns.append(ret)
             res.max_force_N.append(peak)
             res.successes += ok
             res.success_flags.append(bool(ok))
             if label:
                 res.feasible_flags.append(feasibility(env.unwrapped.params, env, fmap).feasible)
+            if label == "planner":
+                res.labels.append((policy.label if own_plan else lab).label)
             res.steps += steps
             res.outcomes[outcome] = res.outcomes.get(outcome, 0) + 1
     finally:

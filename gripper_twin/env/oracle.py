@@ -1,33 +1,44 @@
-"""A privileged oracle for the grasp env: feasibility labels from physics, a field schedule planned on the rig.
+"""A privileged oracle for the grasp env: feasibility labels and a field schedule planned on the rig.
 
-**Feasibility label** (:func:`feasibility`), from the episode's parameters only (never from observations).
-Two fingers pinch an object of mass m with friction μ; while the gripper accelerates upward with a, friction
-must carry the weight and the inertial load, 2μN ≥ m(g + a) (Coulomb), so each finger needs
+**Three-class label** (:func:`label_episode`), from the episode's parameters and the simulation, never from
+observations:
+
+- *feasible*: the oracle's planner (below) found a field schedule within the rules (one action in [−1, 1]
+  per step) that succeeds when simulated from the episode's reset state. Sufficient: that schedule is a
+  witness. The oracle then succeeds on every feasible episode by construction (the env is deterministic and
+  it executes the witness), so its success on feasible episodes is a fact about the planner, and the
+  number to read is the undecided fraction.
+- *infeasible*: the stated necessary condition fails (a box only):
+
+      2 μ F_lim  ≤  m (g − 2 δ / T_h²)                                                                   (2)
+
+  During the hold phase (T_h = 0.5 s, base at rest) friction must carry the weight: with normal forces
+  N_A, N_B ≤ F_lim (else crushed) the friction is at most μ(N_A + N_B) ≤ 2μF_lim. With less, the object
+  slides at a ≥ g − 2μF_lim/m and falls ½aT_h² ≥ δ = ``drop_tol_m`` (1 cm) behind the base: dropped.
+  Assumes horizontal contact normals (fingertips on the box's vertical faces) and that the crush test's
+  samples (every 5 ms) see a force held above the limit; for a cylinder or a sphere no condition is stated.
+- *undecided*: neither (the planner found nothing, and eq. 2 holds).
+
+**Coulomb heuristic** (:func:`feasibility`, the earlier label, kept as a cheap reference). Two fingers pinch
+an object of mass m with friction μ; while the gripper accelerates upward with a, 2μN ≥ m(g + a), so
 
     N_req = m (g + a_max) / (2 μ),      a_max = π² L / (2 T²)                                        (1)
 
-with a_max the peak acceleration of the schedule's cosine lift (or lower) of height L over time T
-(:class:`~gripper_twin.env.grasp.Schedule`: 1.645 m/s² by default). The force window is [N_req, F_lim) with
-F_lim the object's force limit. The episode is labelled *infeasible* if
+with a_max the peak acceleration of the schedule's cosine lift of height L over time T (1.645 m/s² by
+default). It reports "window" (N_req ≥ F_lim) or "field" (the grip at the largest applicable field, from the
+rig's measured force-vs-field map :class:`GripForceMap`, is below N_req). Neither is a proof: an object may slip
+up to ``drop_tol_m`` at the peak acceleration, and a soft finger's force rises when the weight comes on.
 
-1. the window is empty, N_req ≥ F_lim ("window"), or
-2. the grip force at the largest field the driver can apply, H = min((1 + e)·H_max, surrogate range) with e the
-   calibration error, is below N_req ("field"); that force comes from the rig's measured force-vs-field map
-   (:class:`GripForceMap`: the steady normal force on the object at rest on the table, per object scale).
-
-Otherwise it is *feasible*. (1) is a necessary condition: the sustained normal force in the lift must reach
-N_req. It is not sufficient (a soft finger's contact force overshoots when the field steps and rises when the
-weight comes onto it), so the labels are checked against the planner below in the README's measurements.
-
-**Oracle controller** (:class:`OracleController`): knows the episode (the env's ``params``) and plans on the
-rig itself, by branching the env from its reset state (:meth:`GraspEnv.get_state` / ``set_state``) and rolling
-out a family of schedules: the *true* field (the command divided by 1 + e, so the calibration error is
-cancelled) ramped over ``ramp_steps`` to a level, held through lift, hold and lower, then reversed
-(``release_command``) from a release step. It tries the levels on a grid, refines between a level that drops
-the object and the next that crushes it (a force window narrower than the grid step), and keeps the middle of
-the longest run of successful levels (the largest margin on both sides). The env is
-deterministic, so the executed episode is the planned one. If no candidate succeeds it falls back to level
-0.5 at the release phase (``found`` is False) and fails like any other policy would.
+**Planner** (:class:`OracleController`): knows the episode (the env's ``params``) and plans on the rig itself,
+branching the env from its reset state (:meth:`GraspEnv.get_state` / ``set_state``) and rolling out a family of
+open-loop schedules: the *true* field (the command divided by 1 + e, so the calibration error is cancelled)
+ramped over ``ramp_steps`` to a level, held through lift, hold and lower, then reversed (``release_command``)
+from a release step. Fast search first, per ramp and release offset: bisection for the lowest level that
+does not drop the object (more field grips harder), then upward to the first success; where a level crushes
+before any succeeds, ``refine`` levels between it and the level below. If that fails everywhere, the whole
+grid (0.20…1.00 in 0.05) and its refinements (this catches non-monotone outcomes). The first successful
+rollout is the plan; the executed episode is that rollout. With the sim-to-real options on, the rollouts
+include them (delay, slew, stiffness error, shape; noise and latency do not affect an open-loop schedule).
 """
 from __future__ import annotations
 
@@ -123,29 +134,76 @@ def force_map_for(env) -> GripForceMap:
     return _MAPS[key]
 
 
-class OracleController:
-    """Privileged planner (module doc). ``levels``: true-field fractions tried; ``release_offsets``: release
-    steps before the release phase tried when no level succeeds with release at the phase start."""
+# ---------------------------------------------------------------------------------------------- three-class label
+LABELS = ("feasible", "infeasible", "undecided")
 
-    def __init__(self, levels=None, ramp_steps: int = 10, release_command: float = -0.3,
-                 release_offsets=(0, 4), refine: int = 8):
+
+def hold_limit_ok(params, env) -> bool:
+    """The stated necessary condition (module doc, eq. 2): a box held through the hold phase needs
+    2 μ F_lim > m (g − 2 δ / T_h²), with δ the drop tolerance and T_h the hold time. Always True for a
+    cylinder or a sphere (a tilted contact normal can carry weight without friction: no condition stated)."""
+    u = env.unwrapped
+    if params.object_shape != "box":
+        return True
+    T = u.schedule.hold_s
+    g_eff = G - (2.0 * u.drop_tol_m / (T * T) if T > 0 else 0.0)
+    return 2.0 * params.friction * params.force_limit_N > params.mass_kg * g_eff
+
+
+@dataclass(frozen=True)
+class EpisodeLabel:
+    label: str              # "feasible", "infeasible" or "undecided" (LABELS)
+    reason: str             # "planned" (a schedule succeeded in simulation), "hold" (eq. 2 fails), "no schedule found"
+    coulomb: Feasibility    # the necessary-condition heuristic of eq. (1) (:func:`feasibility`), for reference
+    rollouts: int = 0       # planner rollouts spent
+
+
+def label_episode(env, oracle=None, force_map=None):
+    """(EpisodeLabel, planned actions or None) for the episode the env is at (just after ``reset``).
+
+    *feasible*: the oracle's planner found a field schedule within the rules that succeeds in simulation (a
+    sufficient condition: that schedule is a witness); *infeasible*: the necessary condition eq. (2) fails
+    (:func:`hold_limit_ok`); *undecided*: neither. The env is left in the state it was given."""
+    u = env.unwrapped
+    coul = feasibility(u.params, u, force_map or force_map_for(u))
+    if not hold_limit_ok(u.params, u):
+        return EpisodeLabel("infeasible", "hold", coul), None
+    oracle = OracleController() if oracle is None else oracle
+    n0 = oracle.rollouts
+    actions, found = oracle.plan(u)
+    lab = EpisodeLabel("feasible" if found else "undecided", "planned" if found else "no schedule found", coul,
+                       oracle.rollouts - n0)
+    return lab, (actions if found else None)
+
+
+class OracleController:
+    """Privileged planner (module doc). ``levels``: the true-field fractions of the coarse grid;
+    ``ramp_steps``: the closing ramps tried (one schedule family each); ``release_offsets``: release steps
+    before the release phase; ``refine``: levels tried between a dropping and a crushing grid level;
+    ``exhaustive``: after the fast search fails, roll out the whole grid (catches non-monotone outcomes)."""
+
+    def __init__(self, levels=None, ramp_steps=(10, 20), release_command: float = -0.3,
+                 release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True):
         self.levels = np.round(np.arange(0.20, 1.001, 0.05), 4) if levels is None else np.asarray(levels, float)
-        if ramp_steps < 1:
-            raise ParameterError(f"ramp_steps = {ramp_steps!r} must be an integer >= 1")
-        self.ramp_steps, self.release_command = int(ramp_steps), float(release_command)
+        ramps = (ramp_steps,) if np.ndim(ramp_steps) == 0 else tuple(ramp_steps)
+        if not ramps or any(int(r) != r or r < 1 for r in ramps):
+            raise ParameterError(f"ramp_steps = {ramp_steps!r} must be integers >= 1")
+        self.ramps, self.release_command = tuple(int(r) for r in ramps), float(release_command)
         self.release_offsets = tuple(int(o) for o in release_offsets)
-        self.refine = int(refine)
+        self.refine, self.exhaustive = int(refine), bool(exhaustive)
         self.discrete = False
         self.rollouts = 0
+        self.found = False
 
     # ------------------------------------------------------------------ plan
-    def _actions(self, env, level: float, release_offset: int) -> list:
+    def _actions(self, env, level: float, release_offset: int, ramp: int | None = None) -> list:
         u = env.unwrapped
         if u.params is None or not hasattr(u.action_space, "low"):
             raise ParameterError("the oracle drives the continuous env GripperTwin/Grasp-v0")
+        ramp = self.ramps[0] if ramp is None else ramp
         k_rel = u._phase_of_step.index("release") - release_offset
         cmd = level / (1.0 + u.params.field_error)
-        return [self.release_command if k >= k_rel else cmd * min(1.0, (k + 1) / self.ramp_steps)
+        return [self.release_command if k >= k_rel else cmd * min(1.0, (k + 1) / ramp)
                 for k in range(u.n_steps)]
 
     def _rollout(self, env, actions) -> str:
@@ -159,51 +217,83 @@ class OracleController:
                 return "crushed" if info["crushed"] else "dropped" if info["dropped"] else "failed"
         return "failed"
 
-    def _search(self, env, snap, levels, off):
-        """The middle of the longest run of successful levels (None if none), and the outcomes."""
-        out = []
-        for lv in levels:
+    def _outcome(self, env, snap, cache, level, off, ramp) -> str:
+        key = (round(float(level), 9), off, ramp)
+        if key not in cache:
             env.set_state(snap)
-            out.append(self._rollout(env, self._actions(env, float(lv), off)))
-        best, i = None, 0
-        while i < len(out):
-            if out[i] == "success":
-                j = i
-                while j + 1 < len(out) and out[j + 1] == "success":
-                    j += 1
-                if best is None or j - i > best[1] - best[0]:
-                    best = (i, j)
-                i = j + 1
+            cache[key] = self._rollout(env, self._actions(env, float(level), off, ramp))
+        return cache[key]
+
+    def _fast(self, env, snap, cache, off, ramp):
+        """Bisection for the lowest grid level that does not drop (more field grips harder), then upward to the
+        first success; if a crush comes first, the refined levels between it and the level below. A level or None."""
+        L = self.levels
+        f = lambda i: self._outcome(env, snap, cache, L[i], off, ramp)  # noqa: E731
+        if f(len(L) - 1) == "dropped":
+            return None
+        lo, hi = -1, len(L) - 1          # f(hi) != dropped; all below lo+1 … assumed dropped
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if f(mid) == "dropped":
+                lo = mid
             else:
-                i += 1
-        return (None if best is None else float(levels[(best[0] + best[1]) // 2])), out
+                hi = mid
+        for i in range(hi, len(L)):
+            r = f(i)
+            if r == "success":
+                return float(L[i])
+            if r == "crushed":
+                if i > 0:
+                    for lv in np.linspace(L[i - 1], L[i], self.refine + 2)[1:-1]:
+                        r2 = self._outcome(env, snap, cache, lv, off, ramp)
+                        if r2 == "success":
+                            return float(lv)
+                        if r2 == "crushed":
+                            break
+                return None
+        return None
+
+    def _grid(self, env, snap, cache, off, ramp):
+        """Every grid level, then the refined levels of every drop → crush pair: the first success or None."""
+        L = self.levels
+        out = [self._outcome(env, snap, cache, lv, off, ramp) for lv in L]
+        for i, r in enumerate(out):
+            if r == "success":
+                return float(L[i])
+        for i in range(len(out) - 1):
+            if out[i] != "crushed" and out[i + 1] == "crushed":
+                for lv in np.linspace(L[i], L[i + 1], self.refine + 2)[1:-1]:
+                    if self._outcome(env, snap, cache, lv, off, ramp) == "success":
+                        return float(lv)
+        return None
 
     def plan(self, env):
-        """(actions, found): the planned schedule from the env's current (reset) state; the state is restored.
-
-        A coarse pass over ``levels``; where a level drops the object and the next one crushes it (a force
-        window narrower than the grid step), ``refine`` levels in between; then the earlier release steps."""
+        """(actions, found): a schedule from the env's current (reset) state whose rollout succeeded; the state
+        is restored. The env is deterministic (a snapshot includes its generators), so executing the returned
+        actions from that state reproduces the successful rollout. Fast search over every family and release
+        offset first, then (``exhaustive``) the whole grid."""
         u = env.unwrapped
         snap = u.get_state()
+        cache: dict = {}
         try:
-            for off in self.release_offsets:
-                level, out = self._search(u, snap, self.levels, off)
-                if level is None:
-                    for i in range(len(out) - 1):
-                        if out[i] == "dropped" and out[i + 1] == "crushed":
-                            fine = np.linspace(self.levels[i], self.levels[i + 1], self.refine + 2)[1:-1]
-                            level, _ = self._search(u, snap, fine, off)
-                            if level is not None:
-                                break
-                if level is not None:
-                    return self._actions(u, level, off), True
+            for search in (self._fast, self._grid) if self.exhaustive else (self._fast,):
+                for ramp in self.ramps:
+                    for off in self.release_offsets:
+                        level = search(u, snap, cache, off, ramp)
+                        if level is not None:
+                            self.plan_key = (level, off, ramp)
+                            return self._actions(u, level, off, ramp), True
         finally:
             u.set_state(snap)
+        self.plan_key = None
         return self._actions(u, 0.5, 0), False
 
     # ------------------------------------------------------------------ policy protocol
     def reset(self, env, seed=None):
-        self._plan, self.found = self.plan(env)
+        """Label the episode (:func:`label_episode`: skips the planner when eq. 2 fails) and plan it."""
+        self.label, plan = label_episode(env, self)
+        self.found = plan is not None
+        self._plan = plan if plan is not None else self._actions(env, 0.5, 0)
         self._k = 0
 
     def __call__(self, obs):
