@@ -36,7 +36,8 @@ ramped over ``ramp_steps`` to a level, held through lift, hold and lower, then r
 from a release step. Fast search first, per ramp and release offset: bisection for the lowest level that
 does not drop the object (more field grips harder), then upward to the first success; where a level crushes
 before any succeeds, ``refine`` levels between it and the level below. If that fails everywhere, the whole
-grid (0.20…1.00 in 0.05) and its refinements (this catches non-monotone outcomes). The first successful
+grid (0.20…1.00 in 0.05) and its refinements for the first ramp (10 steps) and release at the phase start
+(this catches non-monotone outcomes). The first successful
 rollout is the plan; the executed episode is that rollout. With the sim-to-real options on, the rollouts
 include them (delay, slew, stiffness error, shape; noise and latency do not affect an open-loop schedule).
 """
@@ -180,7 +181,8 @@ class OracleController:
     """Privileged planner (module doc). ``levels``: the true-field fractions of the coarse grid;
     ``ramp_steps``: the closing ramps tried (one schedule family each); ``release_offsets``: release steps
     before the release phase; ``refine``: levels tried between a dropping and a crushing grid level;
-    ``exhaustive``: after the fast search fails, roll out the whole grid (catches non-monotone outcomes)."""
+    ``exhaustive``: after the fast search fails, roll out the whole grid for the first ramp and release offset
+    (catches non-monotone outcomes)."""
 
     def __init__(self, levels=None, ramp_steps=(10, 20), release_command: float = -0.3,
                  release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True):
@@ -276,13 +278,14 @@ class OracleController:
         snap = u.get_state()
         cache: dict = {}
         try:
-            for search in (self._fast, self._grid) if self.exhaustive else (self._fast,):
-                for ramp in self.ramps:
-                    for off in self.release_offsets:
-                        level = search(u, snap, cache, off, ramp)
-                        if level is not None:
-                            self.plan_key = (level, off, ramp)
-                            return self._actions(u, level, off, ramp), True
+            tries = [(self._fast, r, o) for r in self.ramps for o in self.release_offsets]
+            if self.exhaustive:
+                tries.append((self._grid, self.ramps[0], self.release_offsets[0]))
+            for search, ramp, off in tries:
+                level = search(u, snap, cache, off, ramp)
+                if level is not None:
+                    self.plan_key = (level, off, ramp)
+                    return self._actions(u, level, off, ramp), True
         finally:
             u.set_state(snap)
         self.plan_key = None
