@@ -192,3 +192,25 @@ def test_evaluate_with_planner_labels_runs_the_planner_for_any_policy(tmp_path):
     assert labelled.labels == ["feasible"] and labelled.returns == plain.returns
     with pytest.raises(ParameterError, match="label"):
         evaluate(ScriptedController(), episodes=1, label="maybe")
+
+
+def test_paired_eval_combines_only_chunks_every_policy_has(tmp_path):
+    """The README table's arithmetic on constructed chunk files: two chunks of 2 seeds, the second missing for
+    one policy, so only the first is used; by hand: oracle 1/2, scripted 2/2 → paired +0.5 ± 0.5."""
+    import json
+
+    from gripper_twin.env.paired_eval import combine
+
+    def put(name, s0, success, label=None):
+        d = {"seed": [s0, s0 + 1], "success": success, "label": label or []}
+        (tmp_path / f"{name}_{s0}.json").write_text(json.dumps(d))
+
+    put("oracle", 10, [True, False], ["feasible", "undecided"])
+    put("scripted", 10, [True, True])
+    put("oracle", 12, [True, True], ["feasible", "feasible"])
+    r = combine(tmp_path, policies=("oracle", "scripted"))
+    assert r["episodes"] == 2 and r["labels"]["undecided"]["count"] == 1
+    s = r["scripted"]
+    assert s["success"] == 1.0 and s["success_feasible"] == 1.0 and s["ratio_to_oracle"] == 2.0
+    assert s["paired_minus_oracle"] == 0.5 and s["paired_se"] == pytest.approx(math.sqrt((0.5 - 0.25) / 2))
+    assert r["oracle"]["success_feasible"] == 1.0 and r["oracle"]["se"] == pytest.approx(0.5 / math.sqrt(2))

@@ -1,0 +1,96 @@
+"""Paired held-out evaluation of several policies on the same seeds, in chunks that survive an interruption.
+
+``python -m gripper_twin.env.paired_eval --out DIR [--episodes 1000] [--sim-to-real]`` runs, per chunk of
+``--chunk`` seeds from 10⁶, the oracle (with its three-class labels, :func:`gripper_twin.env.oracle.label_episode`),
+the shipped policy (``trained``) and the scripted controller on the same seeds, writing one JSON per policy and
+chunk (:meth:`EvalResult.per_episode`). :func:`combine` reads the chunks complete for every policy and reports
+each policy's success ± binomial SE, its success on the planner-feasible episodes, and its paired difference
+to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .compare import paired_difference
+
+POLICIES = ("oracle", "trained", "scripted")
+
+
+def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = False, seed: int = 1_000_000,
+               policies=POLICIES) -> None:
+    """Evaluate ``policies`` chunk by chunk (skipping chunks already written)."""
+    from .baselines import evaluate, load_policy
+    from .grasp import SIM_TO_REAL
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    kw = dict(randomization=SIM_TO_REAL) if sim_to_real else None
+    for s0 in range(seed, seed + episodes, chunk):
+        n = min(chunk, seed + episodes - s0)
+        for name in policies:
+            f = out / f"{name}_{s0}.json"
+            if f.exists():
+                continue
+            res = evaluate(load_policy(name), episodes=n, seed=s0, env_kwargs=kw,
+                           label="planner" if name == "oracle" else "coulomb")
+            tmp = f.with_name(f.name + ".tmp")
+            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real}))
+            os.replace(tmp, f)
+
+
+def combine(out, policies=POLICIES) -> dict:
+    """The table from the chunks present for every policy (module doc)."""
+    out = Path(out)
+    starts = sorted({int(p.stem.split("_")[-1]) for p in out.glob("oracle_*.json")})
+    starts = [s for s in starts if all((out / f"{n}_{s}.json").exists() for n in policies)]
+    per = {n: {"seed": [], "success": [], "label": []} for n in policies}
+    for s in starts:
+        for n in policies:
+            d = json.loads((out / f"{n}_{s}.json").read_text())
+            for k in ("seed", "success"):
+                per[n][k] += d[k]
+            if n == "oracle":
+                per[n]["label"] += d["label"]
+    if not starts:
+        return {"episodes": 0}
+    lab = np.array(per["oracle"]["label"])
+    feas = lab == "feasible"
+    se = lambda p, n: float(np.sqrt(p * (1 - p) / n)) if n else float("nan")  # noqa: E731
+    N = lab.size
+    res = {"episodes": N, "first_seed": starts[0], "labels": {}}
+    for c in ("feasible", "infeasible", "undecided"):
+        p = float(np.mean(lab == c))
+        res["labels"][c] = {"count": int(np.sum(lab == c)), "fraction": p, "se": se(p, N)}
+    o = np.array(per["oracle"]["success"], bool)
+    for n in policies:
+        assert per[n]["seed"] == per["oracle"]["seed"], "chunks of different seeds"
+        a = np.array(per[n]["success"], bool)
+        p, pf = float(a.mean()), float(a[feas].mean()) if feas.any() else float("nan")
+        d = paired_difference(a, o)
+        res[n] = {"success": p, "se": se(p, N), "success_feasible": pf, "se_feasible": se(pf, int(feas.sum())),
+                  "ratio_to_oracle": p / float(o.mean()) if o.any() else float("nan"),
+                  "paired_minus_oracle": d.difference, "paired_se": d.standard_error}
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m gripper_twin.env.paired_eval", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--chunk", type=int, default=100)
+    ap.add_argument("--sim-to-real", action="store_true")
+    ap.add_argument("--combine-only", action="store_true")
+    a = ap.parse_args(argv)
+    if not a.combine_only:
+        run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real)
+    print(json.dumps(combine(a.out), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
