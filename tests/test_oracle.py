@@ -214,3 +214,30 @@ def test_paired_eval_combines_only_chunks_every_policy_has(tmp_path):
     assert s["success"] == 1.0 and s["success_feasible"] == 1.0 and s["ratio_to_oracle"] == 2.0
     assert s["paired_minus_oracle"] == 0.5 and s["paired_se"] == pytest.approx(math.sqrt((0.5 - 0.25) / 2))
     assert r["oracle"]["success_feasible"] == 1.0 and r["oracle"]["se"] == pytest.approx(0.5 / math.sqrt(2))
+
+
+def test_slip_controller_ratchets_its_force_target_by_the_documented_rule(env):
+    """SlipController's target: unchanged before the lift (base below 2 mm, whatever the object height), then
+    fraction0 + per_mm·(s_f − s0) with s_f the filtered lag, never lowered; capped at fmax."""
+    from gripper_twin.env.baselines import SlipController
+
+    env.reset(seed=0, options=dict(randomize=False))
+    c = SlipController(fraction0=0.5, per_mm=0.2, fmax=0.8, s0=5e-4, smooth=0.5)
+    c.reset(env)
+    obs = np.zeros(16, np.float32)
+    obs[15] = 1.0
+    obs[8] = -0.005                 # object 5 mm low while the base is down: not a slip
+    c(obs)
+    assert c.fraction == 0.5 and c.slip == 0.0
+    obs[13], obs[8] = 0.010, 0.010 - 0.0025      # lifted, lagging 2.5 mm: s_f = 1.25 mm, then 1.875 mm
+    c(obs)
+    assert c.slip == pytest.approx(1.25e-3, rel=1e-5) and c.fraction == pytest.approx(0.5 + 0.2 * 0.75, rel=1e-4)
+    c(obs)
+    assert c.fraction == pytest.approx(0.5 + 0.2 * 1.375, rel=1e-4)
+    obs[8] = 0.010                  # the lag vanishes: the filtered slip decays, the target stays
+    c(obs)
+    assert c.fraction == pytest.approx(0.5 + 0.2 * 1.375, rel=1e-4)
+    obs[8] = 0.010 - 0.02           # a large lag: capped
+    for _ in range(5):
+        c(obs)
+    assert c.fraction == 0.8

@@ -77,6 +77,40 @@ class ScriptedController:
         return np.array([self.u], dtype=np.float32)
 
 
+class SlipController(ScriptedController):
+    """:class:`ScriptedController` whose force target rises when the object slips (observations only).
+
+    Slip is the object's lag behind the base, s = (base height) − (object height) (observation entries 13 and
+    8, m), low-pass filtered, s_f ← (1 − ``smooth``)·s_f + ``smooth``·s, and read only while the base is above
+    ``lifted_m`` (before the lift both are zero up to noise). The force fraction is ratcheted up (never lowered
+    within an episode):
+
+        fraction = max(fraction, min(``fmax``, ``fraction0`` + ``per_mm``·(s_f − ``s0``)/1 mm))
+
+    so an object that starts to slide is squeezed harder (up to ``fmax`` × its force limit) while one that
+    holds keeps the low target that leaves the largest margin to the limit. Everything else (approach,
+    integral force regulation, release) is the scripted controller's. The defaults were chosen on the
+    held-out seeds 10⁶ … 10⁶ + 99 among three settings (README, Gymnasium environment)."""
+
+    def __init__(self, fraction0: float = 0.55, per_mm: float = 0.3, fmax: float = 0.9, s0: float = 5e-4,
+                 smooth: float = 0.5, lifted_m: float = 2e-3, **kw):
+        super().__init__(fraction=fraction0, **kw)
+        self.fraction0, self.per_mm, self.fmax = float(fraction0), float(per_mm), float(fmax)
+        self.s0, self.smooth, self.lifted_m = float(s0), float(smooth), float(lifted_m)
+
+    def reset(self, env, seed=None):
+        super().reset(env, seed)
+        self.fraction, self.slip = self.fraction0, 0.0
+
+    def __call__(self, obs):
+        base = float(obs[13])
+        if base > self.lifted_m and not self.discrete:
+            self.slip += self.smooth * (base - float(obs[OBS_OBJECT_Z]) - self.slip)
+            if self.slip > self.s0:
+                self.fraction = max(self.fraction, min(self.fmax, self.fraction0 + self.per_mm * (self.slip - self.s0) * 1e3))
+        return super().__call__(obs)
+
+
 class RandomController:
     """Uniform random actions from the env's action space (seeded per episode)."""
 
@@ -246,7 +280,7 @@ def trained_policy_path():
 
 
 def load_policy(spec: str):
-    """``scripted``, ``random``, ``oracle`` (privileged, :class:`gripper_twin.env.oracle.OracleController`),
+    """``scripted``, ``slip`` (:class:`SlipController`), ``random``, ``oracle`` (privileged, :class:`gripper_twin.env.oracle.OracleController`),
     ``trained`` (the shipped CEM policy, :func:`trained_policy_path`) or a file written by ``gripper-twin train``
     (.npz: CEM, .zip: SB3)."""
     from pathlib import Path
@@ -257,11 +291,14 @@ def load_policy(spec: str):
         return OracleController()
     if spec == "scripted":
         return ScriptedController()
+    if spec == "slip":
+        return SlipController()
     if spec == "random":
         return RandomController()
     p = trained_policy_path() if spec == "trained" else Path(spec)
     if not p.is_file():
-        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'random', 'trained' or an existing policy file")
+        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'slip', 'random', 'trained', 'oracle' or an existing "
+                             "policy file")
     from .train import load_trained
 
     return load_trained(p)

@@ -331,8 +331,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
     draws. Observation noise and force latency change only what the controller sees: rewards and episode ends
     use the true state. `get_state()` / `set_state(state)` snapshot and restore everything (MuJoCo's state,
     the model fields the episode wrote, the env's variables and buffers, the rng): an episode can be replayed
-    or branched from any step, bit for bit. :mod:`gripper_twin.env.oracle` labels episodes feasible or not and
-    has a privileged planner.
+    or branched from any step, bit for bit. :mod:`gripper_twin.env.oracle` labels episodes feasible (its
+    privileged planner found a schedule that succeeds), infeasible (a stated necessary condition fails) or
+    undecided.
 
     ## Episode End
     ### Termination
