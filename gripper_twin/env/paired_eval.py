@@ -2,7 +2,7 @@
 
 ``python -m gripper_twin.env.paired_eval --out DIR [--episodes 1000] [--sim-to-real]`` runs, per chunk of
 ``--chunk`` seeds from 10⁶, the oracle (with its three-class labels, :func:`gripper_twin.env.oracle.label_episode`),
-the shipped policy (``trained``) and the scripted controller on the same seeds, writing one JSON per policy and
+the shipped CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
 chunk (:meth:`EvalResult.per_episode`). :func:`combine` reads the chunks complete for every policy and reports
 each policy's success ± binomial SE, its success on the planner-feasible episodes, and its paired difference
 to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
@@ -18,7 +18,7 @@ import numpy as np
 
 from .compare import paired_difference
 
-POLICIES = ("oracle", "trained", "scripted")
+POLICIES = ("oracle", "trained", "scripted", "slip")
 
 
 def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = False, seed: int = 1_000_000,
@@ -43,10 +43,11 @@ def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = 
             os.replace(tmp, f)
 
 
-def combine(out, policies=POLICIES) -> dict:
-    """The table from the chunks present for every policy (module doc)."""
+def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
+    """The table from the chunks present for every policy (module doc), those starting at ``from_seed`` or later."""
     out = Path(out)
     starts = sorted({int(p.stem.split("_")[-1]) for p in out.glob("oracle_*.json")})
+    starts = [s for s in starts if s >= from_seed]
     starts = [s for s in starts if all((out / f"{n}_{s}.json").exists() for n in policies)]
     per = {n: {"seed": [], "success": [], "label": []} for n in policies}
     for s in starts:
@@ -85,10 +86,13 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--sim-to-real", action="store_true")
     ap.add_argument("--combine-only", action="store_true")
+    ap.add_argument("--from-seed", type=int, default=0, help="combine only the chunks from this seed on")
+    ap.add_argument("--policies", default=",".join(POLICIES), help="comma-separated (default: all four)")
     a = ap.parse_args(argv)
+    pol = tuple(p.strip() for p in a.policies.split(","))
     if not a.combine_only:
-        run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real)
-    print(json.dumps(combine(a.out), indent=1))
+        run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, policies=pol)
+    print(json.dumps(combine(a.out, pol, a.from_seed), indent=1))
     return 0
 
 
