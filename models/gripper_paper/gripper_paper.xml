@@ -147,7 +147,7 @@
     </body>
     <body name="object" pos="0 0 0.109128609" gravcomp="1">
       <freejoint name="object"/>
-      <geom name="object" type="box" size="0.01 0.01 0.01" mass="0.01" friction="0.8 0.005 0.0001" priority="1" condim="3" contype="0" conaffinity="1" solref="0.002 1" solimp="0.99 0.9999 0.0005 0.5 2" material="object"/>
+      <geom name="object" type="box" size="0.01 0.01 0.01" mass="0.01" friction="0.8 0.005 0.0001" priority="1" condim="3" contype="0" conaffinity="1" solref="-1000000 -2000" solimp="0.99 0.9999 0.0005 0.5 2" material="object"/>
     </body>
 
   </worldbody>
