@@ -29,17 +29,20 @@ class Calibration:
     wall_s: float
 
 
-def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: int = 2) -> Calibration:
+def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: int = 2,
+              method: str = "gauss-newton") -> Calibration:
     """Calibrate ``model`` (a path or :class:`ModelFile`) against ``data`` (paths or :class:`Dataset`) by
     fitting the model-file keys ``fit_keys``; ``program``: a program file for every data set (None: the
-    default experiment of each, see :mod:`.experiment`); ``loss``: least_squares' loss."""
+    default experiment of each, see :mod:`.experiment`); ``loss``: least_squares' loss; ``method``: the optimiser
+    (:func:`.fit.fit`: "gauss-newton" with the FE tangent's sensitivities, or "trf", the earlier finite-difference
+    ``least_squares``)."""
     t0 = time.perf_counter()
     mf = model if isinstance(model, ModelFile) else load_model_file(model)
     sets = [d if isinstance(d, Dataset) else read_csv(d) for d in data]
     exps = [experiment_for(d, program, steps) for d in sets]
     params = parameters(mf, list(fit_keys))
     fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)))
-    fr = fit(fm, params, loss)
+    fr = fit(fm, params, loss, method=method)
     rep = analyse(fr)
     values = hold_unidentified(fr, rep)
     if values != fr.values and not _same_fit(fm, fr, values):

@@ -13,8 +13,17 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
+from ..fe.linsolve import thread_limit
 from ..model_file import ModelFile, model_from_tables
+from . import sensitivity
 from .experiment import Experiment, build_program
+
+FD_STEP = 1e-4            # forward-difference step in the fit coordinates (relative 1e-4 in log space)
+SENSITIVITY_STEP = 1e-4   # central-difference step of the residual in the fit coordinates
+
+
+def _values(params, x) -> dict:
+    return {p.key: p.from_x(float(xi)) for p, xi in zip(params, x)}
 
 
 def _make_solver(model):
@@ -85,3 +94,45 @@ class ForwardModel:
             self.runs += 1
             out.append(response_of(res, exp, mf.scales, mf.model))
         return out
+
+    def predict_and_jacobian(self, params, x, fd_step: float = FD_STEP, delta: float = SENSITIVITY_STEP):
+        """Predictions at the fit coordinates ``x`` of ``params`` and their derivatives d(prediction)/dx, one
+        (rows × parameters) array per experiment. Columns of :data:`.sensitivity.SENSITIVE_KEYS` come from the
+        tangent (:mod:`.sensitivity`) when the run is path independent; the others from forward differences of
+        whole runs with step ``fd_step`` in x."""
+        x = np.asarray(x, float)
+        values = _values(params, x)
+        mf = self.model_file(values)
+        tangent = [j for j, p in enumerate(params) if p.key in sensitivity.SENSITIVE_KEYS]
+        pert = {}
+        for j in tangent:
+            ends = []
+            for sign in (1.0, -1.0):
+                xj = x.copy()
+                xj[j] += sign * delta
+                ends.append(self.model_file(_values(params, xj)))
+            pert[j] = ends
+        preds, jacs, need_fd = [], [], set(j for j in range(len(params)) if j not in tangent)
+        for exp in self.experiments:
+            prog = build_program(exp, mf.scales, mf.width_m)
+            solver = self._solver(mf.model)
+            res = solver.run(prog, keep_states=bool(tangent))
+            self.runs += 1
+            preds.append(response_of(res, exp, mf.scales, mf.model))
+            J = np.full((len(exp.data), len(params)), np.nan)
+            if tangent and sensitivity.applicable(res, exp, solver.initial_state().niti):
+                g0 = mf.scales.G_MAE_Pa
+                per = [(mp.model, build_program(exp, mp.scales, mp.width_m), mp.scales.G_MAE_Pa / g0,
+                        mm.model, build_program(exp, mm.scales, mm.width_m), mm.scales.G_MAE_Pa / g0, 2.0 * delta)
+                       for mp, mm in (pert[j] for j in tangent)]
+                with thread_limit(mf.model.solver.threads):
+                    J[:, tangent] = sensitivity.response_sensitivities(solver, res, exp, mf.scales, per)
+            else:
+                need_fd.update(tangent)
+            jacs.append(J)
+        for j in sorted(need_fd):
+            xj = x.copy()
+            xj[j] += fd_step
+            for J, p0, p1 in zip(jacs, preds, self.predict(_values(params, xj))):
+                J[:, j] = (p1 - p0) / fd_step
+        return preds, jacs

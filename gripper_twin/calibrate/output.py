@@ -28,6 +28,8 @@ def summary(cal) -> dict:
         "combinations": [{"name": c.name, "exponents": c.exponents, "value": c.value, "ci95": [c.lo, c.hi]}
                          for c in rep.combinations],
         "unidentified_directions": rep.unidentified,
+        "unidentified_bounds": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in b.items()}
+                                for b in rep.unidentified_bounds],
         "singular_values": rep.singular_values.tolist(),
         "correlation": [[None if not math.isfinite(v) else float(v) for v in row] for row in rep.correlation],
         "residual_variance": rep.residual_variance, "dof": rep.dof, "rms_weighted_residual": rep.rms_weighted,

@@ -2,7 +2,10 @@
 
 Covariance of the fit coordinates x: C = s² (JᵀJ)⁺ with s² = Σ r² / (n - p) (residual variance) and J the
 Jacobian of the weighted residuals. Identifiability: the SVD J = U S Vᵀ; a direction v_k with
-S_k / S_max < ``rtol`` does not change the residuals, so the parameters cannot be separated along it. Then only
+S_k / S_max < ``rtol`` does not change the residuals, so the parameters cannot be separated along it; nor
+can they along one whose 95 % half-width t·s/S_k is longer than the bound box along it (the data say less
+than the bounds; :func:`.gauss_newton.identifiable`). Such a direction is reported with that half-width
+(its bound) and the box length. Then only
 the combinations along the other right singular vectors are reported, each with its interval; in log
 coordinates a combination Σ a_i ln p_i is the product Π p_i^a_i (a pure field sweep of a magnetic beam fixes
 M_r / G: exponents +1, -1), named with exponents rounded to halves when they are that close.
@@ -17,8 +20,7 @@ import numpy as np
 from scipy import stats
 
 from .fit import FitResult
-
-RTOL = 1e-3   # singular-value ratio below which a direction is not identifiable
+from .gauss_newton import RTOL, box_extent, identifiable as _identifiable_directions
 
 
 @dataclass
@@ -43,6 +45,9 @@ class Report:
     identifiable: bool
     combinations: list = field(default_factory=list)   # when not every parameter is identifiable
     unidentified: list = field(default_factory=list)   # null directions {"key": component}
+    # per null direction: its name, its 95 % half-width t·s/S_k in fit coordinates (inf: unseen) and the
+    # length of the bound box along it, which the half-width exceeds (or S_k < rtol·S_max)
+    unidentified_bounds: list = field(default_factory=list)
     residual_variance: float = 0.0
     dof: int = 0
     rms_weighted: float = 0.0
@@ -65,7 +70,9 @@ def analyse(fr: FitResult, rtol: float = RTOL) -> Report:
     dof = max(n - p, 1)
     s2 = float(r @ r) / dof
     U, S, Vt = np.linalg.svd(J, full_matrices=False)
-    keep = S > rtol * S[0] if S.size and S[0] > 0 else np.zeros(p, bool)
+    lo = np.array([pa.to_x(pa.lo) for pa in params])
+    hi = np.array([pa.to_x(pa.hi) for pa in params])
+    keep = _identifiable_directions(S, Vt, math.sqrt(s2), dof, lo, hi, rtol)
     Sinv = np.where(keep, 1.0 / np.where(S > 0, S, 1.0), 0.0)
     C = s2 * (Vt.T * Sinv ** 2) @ Vt
     sd = np.sqrt(np.maximum(np.diag(C), 0.0))
@@ -84,6 +91,10 @@ def analyse(fr: FitResult, rtol: float = RTOL) -> Report:
     if not identifiable:
         log = all(pa.log for pa in params)
         rep.unidentified = [{pa.key: float(v) for pa, v in zip(params, row)} for row in null]
+        for k in np.flatnonzero(~keep):
+            half = t * math.sqrt(s2) / S[k] if S[k] > 0 else math.inf
+            rep.unidentified_bounds.append({"name": _name(params, Vt[k], log)[0], "half_width_95": float(half),
+                                            "box": box_extent(Vt[k], lo, hi), "singular_value_ratio": float(S[k] / S[0])})
         for k in np.flatnonzero(keep):
             name, ex = _name(params, Vt[k], log)
             a = np.array([ex[pa.key] for pa in params])

@@ -35,6 +35,9 @@ def run_calibrate(args) -> int:
                                                         "  (not identifiable alone: held at the start's direction)"))
     for c in rep.combinations:
         print(f"  identifiable: {c.name} = {c.value:.6g}  (95 % {c.lo:.6g} .. {c.hi:.6g})")
+    for b in rep.unidentified_bounds:
+        print(f"  not identifiable: {b['name']}  (95 % half-width {b['half_width_95']:.3g} in the fit coordinates, "
+              f"the bounds span {b['box']:.3g} along it)")
     if args.out:
         print(f"wrote {write_calibrated(cal, args.out)}")
     if args.plot:
