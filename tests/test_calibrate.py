@@ -261,3 +261,153 @@ def test_fe_prediction_upper_half():
     p_lo, p_hi = (fm.predict({"mae.remanent_magnetization_kA_m": v})[0] for v in (lo, hi))
     assert np.all(p_lo <= exact) and np.all(exact <= p_hi)
     assert exact[-1] / 50.0 > 0.3   # the upper half is well outside the linear regime (tip deflection > 0.3 L)
+
+
+# ------------------------------------------------------------------ the optimiser and its Jacobian (round 4)
+
+
+BILAYER_TINY = {"solver.mesh": "10,1,2", "solver.order": 2}   # the paper finger with its NiTi layer, 20 cells
+
+
+def _params(mf, keys):
+    from gripper_twin.calibrate.parameters import parameters
+
+    return parameters(mf, keys)
+
+
+@pytest.mark.parametrize("response", ["tip_deflection_mm", "tip_rotation_deg"])
+def test_tangent_sensitivities_match_finite_differences(response):
+    """The direct sensitivities (one back-substitution with the FE tangent per parameter) equal central
+    differences of whole FE runs, for the MAE modulus (which also changes the field unit), M_r and the NiTi
+    modulus, on the bi-layer finger."""
+    from gripper_twin.calibrate.parameters import held_with
+
+    mf = load_model_file(PAPER, BILAYER_TINY)
+    keys = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m", "niti.E_A_MPa"]
+    d = Dataset("d.csv", "field", response, np.array([40.0, 120.0]), np.ones(2), None, "0")
+    fm = ForwardModel(mf, [experiment_for(d)], held_with(mf, keys))
+    ps = _params(mf, keys)
+    x0 = np.array([p.to_x(p.start) for p in ps])
+    runs = fm.runs
+    (pred,), (J,) = fm.predict_and_jacobian(ps, x0)
+    assert fm.runs - runs == 1            # the Jacobian came without extra FE runs
+    h = 1e-3
+    for j in range(len(ps)):
+        ends = []
+        for sgn in (1, -1):
+            xj = x0.copy()
+            xj[j] += sgn * h
+            ends.append(fm.predict({p.key: p.from_x(v) for p, v in zip(ps, xj)})[0])
+        fd = (ends[0] - ends[1]) / (2 * h)
+        assert np.allclose(J[:, j], fd, rtol=1e-5, atol=1e-8 * np.abs(fd).max()), (keys[j], J[:, j], fd)
+
+
+def test_sensitivities_fall_back_to_differences_when_the_niti_transforms(tmp_path):
+    """Cooling through M_s makes the run path dependent: the tangent's sensitivities do not apply and the
+    Jacobian comes from whole runs (it still equals central differences)."""
+    from gripper_twin.calibrate import sensitivity
+
+    prog = tmp_path / "cool.toml"
+    prog.write_text('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
+                    '[[segments]]\nname = "field"\nsteps = 1\nfield_kA_m = 40.0\n'
+                    '[[segments]]\nname = "cool"\nsteps = 2\ntemperature_K = 300.0\n')
+    mf = load_model_file(PAPER, BILAYER_TINY)
+    d = Dataset("d.csv", "temperature", "tip_deflection_mm", np.array([313.0, 300.0]), np.ones(2), None, "0")
+    exp = experiment_for(d, str(prog))
+    fm = ForwardModel(mf, [exp])
+    ps = _params(mf, ["mae.remanent_magnetization_kA_m"])
+    x0 = np.array([ps[0].to_x(ps[0].start)])
+    solver = fm._solver(mf.model)
+    from gripper_twin.calibrate.experiment import build_program
+
+    res = solver.run(build_program(exp, mf.scales, mf.width_m), keep_states=True)
+    assert not sensitivity.applicable(res, exp, solver.initial_state().niti)
+    (pred,), (J,) = fm.predict_and_jacobian(ps, x0)
+    h = 1e-3
+    ends = [fm.predict({ps[0].key: ps[0].from_x(x0[0] + s * h)})[0] for s in (1, -1)]
+    assert np.allclose(J[:, 0], (ends[0] - ends[1]) / (2 * h), rtol=1e-3)
+
+
+class _LinearLog:
+    """pred = A @ ln(values) + b: a linear least-squares problem in the fit coordinates (log space)."""
+
+    def __init__(self, A, b, y, keys):
+        self.A, self.b, self.keys = A, b, keys
+        self.experiments = [_Exp(Dataset("l", "field", "tip_deflection_mm", np.arange(len(y), dtype=float), y,
+                                         np.ones(len(y)), ""), "field")]
+        self.runs = 0
+
+    def predict(self, values):
+        self.runs += 1
+        return [self.A @ np.log([values[k] for k in self.keys]) + self.b]
+
+
+def test_gauss_newton_solves_a_linear_problem_in_one_step_and_keeps_the_null_direction():
+    """Linear in the fit coordinates: the optimum is numpy's least-squares solution after one step; with two
+    equal columns the direction (1, -1) is not identifiable, the fit keeps the start's component along it and
+    the report names the product of the two."""
+    rng = np.random.default_rng(3)
+    keys = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m"]
+    A = rng.standard_normal((8, 2))
+    y = A @ np.log([700.0, 300.0]) + 0.1 * rng.standard_normal(8)
+    params = [Parameter(keys[0], 1000.0, 100.0, 10000.0), Parameter(keys[1], 200.0, 20.0, 2000.0)]
+    fr = fit(_LinearLog(A, 0.0, y, keys), params)
+    assert np.allclose(fr.x, np.linalg.lstsq(A, y, rcond=None)[0], rtol=0, atol=1e-6)
+    assert fr.nfev == 2
+    A2 = np.c_[A[:, 0], A[:, 0]]
+    y = A2 @ np.log([700.0, 300.0]) + 0.1 * rng.standard_normal(8)
+    fr = fit(_LinearLog(A2, 0.0, y, keys), params)
+    x0 = np.log([1000.0, 200.0])
+    assert abs((fr.x - x0) @ np.array([1.0, -1.0])) < 1e-9   # no step along the null direction
+    rep = analyse(fr)
+    assert not rep.identifiable and len(rep.combinations) == 1 and len(rep.unidentified_bounds) == 1
+    c = rep.combinations[0]
+    assert c.exponents == {keys[0]: 1.0, keys[1]: 1.0}
+    ls = np.linalg.lstsq(A[:, :1], y, rcond=None)[0][0]      # the fitted ln(G M_r)
+    assert math.isclose(math.log(c.value), ls, abs_tol=1e-6)
+    assert rep.unidentified_bounds[0]["half_width_95"] > rep.unidentified_bounds[0]["box"]
+
+
+def test_bilayer_sweep_converges_in_few_evaluations():
+    """The speed benchmark's case on a coarse mesh: the bi-layer finger, 12 fields, fitting (G, M_r). At 313 K the
+    NiTi carries the bending and G is practically unidentifiable: the fit takes at most 5 forward evaluations
+    (FE runs, each with its Jacobian) instead of walking the flat direction, names one combination, and its
+    interval contains the combination's value at the parameters that generated the data."""
+    mf = load_model_file(PAPER, BILAYER_TINY)
+    truth = {"mae.shear_modulus_kPa": 1200.0, "mae.remanent_magnetization_kA_m": 220.0}
+    d = _synthetic(mf, truth, np.linspace(10, 120, 12), noise=0.02, seed=1)
+    cal = calibrate(mf, [d], list(truth))
+    assert cal.fit.nfev <= 5 and cal.fit.runs <= 5, (cal.fit.nfev, cal.fit.runs)
+    rep = cal.report
+    assert not rep.identifiable and len(rep.combinations) == 1
+    c = rep.combinations[0]
+    value = math.prod(truth[k] ** e for k, e in c.exponents.items())
+    assert c.lo <= value <= c.hi and c.exponents["mae.remanent_magnetization_kA_m"] == 1.0
+    assert rep.unidentified_bounds[0]["half_width_95"] > rep.unidentified_bounds[0]["box"]
+
+
+def test_recovery_benchmark_few_trials():
+    """The FE recovery benchmark (python -m gripper_twin.calibrate.benchmark recovery), 4 trials on a coarse mesh,
+    a dead weight then 4 fields, 1-5 % noise: G and M_r inside their 95 % intervals in at least 3 of 4 trials each
+    (P >= 0.986 each at the nominal coverage)."""
+    from gripper_twin.calibrate.benchmark import recovery
+
+    r = recovery(4, mesh="10,1,2", fields=[10.0, 25.0, 40.0, 60.0])
+    assert min(r["hits"].values()) >= 3, r
+
+
+def test_reused_finger_matches_a_fresh_one():
+    """The forward model keeps one finger (mesh, patterns, PARDISO analyses) across parameter sets without
+    releasing its factorisations (the earlier workaround for an MKL crash, fixed in linsolve's thread handling):
+    alternating parameter sets give the predictions of a finger built fresh for each."""
+    mf = load_model_file(PAPER, BILAYER_TINY)
+    d = Dataset("d.csv", "field", "tip_deflection_mm", np.array([30.0, 90.0]), np.ones(2), None, "0")
+    fm = ForwardModel(mf, [experiment_for(d)])
+    sets = [{"mae.shear_modulus_kPa": g, "mae.remanent_magnetization_kA_m": m} for g, m in
+            ((1000.0, 245.0), (2500.0, 120.0), (1000.0, 245.0), (600.0, 400.0))]
+    reused = [fm.predict(v)[0] for v in sets]
+    assert len(fm._solvers) == 1
+    for v, y in zip(sets, reused):
+        fresh = ForwardModel(mf, [experiment_for(d)]).predict(v)[0]
+        assert np.allclose(y, fresh, rtol=1e-7, atol=0), (v, y, fresh)
+    assert np.allclose(reused[0], reused[2], rtol=1e-7, atol=0)

@@ -71,16 +71,12 @@ class ForwardModel:
         return model_from_tables(tables, {**self.fixed, **{k: float(v) for k, v in values.items()}})
 
     def _solver(self, model):
+        """The finger of ``model``'s geometry and solver settings, built once and given ``model``'s materials: the
+        mesh, bases, sparsity patterns and PARDISO's symbolic analyses are reused across parameter sets."""
         key = (model.geometry, model.solver)
         s = self._solvers.get(key)
         if s is None:
             s = self._solvers[key] = _make_solver(model)
-        elif s.model != model:
-            # materials change between evaluations; the mesh and bases depend on geometry/solver only. The linear
-            # solvers' factorisations are released (a fresh PARDISO analysis per parameter set: reusing it across
-            # parameter sets crashed MKL in the CLI run of the README example)
-            if hasattr(s, "close"):
-                s.close()
         s.model = model
         return s
 

@@ -2,7 +2,8 @@
 
 Each iteration takes the weighted residuals r and their Jacobian J at x, and the SVD J = U S Vᵀ. A direction
 v_k with S_k < ``rtol``·S_max, or whose 95 % interval is longer than the bound box along it (:func:`identifiable`,
-the report's test at the optimum), is one the data do not decide: the step is the minimum-norm Gauss–Newton step dx = −Σ_k v_k (u_kᵀ r) / S_k over the others, so
+the report's test at the optimum, with the residual the linearised problem would leave), is one the data do not
+decide: the step is the minimum-norm Gauss–Newton step dx = −Σ_k v_k (u_kᵀ r) / S_k over the others, so
 nothing moves along an unidentifiable direction (the start's component is kept, as the report says) and the
 optimiser never walks a flat valley. The standard deviation of the fit along v_k is σ_k = s / S_k with
 s² = Σ r² / (n − p), so the step along v_k is |u_kᵀ r| / s of them: the iteration has converged when every
@@ -94,7 +95,11 @@ def gauss_newton(resid_jac, x0, lo, hi, loss: str = "linear", tau: float = TAU, 
         U, S, Vt = np.linalg.svd(Js, full_matrices=False)
         n, p = Js.shape
         s = max(float(np.sqrt(rs @ rs / max(n - p, 1))), 1e-12)
-        keep = identifiable(S, Vt, s, n - p, lo, hi, rtol)
+        # the statistical test uses the residual the linearised problem would leave (far from the optimum the
+        # current residual is mostly misfit, not noise)
+        seen = S > rtol * S[0] if S.size and S[0] > 0 else np.zeros(len(S), bool)
+        left = max(float(rs @ rs) - float(np.sum((U[:, seen].T @ rs) ** 2)), 0.0)
+        keep = identifiable(S, Vt, max(float(np.sqrt(left / max(n - p, 1))), 1e-12), n - p, lo, hi, rtol)
         g = U[:, keep].T @ rs
         dx = -(Vt[keep].T @ (g / S[keep]))
         step = np.clip(x + dx, lo, hi) - x
