@@ -275,16 +275,19 @@ def _params(mf, keys):
     return parameters(mf, keys)
 
 
-@pytest.mark.parametrize("response", ["tip_deflection_mm", "tip_rotation_deg"])
-def test_tangent_sensitivities_match_finite_differences(response):
+@pytest.mark.parametrize("response, dimension", [("tip_deflection_mm", 2), ("tip_rotation_deg", 2),
+                                                 ("tip_deflection_mm", 3)])
+def test_tangent_sensitivities_match_finite_differences(response, dimension):
     """The direct sensitivities (one back-substitution with the FE tangent per parameter) equal central
     differences of whole FE runs, for the MAE modulus (which also changes the field unit), M_r and the NiTi
-    modulus, on the bi-layer finger."""
+    modulus, on the bi-layer finger (2-D, and the 3-D finger on one row of elements)."""
     from gripper_twin.calibrate.parameters import held_with
 
-    mf = load_model_file(PAPER, BILAYER_TINY)
-    keys = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m", "niti.E_A_MPa"]
-    d = Dataset("d.csv", "field", response, np.array([40.0, 120.0]), np.ones(2), None, "0")
+    over = BILAYER_TINY if dimension == 2 else {"solver.dimension": 3, "solver.mesh": "10,1,2,1"}
+    mf = load_model_file(PAPER, over)
+    keys = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m", "niti.E_A_MPa"][:3 if dimension == 2 else 2]
+    fields = np.array([40.0, 120.0]) if dimension == 2 else np.array([120.0])
+    d = Dataset("d.csv", "field", response, fields, np.ones(len(fields)), None, "0")
     fm = ForwardModel(mf, [experiment_for(d)], held_with(mf, keys))
     ps = _params(mf, keys)
     x0 = np.array([p.to_x(p.start) for p in ps])

@@ -4,7 +4,9 @@ A parameter set is applied to the model file's SI tables (``apply_overrides``), 
 model and its scales (a fitted shear modulus changes the stress and field units), and every experiment's
 program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
 solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
-the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D; tested in 2-D).
+the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D).
+:meth:`ForwardModel.predict_and_jacobian` adds d(prediction)/d(fit coordinate) from the FE tangent
+(:mod:`.sensitivity`) or, where that does not apply, from finite differences of whole runs.
 """
 from __future__ import annotations
 

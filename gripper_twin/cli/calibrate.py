@@ -14,6 +14,8 @@ def add_calibrate_args(p) -> None:
                                                     "default a quasi-static field sweep at 90 deg, 313 K")
     p.add_argument("--fit", required=True, metavar="NAME[,NAME...]", help="model-file keys to fit, e.g. "
                    "mae.shear_modulus_kPa,mae.remanent_magnetization_kA_m")
+    p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
+                   help="2: plane strain, 3: the finite-width 3-D finger (overrides the file's solver.dimension)")
     p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="least_squares loss")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and the 95-percent band")
@@ -24,8 +26,11 @@ def run_calibrate(args) -> int:
     from ..calibrate import calibrate
     from ..calibrate.output import plot, summary, write_calibrated
 
+    from ..model_file import load_model_file
+
     keys = [k.strip() for k in args.fit.split(",") if k.strip()]
-    cal = calibrate(args.model, args.data, keys, program=args.program, loss=args.loss)
+    model = args.model if args.dimension is None else load_model_file(args.model, {"solver.dimension": args.dimension})
+    cal = calibrate(model, args.data, keys, program=args.program, loss=args.loss)
     rep = cal.report
     print(f"calibrated {', '.join(keys)} against {sum(len(e.data) for e in cal.experiments)} points "
           f"({cal.fit.nfev} evaluations, {cal.wall_s:.1f} s); weighted RMS residual {rep.rms_weighted:.3g}")
