@@ -414,3 +414,24 @@ def test_reused_finger_matches_a_fresh_one():
         fresh = ForwardModel(mf, [experiment_for(d)]).predict(v)[0]
         assert np.allclose(y, fresh, rtol=1e-7, atol=0), (v, y, fresh)
     assert np.allclose(reused[0], reused[2], rtol=1e-7, atol=0)
+
+
+def test_robust_loss_discounts_an_outlier_closed_form():
+    """soft_l1 (iteratively reweighted Gauss-Newton): one data point 30 % off (10 sigma) pulls the linear fit of
+    (G, M_r) away from the generating values; the robust fit stays within 3 % of them."""
+    truth = {"mae.shear_modulus_kPa": G_TRUE, "mae.remanent_magnetization_kA_m": MR_TRUE}
+    xs = {"field": np.linspace(1, 12, 12), "force": np.array([0.5, 1.0, 1.5])}
+    exps = [_Exp(Dataset(k, "field", "tip_deflection_mm", x, np.ones(len(x)), None, ""), k) for k, x in xs.items()]
+    ys = _EulerBernoulli(exps).predict(truth)
+    rng = np.random.default_rng(0)
+    noisy = [y * (1 + 0.01 * rng.standard_normal(len(y))) for y in ys]
+    noisy[0][5] *= 1.3
+    exps = [_Exp(Dataset(e.kind, "field", "tip_deflection_mm", e.data.x, y, 0.03 * np.abs(y0), ""), e.kind)
+            for e, y, y0 in zip(exps, noisy, ys)]
+    params = [Parameter("mae.shear_modulus_kPa", 700.0, 300.0, 3000.0),
+              Parameter("mae.remanent_magnetization_kA_m", 300.0, 80.0, 800.0)]
+    err = {}
+    for loss in ("linear", "soft_l1"):
+        fr = fit(_EulerBernoulli(exps), params, loss=loss)
+        err[loss] = max(abs(fr.values[k] / truth[k] - 1) for k in truth)
+    assert err["soft_l1"] < 0.03 and err["soft_l1"] < 0.5 * err["linear"], err
