@@ -435,3 +435,26 @@ def test_robust_loss_discounts_an_outlier_closed_form():
         fr = fit(_EulerBernoulli(exps), params, loss=loss)
         err[loss] = max(abs(fr.values[k] / truth[k] - 1) for k in truth)
     assert err["soft_l1"] < 0.03 and err["soft_l1"] < 0.5 * err["linear"], err
+
+
+def test_forward_failures_along_every_step_raise_one_line():
+    """A forward model that fails (ConvergenceError) at every point but the start: the fit refuses loudly instead
+    of returning the start as a minimum."""
+    from gripper_twin.errors import ConvergenceError
+
+    keys = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m"]
+    A = np.random.default_rng(0).standard_normal((6, 2))
+    model = _LinearLog(A, 0.0, A @ np.log([700.0, 300.0]), keys)
+    start = np.log([1000.0, 200.0])
+    good = model.predict
+
+    def predict(values):
+        if not np.allclose(np.log([values[k] for k in keys]), start, rtol=0, atol=1e-3):
+            raise ConvergenceError("Newton failed in segment 'p3'")
+        return good(values)
+
+    model.predict = predict
+    params = [Parameter(keys[0], 1000.0, 100.0, 10000.0), Parameter(keys[1], 200.0, 20.0, 2000.0)]
+    with pytest.raises(ConvergenceError, match="no point along the step") as e:
+        fit(model, params)
+    assert "\n" not in str(e.value) and "Newton failed" in str(e.value)

@@ -10,7 +10,8 @@ s² = Σ r² / (n − p), so the step along v_k is |u_kᵀ r| / s of them: the i
 component of the (bound-clipped) step is below ``tau`` σ_k (default 0.05: the remaining error moves the 95 %
 interval by under 3 % of its half-width), or the step is below 1e-10 in the fit coordinates. A step that
 does not lower the cost is halved (at most ``max_halvings`` times; an FE failure at the trial point counts as
-no decrease); if none lowers it, x is a minimum to the resolution of the forward model and is returned.
+no decrease); if none lowers it, x is a minimum to the resolution of the forward model and is returned,
+unless the forward model failed at one of the trial points (then :class:`ConvergenceError`, one line).
 
 Robust losses (those of ``scipy.optimize.least_squares`` with f_scale = 1: cost ½ Σ ρ(r²)) by iteratively
 reweighted least squares: r and J scaled by √ρ′(r²) at each iterate.
@@ -107,7 +108,7 @@ def gauss_newton(resid_jac, x0, lo, hi, loss: str = "linear", tau: float = TAU, 
         if sd <= tau or np.abs(step).max() <= XTOL:
             return GaussNewtonResult(x, r, Js, cost, n_eval, it, f"converged: step {sd:.2g} standard deviations "
                                      f"(tolerance {tau:g}) after {it} iterations")
-        lam, accepted = 1.0, False
+        lam, accepted, failure = 1.0, False, None
         for _ in range(max_halvings + 1):
             if n_eval >= max_evaluations:
                 raise ConvergenceError(f"calibration did not converge in {max_evaluations} evaluations of the forward "
@@ -116,14 +117,18 @@ def gauss_newton(resid_jac, x0, lo, hi, loss: str = "linear", tau: float = TAU, 
             try:
                 rt, Jt = resid_jac(xt)
                 ct = 0.5 * float(rho(loss, rt * rt)[0].sum())
-            except ConvergenceError:
-                ct = np.inf
+            except ConvergenceError as e:
+                ct, failure = np.inf, failure or e
             n_eval += 1
             if np.isfinite(ct) and ct <= cost:
                 x, r, J, accepted = xt, rt, Jt, True
                 break
             lam *= 0.5
         it += 1
+        if not accepted and failure is not None:
+            # no trial point lowered the cost and the forward model failed at some: not a minimum, a failure
+            raise ConvergenceError(f"calibration stopped: no point along the step ({sd:.3g} standard deviations) "
+                                   f"lowered the cost and the forward model failed at one: {failure}")
         if not accepted:
             return GaussNewtonResult(x, r, Js, cost, n_eval, it, "converged: no step along the Gauss–Newton direction "
                                      "lowers the cost (a minimum to the resolution of the forward model)")

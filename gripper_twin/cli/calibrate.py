@@ -16,7 +16,7 @@ def add_calibrate_args(p) -> None:
                    "mae.shear_modulus_kPa,mae.remanent_magnetization_kA_m")
     p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
                    help="2: plane strain, 3: the finite-width 3-D finger (overrides the file's solver.dimension)")
-    p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="least_squares loss")
+    p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="loss of the least squares (robust ones by reweighting)")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and the 95-percent band")
     add_json_arg(p)
