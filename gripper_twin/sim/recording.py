@@ -81,6 +81,7 @@ class RerunGraspRecorder:
             raise ParameterError("rerun recording needs gripper_twin.replay (and rerun-sdk)") from None
         self.rec = SimRecorder(path, every=every, force_scale=0.02, app_id="gripper_twin_grasp")
         self._reader = None
+        self._phase = None
         self.path = path
 
     def begin(self, sim):
@@ -91,18 +92,19 @@ class RerunGraspRecorder:
         self.rec.log_geometry(mujoco_geoms(sim.model))
 
     def log(self, sim, phase: str):
-        if not self.rec.due():
-            self.rec.log_frame(float(sim.data.time))
+        rec = self.rec
+        if rec.live and phase != self._phase:     # a live stream gets each finished phase at once
+            rec.flush()
+        self._phase = phase
+        if not rec.due():
+            rec.log_frame(0.0)     # not due: only advances the counter
             return
-        from ..replay.sim import mujoco_frame
-
         fc = self._reader.read(sim.data)
         scalars = {"field/kA_m": sim.scales.field_to_kA_m(sim.H)}
         scalars.update({f"grip/normal_{F}_N": c.normal_N for F, c in fc.items()})
         if sim.object_body >= 0:
             scalars["object/z_mm"] = 1e3 * float(sim.data.xpos[sim.object_body, 2])
-        fr = mujoco_frame(sim.model, sim.data, scalars=scalars)
-        self.rec.log_frame(fr["time"], fr["bodies"], fr["contacts"], fr["forces"], fr["scalars"])
+        rec.log_mujoco(sim.model, sim.data, scalars=scalars)
 
     def end(self, sim, result):
         self.rec.close()
