@@ -237,7 +237,10 @@ def require_finger(mf, what: str, *, design=None, finger=None) -> None:
 
     from ..errors import ParameterError
 
-    check_dimension(mf.model, what)
+    if design is None:
+        check_dimension(mf.model, what)
+    else:
+        require_table_dimension(mf, what, design)
     if finger is not None:
         h = mf.scales.h_m
         pairs = [("geometry.thickness_mm", h * 1e3, finger.thickness_m * 1e3),
@@ -255,6 +258,28 @@ def require_finger(mf, what: str, *, design=None, finger=None) -> None:
         if why:
             raise ParameterError(f"{what}: the model file differs from the surrogate table's finger in {why}; "
                                  "build a table for it (gripper-twin surrogate build --model FILE --out DIR) and pass it")
+
+
+def require_table_dimension(mf, what: str, design) -> None:
+    """Refuse (one line, exit 2) a model file whose ``solver.dimension`` is not the surrogate table's, or a 3-D
+    table for another width: a 2-D table is per unit width, a 3-D one is the whole finger at its own width."""
+    import math
+
+    from ..errors import ParameterError
+
+    dim, tdim = mf.model.solver.dimension, getattr(design, "dimension", 2)
+    if dim != tdim:
+        hint = ("the 3-D table models/paper_finger_3d (or build one: gripper-twin surrogate build --model FILE "
+                "--dimension 3)" if dim == 3 else "a 2-D table (default models/paper_finger) or --dimension 3")
+        raise ParameterError(f"{what}: the model file has solver.dimension = {dim} but the surrogate table is "
+                             f"{tdim}-D (stiffness {design.stiffness_basis.replace('_', ' ')}); use {hint}")
+    if tdim == 3:
+        w_file = mf.model.geometry.width
+        if w_file is None or not math.isclose(w_file, design.width, rel_tol=1e-6):
+            h_mm = mf.scales.h_m * 1e3
+            raise ParameterError(f"{what}: the model file's geometry.width_mm = "
+                                 f"{'none' if w_file is None else f'{w_file * h_mm:.6g}'} but the 3-D surrogate table is "
+                                 f"for {design.width * h_mm:.6g} mm; build a 3-D table for that width")
 
 
 def parse_mesh(text: str | None, option: str = "--mesh"):

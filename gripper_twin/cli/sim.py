@@ -26,6 +26,9 @@ def _design_args(p):
                    choices=STIFFNESS_MODES,
                    help="joint stiffness rule (default calibrated: C_yy, C_θθ = FE; tip-rotation: uniform k = N/C_θθ)")
     p.add_argument("--width-mm", type=float, default=None, help="finger width in mm (default: the model file's, else 10)")
+    p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
+                   help="surrogate of the plane-strain finger × width (2, default) or of the 3-D finger at its width "
+                        "(3; default table models/paper_finger_3d); overrides the model file's solver.dimension")
     add_model_file_arg(p, "the surrogate table")
 
 
@@ -65,6 +68,10 @@ def _design_from_args(args):
         fd["width_m"] = args.width_mm * 1e-3
     if fd != base.finger.__dict__:
         kw["finger"] = FingerSpec(**fd)
+    if _dimension(args) == 3 and "surrogate" not in kw and base.surrogate is None:
+        from ..surrogate import default_table_path
+
+        kw["surrogate"] = str(default_table_path(3))     # the scene then names its (3-D) table
     if hasattr(args, "object") and base.object is not None:
         od = dict(base.object.__dict__)
         if args.object is not None:
@@ -93,18 +100,35 @@ def _H_program(args, design):
 
 
 def _model_file(args):
-    """The ``--model`` file alone (the sim options such as ``--steps`` are physics steps, not FE knobs)."""
+    """The ``--model`` file with ``--width-mm`` / ``--dimension`` (the sim options such as ``--steps`` are physics
+    steps, not FE knobs)."""
     import argparse
 
-    return model_file_from_args(argparse.Namespace(model=args.model))
+    return model_file_from_args(argparse.Namespace(model=args.model, width_mm=getattr(args, "width_mm", None),
+                                                   dimension=getattr(args, "dimension", None)))
+
+
+def _dimension(args) -> int | None:
+    """The surrogate's dimension asked for: ``--dimension``, else the model file's ``solver.dimension``, else None."""
+    if getattr(args, "dimension", None) is not None:
+        return args.dimension
+    if getattr(args, "model", None):
+        return _model_file(args).model.solver.dimension
+    return None
 
 
 def _surrogate(args, design):
-    from ..surrogate import Surrogate, load
+    """The surrogate table: ``--table``, else the design's, else the shipped one of the dimension asked for (3: the
+    3-D finger at 10 mm, ``models/paper_finger_3d``). A model file must be the table's finger and dimension."""
+    from ..surrogate import Surrogate, default_table_path, load
 
-    table = load(getattr(args, "table", None) or design.surrogate)
+    dim = _dimension(args)
+    path = getattr(args, "table", None) or design.surrogate or (default_table_path(dim) if dim == 3 else None)
+    table = load(path)
     if getattr(args, "model", None):
         require_finger(_model_file(args), getattr(args, "command", "grasp"), design=table.spec.design)
+    elif dim is not None and dim != table.spec.design.dimension:
+        raise ParameterError(f"--dimension {dim} but the surrogate table {path} is {table.spec.design.dimension}-D")
     return Surrogate(table)
 
 
@@ -159,7 +183,9 @@ def run_grasp(args) -> int:
         recorder = make_recorder(rrd)
     res = grasp_run(sim=sim, H_grip_kA_m=args.field, ramp_s=args.ramp_s, hold_s=args.hold_s, log=log, recorder=recorder)
     w = design.finger.width_m
-    print(f"grip force: {res.grip_force_N:.3f} N per finger (mean normal force; "
+    how = ("3-D surrogate: the finite-width finger" if sur.dimension == 3
+           else "2-D surrogate: plane strain per unit width × width")
+    print(f"grip force ({how}): {res.grip_force_N:.3f} N per finger (mean normal force; "
           + ", ".join(f"{F}: {fc.normal_N:.3f} N" for F, fc in res.fingers.items())
           + f") at {args.field:g} kA/m for {w * 1e3:g} mm wide fingers; object "
           + ("HELD" if res.held else "NOT HELD") + f" (slip {res.slip_m * 1e3:.3f} mm, weight {res.weight_N:.3f} N, "
@@ -172,7 +198,8 @@ def run_grasp(args) -> int:
         save_png(render(sim.model, sim.data, camera="front"), args.png)
         log(f"wrote {args.png}")
     if args.json:
-        write_json(args.json, res.to_dict())
+        write_json(args.json, {**res.to_dict(), "surrogate_dimension": sur.dimension,
+                               "stiffness_basis": sur.stiffness_basis, "width_mm": w * 1e3})
     deliver_recording(args, rrd, "gripper_twin_grasp")
     return 0
 

@@ -5,7 +5,8 @@ MuJoCo has no magnetic forces. The field acts through the FE surrogate of the pr
 
 * rest angles ``model.qpos_spring``: the chain fitted to the FE centreline at H (:mod:`gripper_twin.sim.chain`),
   so that a free finger settles on the FE shape;
-* joint stiffnesses ``model.jnt_stiffness``: k_SI = k̄·G_MAE·h²·width (k̄ per unit width, dimensionless), with k̄
+* joint stiffnesses ``model.jnt_stiffness``: k_SI = k̄·G_MAE·h²·width (k̄ per unit width, dimensionless, from a
+  2-D table; from a 3-D table k̄ is the whole finger's at the table's width, k_SI = k̄·G_MAE·h³), with k̄
   from one of five rules (``GripperDesign.stiffness``):
 
   - ``"calibrated"`` (default, :func:`~gripper_twin.sim.chain.stiffness_calibrated`):
@@ -122,8 +123,13 @@ class SurrogateCoupling:
         self.fit = CentrelineFit(self.layout, surrogate.table.centreline_x)
         self.mode = d.stiffness
         self.zeta = d.damping_ratio
-        self.k_scale = d.finger.G_MAE_Pa * d.finger.thickness_m ** 2 * d.finger.width_m   # N·m per (dimensionless k̄)
-        self.couple_per_area = fd.mae.Mr * (1.0 - fd.h_N)
+        # k̄ is in the table's basis: per unit width (2-D table, W = w/h) or the whole finger (3-D table at its own
+        # width, W = 1; another finger width is refused). N·m per (dimensionless k̄): G_MAE·h³·W
+        h = d.finger.thickness_m
+        W = fd.width_factor(d.finger.width_m, h, "MuJoCo finger width_m")
+        self.k_scale = d.finger.G_MAE_Pa * h ** 3 * W
+        # the magnetic couple per unit length in the same basis as k̄ (per width, or times w/h for a 3-D table)
+        self.couple_per_area = fd.mae.Mr * (1.0 - fd.h_N) * (fd.width if fd.stiffness_basis == "total" else 1.0)
         self.fingers = tuple(d.fingers)
         self.jid, self.qadr, self.dadr, self.h_sign = {}, {}, {}, {}
         N = self.layout.N

@@ -241,10 +241,11 @@ def neutral_axis(fe_design) -> float:
 
 
 def check_against_table(design: GripperDesign, table) -> None:
-    """The SI finger must be the surrogate's finger: same l/h and h_N."""
+    """The SI finger must be the surrogate's finger: same l/h and h_N, and for a 3-D table the same width."""
     fd = table.spec.design
     if not math.isclose(design.finger.slenderness, fd.length, rel_tol=1e-6):
         raise ParameterError(f"finger length/thickness = {design.finger.slenderness:g} but the surrogate table was built "
                              f"for l/h = {fd.length:g}; change length_m/thickness_m or use a matching table")
     if not math.isclose(design.finger.h_N, fd.h_N, rel_tol=1e-6, abs_tol=1e-9):
         raise ParameterError(f"finger h_N = {design.finger.h_N:g} but the surrogate table was built for h_N = {fd.h_N:g}")
+    fd.width_factor(design.finger.width_m, design.finger.thickness_m, "MuJoCo finger width_m")   # a 3-D table: same width

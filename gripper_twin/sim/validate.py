@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..units import Scales
 from .design import GripperDesign
 
@@ -259,6 +260,9 @@ class ValidationReport:
 def validate(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELDS, blocked_fields=None,
              check_grip_force: bool = True, log=print) -> ValidationReport:
     """All three checks; ``check_grip_force`` also runs :func:`gripper_twin.fe.grip.grip_force` at 90 kA/m."""
+    if sur.table.spec.design.dimension != 2:
+        raise ParameterError("sim validate compares the MuJoCo fingers with the 2-D (per unit width) FE finger; a 3-D "
+                             "surrogate table is not wired into it yet: use a 2-D table (--dimension 2)")
     t0 = time.perf_counter()
     design = design or GripperDesign()
     log = log or (lambda *a: None)

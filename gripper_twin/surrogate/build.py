@@ -43,13 +43,16 @@ def column_tasks(spec: SurrogateSpec) -> list[tuple[int, int]]:
 def compute_column(spec_dict: dict, i: int, j: int, H_values=None) -> dict:
     """FE column at (H_program[i], retention[j]); H_values defaults to the spec's H grid."""
     from ..fe.program import LoadState, Program, Segment, paper_program
+    from ..fe.finger3d import make_finger
     from ..fe.response import centreline, centreline_probe, tip_compliance
-    from ..fe.solver import Cantilever
 
     spec = SurrogateSpec.from_dict(spec_dict)
     d = spec.design
     t0 = time.perf_counter()
-    c = Cantilever(d.model())
+    c = make_finger(d.model())
+    # the FE compliance is per unit width (loads are forces per width, in 2-D and 3-D); a 3-D table stores the
+    # stiffness of the whole finger: K_total = K_per_width · w (w in h), see FingerDesign.stiffness_basis
+    k_factor = d.width if d.stiffness_basis == "total" else 1.0
     Hp, r = spec.H_program[i], spec.retention[j]
     prog = paper_program(H=Hp, steps=d.steps, field_steps=d.field_steps)
     if r < 1.0:
@@ -69,7 +72,7 @@ def compute_column(spec_dict: dict, i: int, j: int, H_values=None) -> dict:
                 state = res.final_state
             ux, uy, rot = c.tip_kinematics(state.u)
             out["tip"][k] = (ux, uy, rot)
-            out["stiffness"][k] = np.linalg.inv(tip_compliance(c, state))
+            out["stiffness"][k] = np.linalg.inv(tip_compliance(c, state)) * k_factor
             out["centreline"][k] = centreline(c, state, probe)
     out["wall_s"] = time.perf_counter() - t0
     out["newton_iterations"] = c.counters.newton
@@ -92,8 +95,10 @@ def _save_part(path: Path, col: dict):
 
 
 def build(spec: SurrogateSpec, out_dir, workers: int = 1, scheduler: str | None = None, progress: bool = True,
-          check_points: int = 0, log=print) -> SurrogateTable:
-    """Compute all columns (skipping finished parts), assemble and save ``<out_dir>/surrogate.npz``."""
+          check_points: int = 0, log=print, extra_meta: dict | None = None) -> SurrogateTable:
+    """Compute all columns (skipping finished parts), assemble and save ``<out_dir>/surrogate.npz``.
+
+    ``extra_meta``: provenance added to the table's JSON (e.g. the model file and its SHA-256)."""
     out_dir = Path(out_dir)
     tasks = column_tasks(spec)
     todo = [(i, j) for i, j in tasks if not _part_path(out_dir, spec, i, j).is_file()]
@@ -128,9 +133,10 @@ def build(spec: SurrogateSpec, out_dir, workers: int = 1, scheduler: str | None 
     table.meta.update({
         "gripper_twin_version": __version__, "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
         "python": platform.python_version(), "build_wall_s": wall, "workers": workers if not scheduler else f"dask:{scheduler}",
-        "columns": len(tasks), "units": "dimensionless (h = 1, G_MAE = 1, H in sqrt(G_MAE/mu0))",
+        "columns": len(tasks), "units": units_text(spec), "stiffness_basis": spec.design.stiffness_basis,
         "how_to_rebuild": f"gripper-twin surrogate build --out {_display(out_dir)} --design {_display(out_dir / 'design.json')}",
     })
+    table.meta.update(extra_meta or {})
     atomic_write_bytes(out_dir / "design.json", json.dumps(spec.to_dict(), indent=2).encode())
     if check_points:
         from .check import check
@@ -138,6 +144,17 @@ def build(spec: SurrogateSpec, out_dir, workers: int = 1, scheduler: str | None 
         table.meta["accuracy"] = check(table, n_points=check_points, progress=progress, log=log)
     table.save(out_dir / "surrogate.npz")
     return table
+
+
+def units_text(spec: SurrogateSpec) -> str:
+    """The table's units, as stated in its provenance."""
+    base = "dimensionless (h = 1, G_MAE = 1, H in sqrt(G_MAE/mu0))"
+    d = spec.design
+    if d.stiffness_basis == "total":
+        return (base + f"; 3-D finger of width w = {d.width:g} h: stiffness of the whole finger, K = K_per_width·w "
+                "(force/displacement in G_MAE·h, force/rotation in G_MAE·h², moment/rotation in G_MAE·h³; "
+                "SI: K·G_MAE·h^(1+a_i+a_j), no width factor)")
+    return base + "; plane strain: stiffness per unit width (SI: K·G_MAE·w·h^(a_i+a_j))"
 
 
 def _display(p: Path) -> str:

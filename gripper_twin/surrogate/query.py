@@ -144,6 +144,21 @@ class Surrogate:
         self.n_evaluations = 0   # counted queries (for "effects cost nothing" checks)
 
     @property
+    def dimension(self) -> int:
+        """2: a plane-strain table (stiffness per unit width); 3: a table of the 3-D finger at its width."""
+        return self.table.spec.design.dimension
+
+    @property
+    def stiffness_basis(self) -> str:
+        """``"per_width"`` (2-D) or ``"total"`` (3-D, the whole finger): see ``FingerDesign.stiffness_basis``."""
+        return self.table.spec.design.stiffness_basis
+
+    def width_factor(self, width_m: float | None, h_m: float, what: str = "the finger") -> float:
+        """Factor from this table's stiffness to the whole finger's (``FingerDesign.width_factor``): w/h for a
+        2-D table, 1 for a 3-D one (which refuses another width)."""
+        return self.table.spec.design.width_factor(width_m, h_m, what)
+
+    @property
     def ranges(self) -> dict:
         return {n: (float(g[0]), float(g[-1])) for n, g in zip(self.names, self.grids)}
 

@@ -35,18 +35,59 @@ class FingerDesign:
     mesh: str = "default"
     steps: int = 8          # temperature-stage steps of the programming protocol
     field_steps: int = 2    # steps of each programming field ramp
+    dimension: int = 2      # 2: plane strain (the table is per unit width); 3: the 3-D finger of this width
+    width: float | None = None  # finger width / h; required (and only allowed) with dimension 3
 
     def __post_init__(self):
-        Geometry(length=self.length, h_N=self.h_N)  # validates
+        Geometry(length=self.length, h_N=self.h_N, width=self.width)  # validates
         check_range("steps", self.steps, 1, 10000)
         check_range("field_steps", self.field_steps, 1, 10000)
+        if self.dimension not in (2, 3):
+            raise ParameterError(f"design dimension = {self.dimension!r}; allowed: 2, 3")
+        if (self.dimension == 3) != (self.width is not None):
+            raise ParameterError("design width: a 3-D design (dimension 3) needs a width > 0 (in h) and a 2-D one "
+                                 f"(plane strain, per unit width) has none; got dimension {self.dimension}, width "
+                                 f"{self.width!r}")
+        if isinstance(self.mesh, list):
+            object.__setattr__(self, "mesh", tuple(int(v) for v in self.mesh))
+
+    @property
+    def stiffness_basis(self) -> str:
+        """What the table's stiffness and forces refer to: ``"per_width"`` (2-D: G_MAE·h^(a_i+a_j) per unit
+        width, times a width for SI) or ``"total"`` (3-D: the whole finger of width ``width``, G_MAE·h^(1+a_i+a_j))."""
+        return "total" if self.dimension == 3 else "per_width"
+
+    def width_factor(self, width_m: float | None, h_m: float, what: str = "the finger") -> float:
+        """The factor W that turns this table's stiffness into the whole finger's, in G_MAE·h^(1+a_i+a_j):
+        per unit width (2-D) W = w/h of the finger ``width_m`` (required); a 3-D table is already for its own
+        width, W = 1, and refuses another ``width_m`` (None: its own). Raises ParameterError (one line)."""
+        if self.stiffness_basis == "per_width":
+            if width_m is None:
+                raise ParameterError(f"{what}: a plane-strain (2-D) surrogate table is per unit width; a finger width "
+                                     "is needed to turn it into newtons")
+            return width_m / h_m
+        own = self.width * h_m
+        if width_m is not None and not math.isclose(width_m, own, rel_tol=1e-6):
+            raise ParameterError(f"{what}: width {width_m * 1e3:.6g} mm, but the 3-D surrogate table is for a "
+                                 f"{own * 1e3:.6g} mm wide finger (its stiffness is the whole finger's, not per "
+                                 "width); build a 3-D table for that width (gripper-twin surrogate build --model FILE "
+                                 "--dimension 3 --width-mm W) or use a 2-D table")
+        return 1.0
 
     def model(self) -> Model:
-        return Model(geometry=Geometry(length=self.length, h_N=self.h_N), niti=self.niti, mae=self.mae,
-                     solver=SolverSettings(order=self.order, mesh=self.mesh))
+        return Model(geometry=Geometry(length=self.length, h_N=self.h_N, width=self.width), niti=self.niti,
+                     mae=self.mae, solver=SolverSettings(order=self.order, mesh=self.mesh, dimension=self.dimension))
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """As a dict; a 2-D design leaves out ``dimension`` and ``width`` (so 2-D tables and their column files
+        keep the keys and hashes they had before 3-D designs existed)."""
+        d = asdict(self)
+        if isinstance(d["mesh"], tuple):
+            d["mesh"] = list(d["mesh"])
+        if self.dimension == 2:
+            d.pop("dimension")
+            d.pop("width")
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "FingerDesign":

@@ -21,9 +21,12 @@ from .spec import SurrogateSpec
 ARRAYS = ("tip", "stiffness", "centreline", "centreline_x")
 
 
-def default_table_path() -> Path:
-    """The shipped surrogate of the paper's finger (h_N = 0.1, l = 10 h)."""
-    return data_path("models", "paper_finger", "surrogate.npz")
+def default_table_path(dimension: int = 2) -> Path:
+    """The shipped surrogate of the paper's finger (h_N = 0.1, l = 10 h): plane strain (2-D, per unit width) or
+    the 3-D finger at the model file's 10 mm width (``models/paper_finger_3d``)."""
+    if dimension not in (2, 3):
+        raise ParameterError(f"dimension = {dimension!r}; allowed: 2, 3")
+    return data_path("models", "paper_finger" if dimension == 2 else "paper_finger_3d", "surrogate.npz")
 
 
 class SurrogateFileError(ParameterError):
@@ -91,6 +94,11 @@ def load(path=None, verify: bool = True) -> SurrogateTable:
         raise SurrogateFileError(f"surrogate table {str(path)!r} cannot be read ({type(e).__name__}: {e}); "
                                  + rebuild_hint(path)) from None
     table = SurrogateTable(spec=spec, meta=meta, **arrays)
+    basis = meta.get("stiffness_basis", "per_width")   # tables from before 3-D designs are per unit width
+    if basis != spec.design.stiffness_basis:
+        raise SurrogateFileError(f"surrogate table {str(path)!r} says stiffness_basis = {basis!r} but its design is "
+                                 f"{spec.design.dimension}-D ({spec.design.stiffness_basis!r}): the metadata mixes a "
+                                 "per-width and a whole-finger table; " + rebuild_hint(path, meta))
     if verify:
         h = table.content_hash(meta["spec"])
         if h != meta.get("sha256"):
