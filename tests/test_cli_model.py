@@ -186,11 +186,17 @@ def test_dimension_3_runs_the_3d_finger_or_is_refused_never_2d(capsys):
 
 
 def test_stages_on_the_2d_surrogate_refuse_a_3d_model_file(capsys, tmp_path):
+    """A 3-D model file never runs on the plane-strain table: with the 2-D table named it is refused naming the key;
+    without a table it gets the shipped 3-D one (tests/test_surrogate3d.py)."""
+    from gripper_twin.surrogate import default_table_path
+
     p = tmp_path / "paper3d.toml"
     p.write_text(Path(PAPER).read_text().replace("dimension = 2 ", "dimension = 3 "))
-    assert main(["surrogate", "query", "--model", str(p)]) == 2
+    assert main(["surrogate", "query", "--model", str(p), "--table", str(default_table_path(2))]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "dimension 3 is not wired into surrogate query" in err[0], err
+    assert len(err) == 1 and "solver.dimension = 3 but the surrogate table is 2-D" in err[0], err
+    assert main(["surrogate", "query", "--model", str(p)]) == 0
+    assert "3-D table" in capsys.readouterr().out
 
 
 # ------------------------------------------------------------------ stages built on a table or a design

@@ -192,3 +192,32 @@ def test_shipped_3d_table_agrees_with_a_fresh_3d_fe_solve(sur3):
             assert abs(err[name] - row[name]) <= 2e-4, (hp, r, row["H"], name, err[name], row[name])
         assert uy == pytest.approx(row["tip_uy_fe"], rel=1e-5, abs=1e-6)
     assert math.isfinite(fe["wall_s"])
+
+
+# the README's smallest width effect on the paper finger's deflection, 3-D vs plane strain (`field_on`: +10 %)
+WIDTH_EFFECT_ON_DEFLECTION = 0.10
+
+
+@pytest.mark.slow
+def test_mujoco_grasp_on_the_3d_table_holds_and_its_force_per_width_is_plane_strains(sur2, sur3):
+    """The grasp of the 20 mm / 10 g box at 90 kA/m, driven by the 3-D table (force in N from the finite-width
+    finger, no width factor) and by the 2-D table (per width × 10 mm): both hold. A held tip's reaction to the
+    magnetic couple does not scale with the bending stiffness (clamped–clamped beam under a distributed couple:
+    the same end force for any uniform EI), so although the 10 mm finger is 10–24 % more compliant than plane
+    strain, its grip force must differ from plane strain's by less than the smallest of those width effects."""
+    from gripper_twin.sim.contact import grasp
+    from gripper_twin.sim.design import GripperDesign
+    from gripper_twin.sim.mjcf import build_scene
+    from gripper_twin.sim.simulator import GripperSim
+
+    res = {}
+    for dim, sur in ((2, sur2), (3, sur3)):
+        d = GripperDesign()
+        sim = GripperSim(build_scene(d, sur), sur)
+        res[dim] = grasp(sim=sim, H_grip_kA_m=90.0, ramp_s=0.2, hold_s=0.3, log=None)
+        assert res[dim].held, (dim, res[dim].slip_m)
+    ratio = res[3].grip_force_N / res[2].grip_force_N
+    assert abs(ratio - 1.0) < WIDTH_EFFECT_ON_DEFLECTION, ratio
+    # the 3-D coupling's joint stiffness is the table's whole-finger value × G h³ (no width), the 2-D one × G h² w
+    c3 = GripperSim(build_scene(GripperDesign(), sur3), sur3).coupling
+    assert c3.k_scale == pytest.approx(1e6 * 0.005 ** 3, rel=1e-12)
