@@ -221,3 +221,18 @@ def test_mujoco_grasp_on_the_3d_table_holds_and_its_force_per_width_is_plane_str
     # the 3-D coupling's joint stiffness is the table's whole-finger value × G h³ (no width), the 2-D one × G h² w
     c3 = GripperSim(build_scene(GripperDesign(), sur3), sur3).coupling
     assert c3.k_scale == pytest.approx(1e6 * 0.005 ** 3, rel=1e-12)
+
+
+def test_scene_run_with_the_3d_model_file_runs_on_the_3d_table(tmp_path):
+    """The paper's gripper scene with the 3-D model file runs on the 3-D table (a different grip force from the
+    2-D file's) and holds, its force within the width effect of plane strain's (see the grasp test)."""
+    import json
+
+    g = {}
+    for name, model in (("2d", MODEL_2D), ("3d", MODEL_3D)):
+        out = tmp_path / f"{name}.json"
+        assert main(["scene", "run", "--no-rerun", "--model", model, "--json", str(out)]) == 0
+        res = json.loads(out.read_text())
+        assert res["held"], name
+        g[name] = res["grip_force_N"]
+    assert g["3d"] != g["2d"] and abs(g["3d"] / g["2d"] - 1.0) < WIDTH_EFFECT_ON_DEFLECTION, g

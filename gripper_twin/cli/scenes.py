@@ -52,8 +52,9 @@ def run_scene(args) -> int:
     from ..scenes.run import run_scene as run
 
     path = Path(args.path) if args.path else envs_dir() / DEFAULT_SCENE
+    surrogate = None
     if args.model:
-        _check_model(args, path)
+        surrogate = _check_model(args, path)
     live = rerun_sink(args) != "file"
     if args.no_rerun:
         if live:
@@ -61,7 +62,7 @@ def run_scene(args) -> int:
         rerun = False
     else:
         rerun = recording_target(args, args.rerun, path.stem) if live else args.rerun
-    res = run(path, rerun=rerun, log=print)
+    res = run(path, rerun=rerun, log=print, surrogate=surrogate)
     print(res.summary())
     if args.json:
         write_json(args.json, res.to_dict())
@@ -69,9 +70,10 @@ def run_scene(args) -> int:
     return 0
 
 
-def _check_model(args, path) -> None:
+def _check_model(args, path):
     """Scenes build the paper's finger (at the scene's width) on their surrogate table: refuse a model file that
-    is another finger, naming the first differing key (never run the paper's finger in its place)."""
+    is another finger, naming the first differing key (never run the paper's finger in its place). A 3-D model
+    file on a scene without its own table runs on the shipped 3-D table (returned; None: the scene's own)."""
     from ..scenes.run import scene_design
     from ..scenes.schema import load_scene
     from ..surrogate import load
@@ -79,6 +81,16 @@ def _check_model(args, path) -> None:
 
     import argparse
 
-    design = scene_design(load_scene(path))
-    require_finger(model_file_from_args(argparse.Namespace(model=args.model)), "scene run", design=load(design.surrogate).spec.design,
-                   finger=design.finger)
+    from ..errors import ParameterError
+    from ..surrogate import Surrogate, default_table_path
+
+    spec = load_scene(path)
+    design = scene_design(spec)
+    mf = model_file_from_args(argparse.Namespace(model=args.model))
+    three = mf.model.solver.dimension == 3 and design.surrogate is None
+    table = load(default_table_path(3) if three else design.surrogate)   # a 3-D model file: the shipped 3-D table
+    if three and spec.programming.method == "fe":
+        raise ParameterError("scene run: programming.method = 'fe' runs the 2-D FE programming; with a 3-D model "
+                             "file use method = 'surrogate'")
+    require_finger(mf, "scene run", design=table.spec.design, finger=design.finger)
+    return Surrogate(table) if three else None
