@@ -185,7 +185,7 @@ def run_grasp(args) -> int:
     w = design.finger.width_m
     how = ("3-D surrogate: the finite-width finger" if sur.dimension == 3
            else "2-D surrogate: plane strain per unit width × width")
-    print(f"grip force ({how}): {res.grip_force_N:.3f} N per finger (mean normal force; "
+    print(f"grip force: {res.grip_force_N:.3f} N per finger ({how}; mean normal force; "
           + ", ".join(f"{F}: {fc.normal_N:.3f} N" for F, fc in res.fingers.items())
           + f") at {args.field:g} kA/m for {w * 1e3:g} mm wide fingers; object "
           + ("HELD" if res.held else "NOT HELD") + f" (slip {res.slip_m * 1e3:.3f} mm, weight {res.weight_N:.3f} N, "
