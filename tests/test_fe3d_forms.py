@@ -24,7 +24,7 @@ def _group(element):
     from gripper_twin.fe.finger3d import ELEMENT_CLASSES, INTORDER
     mesh, _ = make_mesh3d(GEO, (2, 1, 1, 1), element)
     basis = CellBasis(mesh, ELEMENT_CLASSES[element](), intorder=INTORDER[element])
-    return basis, make_group(basis, np.arange(mesh.t.shape[1]))
+    return basis, forms3d.make_group3(basis, np.arange(mesh.t.shape[1]))
 
 
 def _energy_density(law, k):
@@ -121,7 +121,7 @@ def test_linear_and_zhao_loads_share_the_torque_and_linear_is_its_antisymmetric_
     # tensor counterpart.
     basis, g = _group("hex2")
     ndof = 3 * basis.N
-    V = forms.dead_gradient_vectors(g, ndof)
+    V = forms.dead_gradient_vectors(make_group(basis, g.elements), ndof)   # (interleaved layout)
     M = forms.magnetization_vector(0.275, 0.4, 3)
     H = np.array([0.1, 0.25, 0.0])
     f_lin, f_zhao = (forms.magnetic_dead_load(k, V, M, H) for k in ("linear", "zhao"))

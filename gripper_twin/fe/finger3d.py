@@ -63,11 +63,13 @@ class Finger3D(Cantilever):
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
         self.ndof = 3 * self.basis.N
         is_niti = niti_elements(self.mesh, geo.h_N)
-        self.g_niti = make_group(self.basis, np.flatnonzero(is_niti))
-        self.g_mae = make_group(self.basis, np.flatnonzero(~is_niti))
+        # element groups in the component-major layout of the 3-D forms (forms3d.make_group3)
+        self.g_niti = forms3d.make_group3(self.basis, np.flatnonzero(is_niti))
+        self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
-        self.gradient_vectors = forms.dead_gradient_vectors(self.g_mae, self.ndof) if self.g_mae.n_elements else None
+        self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, self.g_mae.elements), self.ndof)
+                                 if self.g_mae.n_elements else None)   # (interleaved layout)
         L, w = geo.length, geo.width
         self.width_modelled = 0.5 * w if half else w
         tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))

@@ -10,16 +10,18 @@ tangent K[(a,i),(b,k)] = Σ_q W [material + geometric] is contracted without B m
   λ v_ai v_bk + a v_ak v_bi + δ_ik ∇N_a·(S + a C⁻¹) ∇N_b.
 
 The magnetic options ``linear`` and ``zhao`` are dead loads (constant vectors, :func:`.forms.dead_gradient_vectors`).
-Elements and dofs: any scikit-fem 3-D element; dofs interleaved (node a, component i) ↦ 3a + i.
+Elements and dofs: any scikit-fem 3-D element; global dofs interleaved (node a, component i) ↦ 3a + i, element
+arrays component-major (local index i·nb + a, :func:`make_group3`).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from . import kinematics as kin
 from . import mae
-from .assembly import ElementGroup
+from .assembly import ElementGroup, make_group
 
 
 def _cached(g: ElementGroup, name: str, make):
@@ -28,12 +30,31 @@ def _cached(g: ElementGroup, name: str, make):
     return g._cache[name]
 
 
-def _dNW_rows(g: ElementGroup) -> np.ndarray:
-    """(ne, nb, nq·3): W ∂_j N_a with rows a and columns (q, j)."""
+def make_group3(basis, elements: np.ndarray) -> ElementGroup:
+    """The element group of ``elements`` with its vector dofs in *component-major* order: local index
+    i·nb + a ↦ global dof 3a + i (node a, component i). The forms of this module work in that layout: every
+    product they take is then over whole contiguous blocks (no interleaved strides), and the scatter map,
+    built once from ``edofs``, puts the entries where the interleaved numbering wants them."""
+    g = make_group(basis, elements)
+    ne, m = g.edofs.shape
+    nb = m // 3
+    g = dataclasses.replace(g, edofs=np.ascontiguousarray(g.edofs.reshape(ne, nb, 3).transpose(0, 2, 1).reshape(ne, m)),
+                            _cache={})
+    g._cache["component_major"] = True
+    return g
+
+
+def _check_layout(g: ElementGroup):
+    if not g._cache.get("component_major"):
+        raise ValueError("forms3d needs a component-major element group (forms3d.make_group3)")
+
+
+def _dNW_cols(g: ElementGroup) -> np.ndarray:
+    """(ne, nq·3, nb): W ∂_J N_a with rows (q, J) and columns a (the residual's right factor)."""
     def make():
         ne, nq, nb, d = g.dN.shape
-        return np.ascontiguousarray((g.dN * g.W[:, :, None, None]).transpose(0, 2, 1, 3).reshape(ne, nb, nq * d))
-    return _cached(g, "dNW_rows3", make)
+        return np.ascontiguousarray((g.dN * g.W[:, :, None, None]).transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
+    return _cached(g, "dNW_cols3", make)
 
 
 def _dN_cols(g: ElementGroup) -> np.ndarray:
@@ -42,6 +63,11 @@ def _dN_cols(g: ElementGroup) -> np.ndarray:
         ne, nq, nb, d = g.dN.shape
         return np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
     return _cached(g, "dN_cols3", make)
+
+
+def _dNt(g: ElementGroup) -> np.ndarray:
+    """(ne, nq, 3, nb): ∂_J N_a with the derivative index first (left-multiplied by F or F⁻ᵀ gives w, v)."""
+    return _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
 
 
 #: cache the per-point products ∇N_a·∇N_b of a group up to this size (bytes); larger groups recompute them
@@ -53,8 +79,7 @@ def _gradient_dots(g: ElementGroup) -> np.ndarray:
     if "gradient_dots" in g._cache:
         return g._cache["gradient_dots"]
     ne, nq, nb, _ = g.dN.shape
-    dNt = _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
-    P = np.matmul(g.dN, dNt).reshape(ne, nq, nb * nb)
+    P = np.matmul(g.dN, _dNt(g)).reshape(ne, nq, nb * nb)
     if P.nbytes <= GRADIENT_DOTS_CACHE_BYTES:
         g._cache["gradient_dots"] = P
     return P
@@ -83,8 +108,10 @@ class Kinematics3:
 
 
 def group_kinematics3(g: ElementGroup, u: np.ndarray) -> Kinematics3:
-    ue = u[g.edofs].reshape(g.n_elements, -1, 3)
-    Hu = kin.displacement_gradient(ue, g.dN)
+    """F, E, det F at the quadrature points of a component-major group (:func:`make_group3`)."""
+    _check_layout(g)
+    ue = u[g.edofs].reshape(g.n_elements, 3, -1)          # (ne, 3, nb): rows are components
+    Hu = np.matmul(ue[:, None], g.dN)                     # Hu[e,q,i,J] = Σ_a ue[e,i,a] ∂_J N_a
     F = kin.deformation_gradient(Hu)
     return Kinematics3(F=F, E=kin.green_lagrange3(Hu), detF=kin.det3(F))
 
@@ -99,12 +126,6 @@ def second_piola3(law, k: Kinematics3):
     raise TypeError(f"unknown 3-D law {law!r}")
 
 
-def _swap_ik(M: np.ndarray, nb: int) -> np.ndarray:
-    """M[(a,k),(b,i)] rearranged to rows (a,i), columns (b,k)."""
-    ne = M.shape[0]
-    return M.reshape(ne, nb, 3, nb, 3).transpose(0, 1, 4, 3, 2).reshape(ne, 3 * nb, 3 * nb)
-
-
 def _scalar_block(g: ElementGroup, A: np.ndarray) -> np.ndarray:
     """Σ_q ∇N_a·A_q ∇N_b (ne, nb, nb) for a per-point 3×3 matrix A (ne, nq, 3, 3) that includes the weights."""
     ne, nq, nb, d = g.dN.shape
@@ -112,12 +133,25 @@ def _scalar_block(g: ElementGroup, A: np.ndarray) -> np.ndarray:
     return np.matmul(X.transpose(0, 2, 1, 3).reshape(ne, nb, nq * d), _dN_cols(g))
 
 
+def _rows(P: np.ndarray) -> np.ndarray:
+    """(ne, nq, 3, 3) → (ne, 3, nq·3): rows i, columns (q, J)."""
+    ne, nq = P.shape[:2]
+    return P.transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3)
+
+
 def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent: bool = True,
                               want_abs: bool = True):
-    """((residual, |terms|) element vectors (ne, 3·nb), tangent matrices (ne, 3·nb, 3·nb) or None).
+    """((residual, |terms|) element vectors (ne, 3·nb), tangent matrices (ne, 3·nb, 3·nb) or None), in the
+    component-major layout of :func:`make_group3` (row i·nb + a).
 
     |terms| = Σ_q W (|F||S|)_ij |∂_j N_a| bounds what the residual sums (its round-off floor is eps·|terms|;
-    None unless ``want_abs``)."""
+    None unless ``want_abs``).
+
+    The tangent K[(i,a),(k,b)] = α w_ai w_bk + β w_ak w_bi + δ_ik D_ab (+ the SVK term G b_ik ∇N_a·∇N_b) is
+    built from one batched product M = Σ_q W w wᵀ of the (3·nb × nq) matrices w (two when α, β vary per
+    point): the β term is M with the component indices of row and column exchanged, a transpose of whole
+    (nb × nb) blocks; D and the b_ik term are added block by block (9 block additions, no element loop)."""
+    _check_layout(g)
     ne, nq, nb, d = g.dN.shape
     m = 3 * nb
     if isinstance(law, NeoHooke3):
@@ -125,50 +159,48 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
     else:
         S = second_piola3(law, k)
     P = np.matmul(k.F, S)
-    re = np.matmul(_dNW_rows(g), np.swapaxes(P, -1, -2).reshape(ne, nq * 3, 3)).reshape(ne, m)
+    re = np.matmul(_rows(P), _dNW_cols(g)).reshape(ne, m)
     re_abs = None
     if want_abs:
         Pabs = np.matmul(np.abs(k.F), np.abs(S))
-        rows_abs = _cached(g, "dNW_rows3_abs", lambda: np.abs(_dNW_rows(g)))
-        re_abs = np.matmul(rows_abs, np.swapaxes(Pabs, -1, -2).reshape(ne, nq * 3, 3)).reshape(ne, m)
+        cols_abs = _cached(g, "dNW_cols3_abs", lambda: np.abs(_dNW_cols(g)))
+        re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m)
     if not want_tangent:
         return (re, re_abs), None
     W = g.W
     if isinstance(law, NeoHooke3):
-        w = np.matmul(g.dN, Finv).reshape(ne, nq, m)        # v_a = F⁻ᵀ ∇N_a
-        alphaW = law.lam * W
-        betaW = a_nh * W
-        Ci = np.matmul(Finv, np.swapaxes(Finv, -1, -2))
-        A = W[..., None, None] * S + betaW[..., None, None] * Ci
+        F_left = np.swapaxes(Finv, -1, -2)                 # v_a = F⁻ᵀ ∇N_a
+        alpha, beta = law.lam, a_nh
+        A = W[..., None, None] * S + (beta * W)[..., None, None] * np.matmul(Finv, np.swapaxes(Finv, -1, -2))
     else:
-        w = np.matmul(g.dN, np.swapaxes(k.F, -1, -2)).reshape(ne, nq, m)   # w_a = F ∇N_a
-        alphaW = np.broadcast_to(law.lam, (ne, nq)) * W
-        betaW = np.broadcast_to(law.G, (ne, nq)) * W
+        F_left = k.F                                        # w_a = F ∇N_a
+        alpha, beta = law.lam, law.G
         A = W[..., None, None] * S
-    wt = np.ascontiguousarray(w.transpose(0, 2, 1))
-    if isinstance(law, Hooke3) and np.ndim(law.lam) == 0 and np.ndim(law.G) == 0:
-        # uniform λ, G (the MAE): one product serves both terms
-        Mw = np.matmul(wt, w * W[..., None])
-        ke = float(law.lam) * Mw
-        ke += float(law.G) * _swap_ik(Mw, nb)
+    w = np.matmul(F_left, _dNt(g)).reshape(ne, nq, m)     # w[e, q, (i, a)]
+    wt = w.transpose(0, 2, 1)
+    if np.ndim(alpha) == 0 and np.ndim(beta) == 0:          # uniform moduli (the SVK MAE): one product
+        M = np.matmul(wt, w * W[..., None])
+        ke = M * float(alpha)
+        Mb, sb = M, float(beta)
     else:
-        ke = np.matmul(wt, w * alphaW[..., None])
-        ke += _swap_ik(np.matmul(wt, w * betaW[..., None]), nb)
-    ke5 = ke.reshape(ne, nb, 3, nb, 3)
+        ke = np.matmul(wt, w * (np.broadcast_to(alpha, (ne, nq)) * W)[..., None])
+        Mb, sb = np.matmul(wt, w * (np.broadcast_to(beta, (ne, nq)) * W)[..., None]), 1.0
+    ke5 = ke.reshape(ne, 3, nb, 3, nb)
+    ke5 += sb * Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)   # β w_ak w_bi: blocks (i,k) ← (k,i)
     if isinstance(law, NeoHooke3):
         Kd = _scalar_block(g, A)
         for i in range(3):
-            ke5[:, :, i, :, i] += Kd
+            ke5[:, i, :, i, :] += Kd
     else:  # SVK: the G b_ik ∇N_a·∇N_b part (b = F Fᵀ) on each block, the geometric part on the diagonal ones
         b = np.matmul(k.F, np.swapaxes(k.F, -1, -2))
+        betaW = np.broadcast_to(law.G, (ne, nq)) * W
         coef = np.stack([betaW * b[..., i, j] for i, j in kin.SYM6], axis=1)          # (ne, 6, nq)
-        P = _gradient_dots(g)
-        Kb = np.matmul(coef, P).reshape(ne, 6, nb, nb)
+        Kb = np.matmul(coef, _gradient_dots(g)).reshape(ne, 6, nb, nb)
         Kg = _scalar_block(g, A)
         for c, (i, j) in enumerate(kin.SYM6):
             if i == j:
-                ke5[:, :, i, :, i] += Kb[:, c] + Kg
+                ke5[:, i, :, i, :] += Kb[:, c] + Kg
             else:
-                ke5[:, :, i, :, j] += Kb[:, c]
-                ke5[:, :, j, :, i] += Kb[:, c]
+                ke5[:, i, :, j, :] += Kb[:, c]
+                ke5[:, j, :, i, :] += Kb[:, c]
     return (re, re_abs), ke
