@@ -10,25 +10,34 @@ The tip is the centre of the end face (x = l, y = h/2, z = 0). Loads and reactio
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ParameterError
 from . import forms, forms3d, niti
-from .assembly import ReducedScatter, make_group
+from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
+from .krylov import LaggedKrylovSolver
+from .linsolve import LinearSolveError
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
 from .params import Model
 from .program import LoadState
 from .results import NodalFields
-from .solver import Cantilever, Counters, SolverState
+from .solver import Cantilever, SolverState
 
 #: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 2×2×2 for the reduced-integration
 #: 20-node one ("hex20r", Abaqus' C3D20R), 4 points for the P2 tetrahedron
 INTORDER = {"hex2": 5, "hex20": 5, "hex20r": 3, "tet2": 2}
 ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": ElementHexS2, "tet2": ElementTetP2}
+
+
+#: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
+LINEAR_MODES = ("auto", "direct", "krylov")
+#: "auto" takes the lagged Krylov solver from this many dofs (README "The 3-D finger", speed)
+KRYLOV_MIN_DOFS = 12_000
 
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
@@ -41,12 +50,19 @@ class Finger3D(Cantilever):
     element: "hex20r" (20-node serendipity hexahedra with 2×2×2 Gauss points, default: the cheapest for a given
     tip error, README), "hex20" (the same, 3×3×3 points), "hex2" (27-node hexahedra) or "tet2" (10-node
     tetrahedra) on the same structured grid.
+
+    linear: how Newton's linear systems are solved: "direct" (a factorisation per Newton iteration, as in
+    2-D), "krylov" (:class:`~.krylov.LaggedKrylovSolver`: CG preconditioned by the factorisation of an earlier
+    tangent) or "auto" (krylov from :data:`KRYLOV_MIN_DOFS` dofs). inertia (krylov only): "step" factorises
+    the converged tangent of every load step (exact inertia in every record, and the preconditioner of the
+    next step), "lazy" refactorises only when CG slows down (records then carry negative_pivots = −1 unless
+    that step ended on a factorisation).
     """
 
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False):
+                 side_uz: bool = False, linear: str = "auto", inertia: str = "step"):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae
         if geo.width is None:
@@ -57,7 +73,12 @@ class Finger3D(Cantilever):
         if mae_p.magnetization == "polar":
             raise ParameterError("magnetization = 'polar' is implemented in 2-D only; in 3-D use 'zhao' (the "
                                  "finite-rotation hard-magnetic energy) or 'linear'")
+        if linear not in LINEAR_MODES:
+            raise ParameterError(f"linear = {linear!r}; allowed: {', '.join(map(repr, LINEAR_MODES))}")
+        if inertia not in ("step", "lazy"):
+            raise ParameterError(f"inertia = {inertia!r}; allowed: 'step', 'lazy'")
         self.element, self.half, self.side_uz = element, half, side_uz
+        self.linear, self.inertia_check = linear, inertia
         self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
         el = ELEMENT_CLASSES[element]()
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
@@ -105,10 +126,8 @@ class Finger3D(Cantilever):
         pts = np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps], [zc] * 3])
         #: probe matrix (3 × scalar dofs): end-face centre, bottom and top of the mid-width line (x = l, z = 0)
         self.tip_probe = self.basis.probes(pts).tocsr()
-        self._scatter_cache: dict[bytes, ReducedScatter] = {}
-        self._linsolvers: dict = {}
-        self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K (tangent predictor)
-        self.counters = Counters()
+        self._init_solver_caches()
+        self._last_tangent = None   # the tangent of the last assembly (at a converged u after newton())
 
     # ------------------------------------------------------------------ dof sets and outputs
     def contact_dofs(self, contact_length: float) -> np.ndarray:
@@ -129,6 +148,41 @@ class Finger3D(Cantilever):
     def initial_state(self) -> SolverState:
         return SolverState(np.zeros(self.ndof), niti.NiTiState.initial((self.g_niti.n_elements, self.nq), ncomp=6),
                            LoadState())
+
+    # ------------------------------------------------------------------ linear solves
+    def uses_krylov(self) -> bool:
+        return self.linear == "krylov" or (self.linear == "auto" and self.ndof >= KRYLOV_MIN_DOFS)
+
+    def linear_solver(self, c):
+        """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``,
+        or the lagged Krylov solver around it (``linear``)."""
+        if c.key not in self._linsolvers and self.uses_krylov():
+            self._linsolvers[c.key] = LaggedKrylovSolver(self.model.solver.linear_solver)
+        return super().linear_solver(c)
+
+    def residual_and_tangent(self, u, laws, f_ext, scatter, want_noise: bool = True):
+        r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
+        if K is not None:
+            self._last_tangent = K
+        return r, K, diag
+
+    def solve_step(self, a, load, c, s, predictor=None):
+        """:meth:`Cantilever.solve_step`; with the Krylov solver and ``inertia="step"`` the tangent at the
+        converged state is then factorised: its inertia goes into ``info["negative_pivots"]``, and it
+        preconditions the next step (module :mod:`.krylov`)."""
+        self._last_tangent = None
+        state, info = super().solve_step(a, load, c, s, predictor)
+        solver = self.linear_solver(c)
+        if isinstance(solver, LaggedKrylovSolver) and self.inertia_check == "step" and self._last_tangent is not None:
+            t0 = time.perf_counter()
+            try:
+                solver.factor_now(self._last_tangent, upper=self.scatter(c).upper)
+                info["negative_pivots"] = solver.negative_pivots()
+            except LinearSolveError:      # a singular converged tangent: a limit point; say "not known"
+                info["negative_pivots"] = -1
+            self.counters.factorizations += 1
+            self.counters.timing["solve"] += time.perf_counter() - t0
+        return state, info
 
     # ------------------------------------------------------------------ laws and loads for a step
     def laws(self, coeffs: niti.StepCoefficients | None, load: LoadState):

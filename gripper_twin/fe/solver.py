@@ -281,6 +281,11 @@ class Cantilever:
         eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
         #: probe matrix (3 × scalar dofs) of the end-face midpoint, bottom and top corners (x = l, y = ½, 0, 1)
         self.tip_probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
+        self._init_solver_caches()
+
+    def _init_solver_caches(self):
+        """The per-constraint-set caches (scatter maps, linear solvers, the predictor's converged-tangent flags)
+        and the work counters; shared by the 2-D and the 3-D finger's constructors."""
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
         self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K

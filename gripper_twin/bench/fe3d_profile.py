@@ -1,0 +1,131 @@
+"""Profile of the 3-D finger's Newton iterations: where the time of one iteration goes, direct vs lagged Krylov.
+
+``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov] [--threads 1]
+[--steps 2] [--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r; ``steps`` cooling
+steps, one step per field ramp) and splits the wall time per Newton iteration into
+
+* assembly: element kernels and the scatter into the sparse tangent (``Counters.timing["assembly"]`` minus
+  the constitutive part below),
+* constitutive: the NiTi step law's coefficients and update (``timing["constitutive"]``),
+* factorisation: the sparse factorisations (PARDISO/SuperLU),
+* solve: back-substitutions and, for the Krylov solver, its CG iterations (matrix products + preconditioner
+  solves),
+* overhead: the rest of the run (Python, predictor bookkeeping, records, the round-off floor of the residual).
+
+A benchmark, not a test: timings depend on the machine's load (the load average is printed; compare rows
+of one run).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+from ..fe import Geometry, Model, SolverSettings, paper_program
+from ..fe.finger3d import Finger3D
+
+DEFAULT_MESH = (56, 4, 6, 5)   # 42 039 dofs with hex20r (hex20 serendipity nodes)
+
+
+class TimedSolver:
+    """A :mod:`gripper_twin.fe.linsolve` solver that times its factorisations and solves."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.name, self.wants_upper = inner.name, inner.wants_upper
+        self.stats = {"factorizations": 0, "factor_s": 0.0, "solve_s": 0.0}
+
+    def factor(self, K, upper=False):
+        t0 = time.perf_counter()
+        self.inner.factor(K, upper=upper)
+        self.stats["factor_s"] += time.perf_counter() - t0
+        self.stats["factorizations"] += 1
+        return self
+
+    def solve(self, b):
+        t0 = time.perf_counter()
+        try:
+            return self.inner.solve(b)
+        finally:
+            self.stats["solve_s"] += time.perf_counter() - t0
+
+    def inertia(self):
+        return self.inner.inertia()
+
+    def negative_pivots(self):
+        return self.inner.negative_pivots()
+
+    def close(self):
+        self.inner.close()
+
+
+def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step") -> dict:
+    """One run of the paper's program on ``mesh``; the per-iteration split (module doc)."""
+    from ..fe.linsolve import make_solver
+
+    m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0),
+              solver=SolverSettings(dimension=3, mesh=tuple(mesh), threads=threads))
+    t0 = time.perf_counter()
+    f = Finger3D(m, element=element, linear=linear, inertia=inertia)
+    prog = paper_program(H=0.1, steps=steps, field_steps=1)
+    c = f.constraints(prog.segments[0], f.initial_state().u)
+    if not f.uses_krylov():
+        f._linsolvers[c.key] = TimedSolver(make_solver(m.solver.linear_solver))
+    setup = time.perf_counter() - t0
+    res = f.run(prog)
+    solver = f._linsolvers[c.key]
+    st = solver.stats
+    n = max(res.newton_iterations, 1)
+    t = res.timing
+    factor_s = st["factor_s"]
+    solve_s = st.get("solve_s", st.get("krylov_s", 0.0))
+    split = {"assembly": t["assembly"], "constitutive": t["constitutive"], "factorisation": factor_s,
+             "solve": solve_s}
+    split["overhead"] = res.wall_s - sum(split.values())
+    row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof), "linear": "krylov" if f.uses_krylov() else "direct",
+           "inertia": inertia, "threads": threads, "steps": steps, "newton": res.newton_iterations,
+           "wall_s": res.wall_s, "setup_s": setup, "per_iteration_s": res.wall_s / n,
+           "split_per_iteration_s": {k: v / n for k, v in split.items()}, "solver_stats": dict(st),
+           "tips": {k: v.tip_uy for k, v in res.stages.items()},
+           "negative_pivots": [r.negative_pivots for r in res.history], "load_average": os.getloadavg()}
+    f.close()
+    return row
+
+
+def format_row(r: dict) -> str:
+    s = r["split_per_iteration_s"]
+    extra = r["solver_stats"]
+    cg = (f", CG {extra['cg_iterations']} it in {extra['cg_solves']} solves, {extra['factorizations']} factorisations"
+          if "cg_iterations" in extra else f", {extra['factorizations']} factorisations")
+    return (f"{r['linear']:<7}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
+            f"{s['assembly']:.3f} + constitutive {s['constitutive']:.4f} + factorisation {s['factorisation']:.3f} + solve "
+            f"{s['solve']:.3f} + overhead {s['overhead']:.3f}{cg}; wall {r['wall_s']:.1f} s, load {r['load_average'][0]:.1f}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d_profile")
+    p.add_argument("--mesh", default=",".join(map(str, DEFAULT_MESH)))
+    p.add_argument("--linear", default="direct,krylov")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--steps", type=int, default=2)
+    p.add_argument("--inertia", default="step", choices=("step", "lazy"))
+    p.add_argument("--json")
+    a = p.parse_args(argv)
+    mesh = tuple(int(v) for v in a.mesh.split(","))
+    rows = []
+    for lin in a.linear.split(","):
+        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia))
+        print(format_row(rows[-1]), flush=True)
+    if len(rows) == 2:
+        d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])
+        print(f"largest relative difference of the stage tips between the two: {d:.2e}")
+    if a.json:
+        from pathlib import Path
+
+        from ..io import atomic_write_text, json_default
+        atomic_write_text(Path(a.json), json.dumps({"rows": rows}, indent=1, default=json_default))
+
+
+if __name__ == "__main__":
+    main()
