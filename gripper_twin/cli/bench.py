@@ -33,7 +33,23 @@ def run_bench(args) -> int:
 
 
 # ------------------------------------------------------------------------------------------ bench accuracy
+def _add_dim_arg(p) -> None:
+    p.add_argument("--dim", type=int, default=2, choices=(2, 3),
+                   help="2: the plane-strain model (default); 3: the 3-D finger at the paper finger's width (w = 2 h; "
+                        "only --quick and --json apply)")
+
+
+def _refuse_2d_options(args, names) -> None:
+    """--dim 3 runs its own design: options of the 2-D design are refused, not ignored."""
+    from ..errors import ParameterError
+
+    given = [n for n in names if getattr(args, n.lstrip("-").replace("-", "_"), None) not in (None, False)]
+    if given:
+        raise ParameterError(f"{given[0]} applies to --dim 2 only; with --dim 3 use --quick and --json")
+
+
 def add_accuracy_args(p) -> None:
+    _add_dim_arg(p)
     p.add_argument("--quick", action="store_true", help="coarse levels, fewer configurations (< 2 min on 2 cores)")
     add_json_arg(p, help="write all results as JSON")
     p.add_argument("--plot", default=None, help="write error vs time (log-log) as PNG")
@@ -55,6 +71,8 @@ def run_accuracy(args) -> int:
     from ..errors import ParameterError
     from ..fe.linsolve import HAVE_PARDISO
 
+    if getattr(args, "dim", 2) == 3:
+        return _run_accuracy3d(args)
     if args.linear_solver == "pardiso" and not HAVE_PARDISO:
         raise ParameterError("--linear-solver pardiso needs pypardiso (pip install pypardiso)")
     if args.from_json:
@@ -87,8 +105,20 @@ def run_accuracy(args) -> int:
     return 0
 
 
+def _run_accuracy3d(args) -> int:
+    from ..bench.accuracy3d import format_report, run_accuracy3d
+
+    _refuse_2d_options(args, ("--plot", "--from-json", "--extra-p2", "--extra-p1", "--timeout", "--no-isolate"))
+    res = run_accuracy3d(quick=args.quick, log=lambda *a, **k: print(*a, file=sys.stderr, **k))
+    print(format_report(res))
+    if args.json:
+        write_json(args.json, res)
+    return 0
+
+
 # ------------------------------------------------------------------------------------------ bench scaling
 def add_scaling_args(p) -> None:
+    _add_dim_arg(p)
     add_json_arg(p, help="write the results as JSON")
     p.add_argument("--quick", action="store_true", help="three meshes (s = 1, 2, 4: a 14x dof range) instead of six")
     p.add_argument("--scales", default=None, help="comma-separated mesh scale factors s (default 1,1.5,2,3,4,5)")
@@ -102,6 +132,8 @@ def run_scaling(args) -> int:
     from ..errors import ParameterError
     from ..fe.linsolve import HAVE_PARDISO
 
+    if getattr(args, "dim", 2) == 3:
+        return _run_scaling3d(args)
     if args.scales:
         try:
             scales = tuple(float(v) for v in args.scales.split(","))
@@ -119,6 +151,30 @@ def run_scaling(args) -> int:
         solvers = [args.linear_solver]
     res = run_scaling(scales, solvers, timeout=args.timeout)
     print()
+    print(format_report(res))
+    if args.json:
+        write_json(args.json, res)
+    return 0
+
+
+def _run_scaling3d(args) -> int:
+    from ..bench.scaling3d import SCALES_FULL3, SCALES_QUICK3, format_report, run_scaling3d
+    from ..errors import ParameterError
+
+    if args.scales:
+        try:
+            scales = tuple(float(v) for v in args.scales.split(","))
+        except ValueError:
+            raise ParameterError(f"--scales {args.scales!r}: expected comma-separated numbers") from None
+        if any(not 0.5 <= s <= 8 for s in scales):
+            raise ParameterError(f"--scales {args.scales!r}: with --dim 3 each factor must be in [0.5, 8]")
+    else:
+        scales = SCALES_QUICK3 if args.quick else SCALES_FULL3
+    linears = {"all": ("direct", "krylov"), "superlu": ("direct",), "pardiso": ("direct",)}[args.linear_solver]
+    if args.linear_solver == "superlu":
+        raise ParameterError("--linear-solver superlu: with --dim 3 the direct and Krylov paths use the default "
+                             "direct solver; leave --linear-solver at all")
+    res = run_scaling3d(scales, linears, log=lambda *a, **k: print(*a, file=sys.stderr, **k))
     print(format_report(res))
     if args.json:
         write_json(args.json, res)
