@@ -33,6 +33,16 @@ def test_pcg_solves_an_spd_system_and_detects_negative_curvature():
     assert pcg(lambda v: Kn @ v, lambda r: r, e0, 1e-12, 50)[2] == "negative_curvature"
 
 
+def test_pcg_gives_up_early_when_it_would_need_more_than_max_iter():
+    # a 1-D Laplacian without preconditioning converges slowly (condition ~ n²): "slow" at the check
+    n = 400
+    K = sp.diags([-np.ones(n - 1), 2.0 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsr()
+    b = np.random.default_rng(2).standard_normal(n)
+    x, it, status = pcg(lambda v: K @ v, lambda r: r, b, 1e-10, 40, check_at=8)
+    assert (status, it) == ("slow", 8)
+    assert pcg(lambda v: K @ v, lambda r: r, b, 1e-10, 2000)[2] == "converged"
+
+
 def test_symmetric_matvec_of_the_upper_triangle():
     K = _spd(50, 2)
     x = np.random.default_rng(3).standard_normal(50)

@@ -29,6 +29,7 @@ Interface: that of :mod:`.linsolve` (``factor``, ``solve``, ``inertia``, ``negat
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -47,12 +48,14 @@ def symmetric_matvec(U: sp.csr_matrix):
     return mv
 
 
-def pcg(matvec, psolve, b: np.ndarray, rtol: float, max_iter: int):
+def pcg(matvec, psolve, b: np.ndarray, rtol: float, max_iter: int, check_at: int = 8):
     """Preconditioned conjugate gradients for K x = b from x = 0 (Hestenes–Stiefel; Saad, *Iterative Methods
     for Sparse Linear Systems*, Alg. 9.1). Stops when ‖r‖₂ ≤ rtol·‖b‖₂ (r = b − K x, recursively updated).
 
-    Returns (x, iterations, status), status "converged", "max_iter" or "negative_curvature" (pᵀKp ≤ 0: K is
-    not positive definite; x is then the last iterate)."""
+    Returns (x, iterations, status), status "converged", "max_iter", "slow" (after ``check_at`` iterations
+    the mean reduction per iteration so far would need more than ``max_iter`` in all: the caller is better
+    off factorising) or "negative_curvature" (pᵀKp ≤ 0: K is not positive definite; x is then the last
+    iterate)."""
     x = np.zeros_like(b)
     r = b.copy()
     nb = float(np.linalg.norm(b))
@@ -69,8 +72,11 @@ def pcg(matvec, psolve, b: np.ndarray, rtol: float, max_iter: int):
         alpha = rz / pKp
         x += alpha * p
         r -= alpha * Kp
-        if float(np.linalg.norm(r)) <= rtol * nb:
+        nr = float(np.linalg.norm(r))
+        if nr <= rtol * nb:
             return x, it, "converged"
+        if it == check_at < max_iter and nr < nb and math.log(rtol) / math.log(nr / nb) * it > max_iter:
+            return x, it, "slow"
         z = psolve(r)
         rz_new = float(r @ z)
         p *= rz_new / rz
