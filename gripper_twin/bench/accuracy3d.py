@@ -29,7 +29,7 @@ QUICK = {"scales": (1.0, 1.5, 2.0), "steps": 5, "step_mesh": "coarse", "step_cou
 ORDER_RANGE = (1.0, 8.0)
 
 
-def run_case(mesh, steps: int, element: str = "hex20r", linear: str = "auto") -> dict:
+def run_case(mesh, steps: int, element: str = "hex20r", linear: str = "direct") -> dict:
     m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh=mesh))
     t0 = time.perf_counter()
     f = Finger3D(m, element=element, linear=linear)

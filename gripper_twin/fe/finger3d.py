@@ -35,9 +35,7 @@ ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": Element
 
 
 #: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
-LINEAR_MODES = ("auto", "direct", "krylov")
-#: "auto" takes the lagged Krylov solver from this many dofs (README "The 3-D finger", speed)
-KRYLOV_MIN_DOFS = 12_000
+LINEAR_MODES = ("direct", "krylov")
 
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
@@ -51,18 +49,18 @@ class Finger3D(Cantilever):
     tip error, README), "hex20" (the same, 3×3×3 points), "hex2" (27-node hexahedra) or "tet2" (10-node
     tetrahedra) on the same structured grid.
 
-    linear: how Newton's linear systems are solved: "direct" (a factorisation per Newton iteration, as in
-    2-D), "krylov" (:class:`~.krylov.LaggedKrylovSolver`: CG preconditioned by the factorisation of an earlier
-    tangent) or "auto" (krylov from :data:`KRYLOV_MIN_DOFS` dofs). inertia (krylov only): "step" factorises
-    the converged tangent of every load step (exact inertia in every record, and the preconditioner of the
-    next step), "lazy" refactorises only when CG slows down (records then carry negative_pivots = −1 unless
-    that step ended on a factorisation).
+    linear: how Newton's linear systems are solved: "direct" (default: a factorisation per Newton iteration,
+    as in 2-D) or "krylov" (:class:`~.krylov.LaggedKrylovSolver`: CG preconditioned by the factorisation of an
+    earlier tangent; measured no faster on the paper's bilayer at 16k dofs, README). inertia (krylov only):
+    "step" factorises the converged tangent of every load step (exact inertia in every record, and the
+    preconditioner of the next step), "lazy" refactorises only when CG slows down (records then carry
+    negative_pivots = −1 unless that step ended on a factorisation).
     """
 
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "auto", inertia: str = "step"):
+                 side_uz: bool = False, linear: str = "direct", inertia: str = "step"):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae
         if geo.width is None:
@@ -151,7 +149,7 @@ class Finger3D(Cantilever):
 
     # ------------------------------------------------------------------ linear solves
     def uses_krylov(self) -> bool:
-        return self.linear == "krylov" or (self.linear == "auto" and self.ndof >= KRYLOV_MIN_DOFS)
+        return self.linear == "krylov"
 
     def linear_solver(self, c):
         """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``,
