@@ -8,6 +8,7 @@
 * ``paper``: the paper's program at w = 2 h with the default 3-D settings, time and error vs that reference;
 * ``iteration``: time per Newton iteration (assembly / linear solve) near 50 000 dofs and at smaller meshes;
 * ``sweep``: a 12-point field sweep of a pure-MAE beam (L/t = 20, w/t = 6, λ/G = 10³);
+* ``sweep_lambda``: the same sweep on a coarse mesh at λ/G = 10, 100, 1000 (Newton iterations and cuts vs λ/G);
 * ``width``: tip deflection per width vs width/t = 0.25 … 20 (pure MAE, small field), against the narrow
   (E) and plane-strain (E/(1 − ν²)) beams; writes docs/width_sweep.png;
 * ``wide``: the paper's program at w/t = 20 (default 3-D settings) against the 2-D model;
@@ -122,9 +123,8 @@ def iteration(log=print, element="hex20") -> dict:
     return {"rows": out}
 
 
-def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), points=12) -> dict:
+def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), points=12, lam=1000.0) -> dict:
     """12 field values 0 → H(α = 5) in one continuation (each a recorded load step), neo-Hookean MAE, zhao."""
-    lam = 1000.0
     E, _ = mae_young_poisson(lam)
     L, w = 20.0, 6.0
     EI = E / 12.0
@@ -133,14 +133,22 @@ def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), p
               magnetization=magnetization), solver=SolverSettings(dimension=3, mesh=mesh))
     t0 = time.perf_counter()
     f = Finger3D(m)
-    res = f.run(Program((Segment("sweep", points, H=H_max),), LoadState(H=0.0, field_angle=90.0)))
+    histories = []     # Newton's residual history of every converged (sub)step: where the iterations go
+    res = f.run(Program((Segment("sweep", points, H=H_max),), LoadState(H=0.0, field_angle=90.0)),
+                on_step=lambda st, info: histories.append([st.load.H / H_max] + list(info["history"])))
     wall = time.perf_counter() - t0
-    out = {"dofs": f.ndof, "wall_s": wall, "newton": res.newton_iterations, "timing": res.timing,
+    out = {"newton_histories": histories, "dofs": f.ndof, "wall_s": wall, "newton": res.newton_iterations, "cuts": res.cuts, "lam": lam, "timing": res.timing,
            "H": [r.H for r in res.history], "tip_uy": [r.tip_uy for r in res.history],
            "tip_rotation": [r.tip_rotation for r in res.history], "mesh": mesh, "law": law,
            "magnetization": magnetization}
-    log(f"field sweep: {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {wall:.1f} s")
+    log(f"field sweep: λ/G = {lam:g}, {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {res.cuts} cuts, "
+        f"{wall:.1f} s")
     return out
+
+
+def sweep_lambda(log=print, mesh=(20, 1, 2, 2)) -> dict:
+    """The 12-point sweep (same α = 5 path) on a coarse mesh at λ/G = 10, 100, 1000: Newton's work vs λ/G."""
+    return {"rows": [sweep(log, mesh=mesh, lam=lam) for lam in (10.0, 100.0, 1000.0)]}
 
 
 def width_sweep(log=print, widths=(0.25, 0.5, 1.0, 2.0, 4.0, 6.0, 10.0, 20.0), plot="docs/width_sweep.png") -> dict:
@@ -239,7 +247,8 @@ def iteration_both(log=print) -> dict:
     return {"hex20": iteration(log, "hex20"), "hex2": iteration(log, "hex2")}
 
 
-PARTS = {"paper": paper, "elements": elements, "elements_reduced": lambda log=print: elements(log, ("hex20r",)), "iteration": iteration_both, "sweep": sweep, "width": width_sweep,
+PARTS = {"paper": paper, "elements": elements, "elements_reduced": lambda log=print: elements(log, ("hex20r",)), "iteration": iteration_both, "sweep": sweep,
+         "sweep_lambda": sweep_lambda, "width": width_sweep,
          "planestrain": plane_strain, "wide": wide}
 
 
