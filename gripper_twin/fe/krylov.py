@@ -125,7 +125,7 @@ class LaggedKrylovSolver:
         """Factorise K at once (exact inertia; raises LinearSolveError when K is singular)."""
         Ku = self._upper(K, upper)
         t0 = time.perf_counter()
-        self._P = None
+        self._P, self._fresh = None, False
         try:
             with thread_limit(self.threads):
                 self._direct.factor(Ku, upper=True)
