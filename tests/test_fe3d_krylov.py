@@ -85,9 +85,9 @@ def test_lagged_solves_equal_direct_ones_and_inertia_is_exact_or_unknown(direct)
 
 
 def test_finger3d_krylov_path_equals_the_direct_one():
-    # the paper's program on the draft mesh: same stage tips (Newton's test is on the true residual), every
+    # the paper's program on the coarse mesh: same stage tips (Newton's test is on the true residual), every
     # record with the exact inertia of its converged tangent (0: stable)
-    m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh="draft"))
+    m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh="coarse"))
     prog = paper_program(H=0.1, steps=10, field_steps=2)
     rd = Finger3D(m, linear="direct").run(prog)
     fk = Finger3D(m, linear="krylov")
