@@ -186,6 +186,13 @@ def add_sim_args(p) -> None:
                                                   "(default -0.2,-0.1,0,0.05,0.1,0.15,0.2)")
     v.add_argument("--no-grip-force", action="store_true", help="skip the direct grip_force() FE run at 90 kA/m")
     v.add_argument("--json", default=None)
+    vc = sub.add_parser("validate-contact", help="MuJoCo's per-finger normal force on an object vs FE contact (issue 18)")
+    _design_args(vc)
+    vc.add_argument("--sizes-mm", default="5,10,20,40", help="object sizes in mm (cylinder diameter, box edge)")
+    vc.add_argument("--shapes", default="cylinder,box", help="comma-separated: cylinder, box")
+    vc.add_argument("--places", default="tip,mid", help="comma-separated: tip (over the tip corner), mid (mid-finger)")
+    vc.add_argument("--fields-kA-m", default="22,45,90,134,178", help="grip fields in kA/m, in the order ramped")
+    vc.add_argument("--json", default=None)
     b = sub.add_parser("bench", help="physics steps/s on one core, surrogate update cost; --sweep: accuracy and speed vs N")
     _design_args(b)
     b.add_argument("--steps", type=int, default=20000, help="physics steps per timing (default 20000)")
@@ -221,6 +228,15 @@ def run_sim(args) -> int:
         print(format_report(rep))
         if args.json:
             write_json(args.json, rep.to_dict())
+        return 0
+    if sc == "validate-contact":
+        from ..sim.contact_validation import cases_from_text, format_rows, validate_contact
+
+        cases, fields = cases_from_text(args.shapes, args.places, args.sizes_mm, args.fields_kA_m)
+        rows = validate_contact(sur, design, cases, fields, log=print)
+        print(format_rows(rows))
+        if args.json:
+            write_json(args.json, {"rows": rows, "design": design.to_dict()})
         return 0
     if sc == "bench":
         from ..sim.bench import bench_speed, sweep_segments

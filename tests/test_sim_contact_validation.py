@@ -1,0 +1,66 @@
+"""MuJoCo's per-finger normal force on an object vs the FE contact solution of the same configuration (issue 18).
+
+The reference is an independent method: the 2-D FE finger (the surrogate table's design and programming) against
+a fixed rigid obstacle, augmented-Lagrangian contact, per unit width × the design's width. MuJoCo: the gripper
+of gripper_twin.sim (two fingers driven by the 2-D surrogate, the object welded at the same finger-frame
+position). Criterion of the issue per row: force within 10 %, contact location within one segment length.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gripper_twin.errors import ParameterError
+from gripper_twin.sim import GripperDesign
+from gripper_twin.sim.contact_validation import (FORCE_TARGET, ContactCase, FEContactReference, cases_from_text,
+                                                 validate_contact)
+from gripper_twin.surrogate import Surrogate, load
+from gripper_twin.surrogate.table import default_table_path
+
+
+@pytest.fixture(scope="module")
+def sur():
+    return Surrogate(load(default_table_path()))
+
+
+@pytest.fixture(scope="module")
+def fe(sur):
+    return FEContactReference(sur.table, GripperDesign().H_program, steps_per_field=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [ContactCase("cylinder", 20.0, "mid"), ContactCase("box", 20.0, "tip")])
+def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case):
+    rows = validate_contact(sur, GripperDesign(), [case], (90.0, 134.0), fe=fe)
+    seg = rows[0]["segment_mm"]
+    assert seg == pytest.approx(50.0 / 8)
+    for r in rows:
+        assert r["fe_N"] > 0.5 and r["fe_penetration_mm"] <= 5e-3 + 1e-9, r   # in contact, tolerance 1e-3 h met
+        assert abs(r["error"]) <= FORCE_TARGET, r
+        assert abs(r["ds_mm"]) <= seg, r
+        # the two mirror-image fingers push alike, so the weld holding the object carries (almost) nothing
+        assert r["mujoco_B_N"] == pytest.approx(r["mujoco_N"], rel=1e-3), r
+        assert r["object_shift_mm"] < 0.02, r
+        assert np.isfinite([r["fe_N"], r["mujoco_N"]]).all()
+    # where it is: the box over the tip touches the tip corner (s = L = 50 mm); the cylinder at mid-finger ≈ 25 mm
+    want = 50.0 if case.place == "tip" else 25.0
+    assert abs(rows[0]["fe_s_mm"] - want) < 2.0
+
+
+def test_bad_cases_are_refused_naming_the_parameter():
+    with pytest.raises(ParameterError, match="shape"):
+        ContactCase("sphere", 10.0, "tip")
+    with pytest.raises(ParameterError, match="place"):
+        ContactCase("box", 10.0, "base")
+    with pytest.raises(ParameterError, match="size_mm"):
+        ContactCase("box", 0.0, "tip")
+    with pytest.raises(ParameterError, match="--sizes-mm"):
+        cases_from_text("box", "tip", "5,x", "90")
+
+
+def test_cli_refuses_a_field_outside_the_surrogate_in_one_line(capsys):
+    from gripper_twin.cli import main
+
+    assert main(["sim", "validate-contact", "--sizes-mm", "10", "--fields-kA-m", "500"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]
