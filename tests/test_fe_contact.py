@@ -225,3 +225,21 @@ def test_cli_grip_force_contact_writes_force_patch_history(tmp_path, capsys):
     assert d["force_N"] > 0.0 and d["tangential_N"] == 0.0 and d["patch_mm"] and len(d["history"]) == 2
     assert main(["grip-force", "--contact", "--object-at-mm", "1"]) == 2
     assert "--object-at-mm = '1'" in capsys.readouterr().err
+
+
+def test_object_wedged_at_the_clamp_converges_or_is_refused_in_one_line():
+    """Pressed 0.02 h into the MAE face next to the clamp: converges, meets the tolerance, and the clamp carries the
+    contact force (equilibrium, both components). Overlapping the clamped face points themselves (they cannot move
+    out of it): refused when the run starts, with a ParameterError naming the object, not after a cascade of step cuts."""
+    c = ContactCantilever(mae_beam(), Circle(0.5, 1.48, 0.5), ContactSettings())
+    res = c.run(Program((Segment("grip", 4, H=4.0 * K_EB / MR),), LoadState(H=0.0)))
+    e = c.contact_log[-1]
+    F = np.asarray(e["force_normal"])
+    assert np.all(np.isfinite(F)) and np.linalg.norm(F) > 0.0
+    assert e["penetration"] <= c.contact_settings.tol and e["patch"][1] < 1.0   # within h of the clamp
+    assert np.allclose(res.reactions["grip"]["clamp"], F, rtol=1e-6, atol=1e-9 * np.linalg.norm(F))
+    for ob in (Circle(0.0, 1.45, 0.5), Rectangle(-0.5, 1.98, 1.0, 1.0)):
+        c = ContactCantilever(mae_beam(), ob, ContactSettings())
+        with pytest.raises(ParameterError, match="overlaps the clamped end") as ei:
+            c.run(Program((Segment("grip", 4, H=4.0 * K_EB / MR),), LoadState(H=0.0)))
+        assert "\n" not in str(ei.value)

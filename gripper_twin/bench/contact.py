@@ -6,6 +6,7 @@
   :func:`penalty_convergence`: against the penalty without augmentation (error O(1/ε)).
 * :func:`speed`: the paper's finger programmed and gripping a mirror-plane box at the tip by contact, against
   the held-patch :func:`~..fe.grip.grip_force` at the same mesh and steps (time ratio).
+* :func:`linear_solvers`: that contact grip with PARDISO and with SuperLU, alternating (time ratio, forces).
 
 Run: ``python -m gripper_twin.bench.contact`` (JSON on stdout). Timings depend on the machine and its load.
 """
@@ -79,6 +80,30 @@ def penalty_convergence(penalties=(0.05, 0.2, 0.8, 3.2), mesh=(20, 1, 4)) -> dic
             "observed_order": [observed_order(*f[i:i + 3], ratio=ratio) for i in range(len(f) - 2)]}
 
 
+def _contact_grip_once(mesh, steps, linear_solver) -> tuple[float, float, int]:
+    from ..fe.grip_contact import contact_grip
+
+    m = Model(solver=SolverSettings(mesh=mesh, linear_solver=linear_solver))
+    box = Rectangle(cx=m.geometry.length, cy=30.0, a=5.0, b=25.0)
+    t0 = time.perf_counter()
+    r = contact_grip(m, box, H_grip=0.1, H_program=0.1, steps=steps, grip_steps=steps, gap=0.0)
+    return time.perf_counter() - t0, r.force_N, r.newton_iterations
+
+
+def linear_solvers(mesh="medium", steps=10, pairs=2) -> dict:
+    """The contact grip of :func:`speed` with PARDISO and SuperLU, alternating ``pairs`` times (one process)."""
+    out = {"pardiso_s": [], "superlu_s": [], "force_N": {}, "newton": {}}
+    for _ in range(pairs):
+        for ls in ("pardiso", "superlu"):
+            t, f, n = _contact_grip_once(mesh, steps, ls)
+            out[f"{ls}_s"].append(t)
+            out["force_N"][ls] = f
+            out["newton"][ls] = n
+    out["ratio"] = [a / b for a, b in zip(out["pardiso_s"], out["superlu_s"])]
+    out["force_rel_diff"] = abs(out["force_N"]["pardiso"] / out["force_N"]["superlu"] - 1.0)
+    return out
+
+
 def speed(mesh="medium", steps=10, width_m=0.01) -> dict:
     """Contact grip of the paper's finger on a mirror-plane box over the last h of the top face, vs the
     held-patch grip force (patch='contact', l_c = h) at the same mesh and steps."""
@@ -112,4 +137,6 @@ if __name__ == "__main__":
         out["penalty"] = penalty_convergence()
     if "speed" in what:
         out["speed"] = speed()
+    if "pardiso" in what:
+        out["pardiso"] = linear_solvers()
     print(json.dumps(out, indent=1, default=str))

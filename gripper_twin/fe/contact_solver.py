@@ -7,15 +7,19 @@ update them (λ ← p, τ), repeat until the penetration tolerance is met (:mod:
 load stepping (step cuts on failure) is the solver's own: a step whose augmentations do not converge is a
 :class:`~.solver.StepFailure` whose reason names the contact (obstacle, active points, penetration), so the
 solver's refusal (ConvergenceError) names it too. Contact is switched on and off with ``enabled`` (the
-finger is programmed without the object, then the object is placed). The linear solver "auto" means SuperLU
-here: MKL PARDISO crashed (SIGSEGV in its numeric factorisation) in some contact runs, not reproducibly.
+finger is programmed without the object, then the object is placed). The linear solver is the model's ("auto":
+PARDISO when MKL is found). Contact runs used SuperLU until the MKL thread-count fix of the linear solver (a
+factorisation with another thread count than its analysis crashed PARDISO); re-checked since: six objects on one
+reused solver and the paper-finger grip with PARDISO give the SuperLU forces to 13 digits, no crash, in 0.45–0.71×
+the time (``python -m gripper_twin.bench.contact pardiso``; measured in separate processes, machine shared).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from .contact import ContactHistory, ContactPoints, ContactSettings, ContactSurface, FaceContact
 from .params import Model
 from .solver import NOISE_FACTOR, Cantilever, SolverState, StepFailure
@@ -41,10 +45,6 @@ class ContactCantilever(Cantilever):
 
     def __init__(self, model=None, obstacle=None, settings: ContactSettings | None = None):
         model = model or Model()
-        if model.solver.linear_solver == "auto":
-            # MKL PARDISO crashed (SIGSEGV in its numeric factorisation) in some contact grips, not
-            # reproducibly (the saved matrices factorise fine alone); SuperLU unless PARDISO is asked for
-            model = replace(model, solver=replace(model.solver, linear_solver="superlu"))
         super().__init__(model)
         self.contact_settings = settings or ContactSettings()
         G_cell = np.ones(self.mesh.t.shape[1])
@@ -53,8 +53,8 @@ class ContactCantilever(Cantilever):
             G_cell[self.g_niti.elements] = p.E_M / (2.0 * (1.0 + p.nu))
         surface = ContactSurface(self.mesh, self.model.solver.order, self.model.geometry.length,
                                  self.contact_settings.faces, self.contact_settings.points, G_cell)
-        self.contact = FaceContact(surface, obstacle, self.contact_settings)
-        self.enabled = obstacle is not None
+        self.contact = FaceContact(surface, None, self.contact_settings)
+        self.set_obstacle(obstacle)
         self._ctx = None            # (history, λ_N, λ_T, assemblies so far) held during one Newton solve
         self.contact_log: list[dict] = []
 
@@ -62,12 +62,30 @@ class ContactCantilever(Cantilever):
         self.contact.obstacle = obstacle
         self.enabled = obstacle is not None
 
+    def check_placement(self):
+        """Refuse (ParameterError) an obstacle that overlaps the clamped end of the contact faces: those points
+        cannot move out of it, so no load step could meet the penetration tolerance (measured: 12 step cuts, then
+        the augmented Lagrangian's refusal at zero load). Called when a run starts (:meth:`with_history`)."""
+        obstacle = self.contact.obstacle
+        if obstacle is None:
+            return
+        sf = self.contact.surface
+        clamped = np.isclose(sf.X[..., 0], 0.0)
+        if clamped.any():
+            g = obstacle.gap(sf.X[clamped])[0]
+            if float(g.min()) < -self.contact_settings.tol:
+                what = obstacle.describe() if hasattr(obstacle, "describe") else repr(obstacle)
+                raise ParameterError(f"object {what} overlaps the clamped end of the finger by {-float(g.min()):.3g} h "
+                                     "(a clamped face point lies inside it): a body wedged into the clamp cannot be "
+                                     "pushed out by the finger; place it at a gap from the clamped face (x > 0)")
+
     def initial_state(self) -> ContactSolverState:
         s = super().initial_state()
         return self.with_history(s)
 
     def with_history(self, s: SolverState) -> ContactSolverState:
         """``s`` as a ContactSolverState with an untouched contact history (x_prev = its current face positions)."""
+        self.check_placement()
         h = self.contact.surface.initial_history()
         h.x_prev = self.contact.surface.positions(s.u)
         if self.contact_settings.bonded and self.contact.obstacle is not None:
