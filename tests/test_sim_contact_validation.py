@@ -29,9 +29,12 @@ def fe(sur):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", [ContactCase("cylinder", 20.0, "mid"), ContactCase("box", 20.0, "tip")])
-def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case):
-    rows = validate_contact(sur, GripperDesign(), [case], (90.0, 134.0), fe=fe)
+@pytest.mark.parametrize("case,fields", [(ContactCase("cylinder", 20.0, "mid"), (22.0, 90.0, 134.0)),
+                                         (ContactCase("box", 20.0, "tip"), (90.0, 134.0))])
+def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case, fields):
+    """At mid-finger and 22 kA/m the FE's MAE thickening in bending (0.14 mm there, sim.mjcf.mae_thickening) is
+    needed: without it MuJoCo's face lay 0.17 mm behind the FE's and the force was 22 % low."""
+    rows = validate_contact(sur, GripperDesign(), [case], fields, fe=fe)
     seg = rows[0]["segment_mm"]
     assert seg == pytest.approx(50.0 / 8)
     for r in rows:
