@@ -32,8 +32,9 @@ def fe(sur):
 @pytest.mark.parametrize("case,fields", [(ContactCase("cylinder", 20.0, "mid"), (22.0, 90.0, 134.0)),
                                          (ContactCase("box", 20.0, "tip"), (90.0, 134.0))])
 def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case, fields):
-    """At mid-finger and 22 kA/m the FE's MAE thickening in bending (0.14 mm there, sim.mjcf.mae_thickening) is
-    needed: without it MuJoCo's face lay 0.17 mm behind the FE's and the force was 22 % low."""
+    """At mid-finger and 22 kA/m the chain must start from the FE's deflection at its first hinge
+    (sim.chain.CentrelineFit.segment_angles): with chords between the FE's axis points MuJoCo's face lay 0.17 mm
+    behind the FE's and the force was 22 % low."""
     rows = validate_contact(sur, GripperDesign(), [case], fields, fe=fe)
     seg = rows[0]["segment_mm"]
     assert seg == pytest.approx(50.0 / 8)

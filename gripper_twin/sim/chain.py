@@ -10,8 +10,9 @@ beam Σ (L − s_j)²/k = L³/(3EI)·(1 − 1/(4N²)) instead of the (1 + 3/(2N)
 
 Fit. For a field H the surrogate gives the mid-thickness centreline u(x) at fixed x and the end-face
 kinematics. The axis line is recovered as p_mid(x) + R(θ(x))·(0, y_a − ½), with θ the tangent angle of the
-(cubic-spline) centreline; its points at the hinges and at the end face are joined by chords, whose angles
-are the segments' absolute angles φ_j; the joint angles (rest angles of the springs) are q_j = φ_j − φ_{j−1}.
+(cubic-spline) centreline; each segment aims from the chain's own hinge at the next of its points at the hinges
+and the end face (:meth:`CentrelineFit.segment_angles`), which gives the segments' absolute angles φ_j; the joint
+angles (rest angles of the springs) are q_j = φ_j − φ_{j−1}.
 """
 from __future__ import annotations
 
@@ -81,10 +82,25 @@ class CentrelineFit:
         return np.stack([np.concatenate([qx, tx[..., None]], -1), np.concatenate([qy, ty[..., None]], -1)], -1)
 
     def segment_angles(self, centreline, tip) -> np.ndarray:
-        """(..., N) absolute chord angles φ_j of the segments."""
+        """(..., N) absolute angles φ_j of the segments: each one aims from the chain's own hinge j at the FE's
+        axis point of hinge j + 1 (the end face for the last), starting from the clamped stub's end.
+
+        The stub is rigid, but the FE finger bends most near the clamp: its axis point at the first hinge
+        (s = l/2) lies 0.18 mm (0.035 h) above the stub's end when programmed (paper finger, N = 8). Chords
+        between the FE's points (φ_j = angle of p_{j+1} − p_j) copied that offset to the whole chain, so the tip
+        corner sat 0.2 mm behind the FE's, which cost 10–25 % of the FE contact force over the tip at 22–45 kA/m
+        (:mod:`gripper_twin.sim.contact_validation`). Aiming from the chain's own hinges takes it out: the first
+        segment turns up by the offset over l, and the error left at each hinge is the chord-length mismatch."""
         p = self.axis_points(centreline, tip)
-        d = np.diff(p, axis=-2)
-        return np.arctan2(d[..., 1], d[..., 0])
+        lay = self.layout
+        cur = np.broadcast_to(np.array([lay.hinge_s[0], lay.y_axis]), p.shape[:-2] + (2,)).copy()
+        phis = []
+        for j in range(lay.N):
+            d = p[..., j + 1, :] - cur
+            phi = np.arctan2(d[..., 1], d[..., 0])
+            phis.append(phi)
+            cur = cur + self._lens[j] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        return np.stack(phis, axis=-1)
 
     def rest_angles(self, centreline, tip) -> np.ndarray:
         """(..., N) joint angles q_j = φ_j − φ_{j−1} (φ_0 = 0: the clamp stub)."""

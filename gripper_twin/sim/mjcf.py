@@ -167,23 +167,6 @@ def build_scene(design: GripperDesign | None = None, surrogate=None) -> Scene:
     return scene
 
 
-def mae_thickening(layout: ChainLayout, q: np.ndarray, j: int) -> float:
-    """Thickening (in h) of segment j's MAE layer at the chain's rest angles q: Δ = κ(1 − y_a)²/2.
-
-    The FE finger's cross-section is not rigid: bent with curvature κ about its neutral axis y_a (which keeps its
-    length), the nearly incompressible MAE (plane strain, ε_y = −ε_x = κ(y − y_a)) gets thicker on the concave
-    side by ∫ κ(y − y_a) dy from y_a to 1. Measured on the programmed paper finger (H_program = 0.1, field off):
-    axis-to-face distance +4.4 / +2.9 / +1.4 / 0.0 % of (1 − y_a) at x = 2.5 / 4.9 / 7.4 / 9.7 h; this formula
-    gives +5.0 / +3.2 / +1.6 / +0.1 % on the segments centred there (N = 8). Without it the rigid MAE boxes lie 0.14 mm (28 µm per h) behind
-    the FE's face at mid-finger, which cost 22 % of the FE contact force at 22 kA/m
-    (:mod:`gripper_twin.sim.contact_validation`). κ_j = mean of the joint angles at the segment's ends / l;
-    applied at the programmed, field-off shape (the thickening's change with the field is not followed)."""
-    qq = np.append(np.asarray(q, float), 0.0)
-    kappa = 0.5 * (qq[j] + qq[j + 1]) / layout.l
-    d = kappa * (1.0 - layout.y_axis) ** 2 / 2.0
-    return float(np.clip(d, -0.1, 0.1))
-
-
 def _finger_xml(scene: Scene, F: str, indent: str) -> str:
     d = scene.design
     fs = d.finger
@@ -197,18 +180,16 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
     out = [f'{indent}<body name="{F}_root" pos="{_f(origin)}" quat="{_quat(FINGER_AXES[F])}">']
     i2 = indent + "  "
 
-    def layers(length, x0, y0, name, collide=True, grow=0.0):
+    def layers(length, x0, y0, name, collide=True):
         # boxes of one segment: NiTi from y = 0 to hN, MAE from hN to h (finger frame), y measured from the
-        # segment frame's origin on the neutral axis (y0 = −ya) ... ``grow``: the MAE layer's thickening (m,
-        # see mae_thickening), added on its inner (contact) face; its mass stays that of the undeformed layer
+        # segment frame's origin on the neutral axis (y0 = −ya) ...
         g = []
         if hN > 0:
             g.append(f'<geom name="{name}_niti" class="niti" size="{_f([length / 2, hN / 2, w / 2])}" '
                      f'pos="{_f([x0 + length / 2, y0 + hN / 2, 0])}"/>')
         nc = "" if collide else ' contype="0" conaffinity="0"'
-        mass = "" if grow == 0.0 else f' mass="{_f(fs.density_mae * length * (h - hN) * w)}"'
-        g.append(f'<geom name="{name}_mae" class="mae" size="{_f([length / 2, (h - hN + grow) / 2, w / 2])}" '
-                 f'pos="{_f([x0 + length / 2, y0 + (h + hN + grow) / 2, 0])}"{nc}{mass}/>')
+        g.append(f'<geom name="{name}_mae" class="mae" size="{_f([length / 2, (h - hN) / 2, w / 2])}" '
+                 f'pos="{_f([x0 + length / 2, y0 + (h + hN) / 2, 0])}"{nc}/>')
         return g
 
     for g in layers(stub, 0.0, 0.0, f"{F}_stub"):
@@ -223,8 +204,7 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
         jattr = "" if jv is None else (f' springref="{_f(jv[0][j])}" stiffness="{_f(jv[1][j])}" '
                                        f'damping="{_f(jv[2][j])}"')
         out.append(f'{ind2}<joint name="{F}_j{j + 1}" class="finger_hinge"{jattr}/>')
-        grow = 0.0 if jv is None else mae_thickening(lay, jv[0], j) * h
-        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1, grow=grow):
+        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1):
             out.append(ind2 + g)
         if j == lay.N - 1:
             out.append(f'{ind2}<site name="{F}_tip" pos="{_f([lens[j], h / 2 - ya, 0])}" size="{_f(h / 10)}" rgba="0 0.6 1 1"/>')
