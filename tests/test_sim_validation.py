@@ -1,9 +1,9 @@
 """MuJoCo gripper vs FE (issue targets): free tip 2 % of L, tip stiffness 5 %, blocked force 10 %.
 
 Run on the shipped surrogate of the paper's finger (models/paper_finger) with the default N = 8, dt = 1 ms and
-the default stiffness rule "calibrated". Measured (gripper-twin sim validate): free tip ≤ 0.67 % of L; C_yy and
+the default stiffness rule "calibrated". Measured (gripper-twin sim validate): free tip ≤ 0.32 % of L; C_yy and
 C_θθ within 0.01 % (the chain's analytic values equal the FE's; the rest is the settling tolerance); blocked
-force −2.3 … +3.4 %, direction within 3.5°. The previous default "field-response" gave C_yy −5.8 % at H = 0.2.
+force +1.5 … +5.3 %, direction within 3.5°. The previous default "field-response" gave C_yy −5.8 % at H = 0.2.
 """
 from __future__ import annotations
 
