@@ -3,7 +3,8 @@
 Modules: :mod:`design` (SI dataclasses), :mod:`chain` (hinge-chain layout and centreline fit),
 :mod:`mjcf` (MJCF generation), :mod:`coupling` (surrogate → rest angles, stiffness, damping),
 :mod:`simulator` (model + data + coupling), :mod:`contact` (contact forces, :func:`grasp`),
-:mod:`validate` (MuJoCo vs FE), :mod:`bench` (speed), :mod:`render` (offscreen PNG).
+:mod:`validate` (MuJoCo vs FE), :mod:`contact_validation` (MuJoCo's grip force vs FE contact), :mod:`bench`
+(speed), :mod:`render` (offscreen PNG).
 """
 from .design import FingerSpec, GripperDesign, ObjectSpec, load_design
 

@@ -18,9 +18,11 @@ run per object gives every field). Compared per field:
 * the contact location, the arc length s of the force centroid along the contact surface (FE: pressure-
   weighted face points; MuJoCo: each contact point's position along its segment, force-weighted).
 
-Criteria per row: |F_MJ/F_FE − 1| ≤ 10 %, |s_MJ − s_FE| ≤ one segment length L/N. MuJoCo runs one finger
-("A") of the gripper: the other is its mirror image and the object is welded, so it would not change the
-per-finger force (and with small objects at mid-finger the two curled fingers would pass each other).
+Criteria per row: |F_MJ/F_FE − 1| ≤ 10 %, |s_MJ − s_FE| ≤ one segment length L/N. MuJoCo runs both fingers
+of the gripper with the object centred on the mirror plane: their pushes cancel on the object, so its weld
+carries (almost) nothing. (With one finger the weld gave way by 1.1 mm at 1.35 N and the force read 44 % low
+at mid-finger.) The fingers do not collide with each other, so small objects at mid-finger, where the curled
+tips pass each other, are still a valid per-finger configuration.
 """
 from __future__ import annotations
 
@@ -138,17 +140,13 @@ class FEContactRow:
 class FEContactReference:
     """The programmed FE finger of the surrogate table's design, reused for every object."""
 
-    def __init__(self, table, H_program: float, retention: float = 1.0, steps_per_field: int = 4, mesh=None):
-        from dataclasses import replace
-
+    def __init__(self, table, H_program: float, retention: float = 1.0, steps_per_field: int = 4):
         from ..fe.contact_solver import ContactCantilever
         from ..fe.program import Program, Segment, paper_program
         from ..surrogate.spec import heating_temperature
 
         d = table.spec.design
         model = d.model()
-        if mesh is not None:
-            model = replace(model, mesh=mesh)
         base = paper_program(H=H_program, steps=d.steps, field_steps=d.field_steps)
         segs = list(base.segments)
         if retention < 1.0:
@@ -260,7 +258,7 @@ def initial_gap(sim, F: str = "A", distmax: float = 0.01) -> float:
 
 def mujoco_contact_forces(sur, design: GripperDesign, case: ContactCase, obstacle, fields, ramp_s: float = 0.1,
                           tol: float = 1e-7, max_settle_s: float = 3.0) -> list[dict]:
-    """Settled MuJoCo contact of finger A with the welded object at each field (in the given order)."""
+    """Settled MuJoCo contact of fingers A and B with the welded object at each field (in the given order)."""
     from .simulator import GripperSim
 
     gap, obj = mujoco_placement(case, obstacle, design)
