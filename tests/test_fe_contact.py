@@ -243,3 +243,21 @@ def test_object_wedged_at_the_clamp_converges_or_is_refused_in_one_line():
         with pytest.raises(ParameterError, match="overlaps the clamped end") as ei:
             c.run(Program((Segment("grip", 4, H=4.0 * K_EB / MR),), LoadState(H=0.0)))
         assert "\n" not in str(ei.value)
+
+
+def test_contact_runs_take_pardiso_by_default_and_agree_with_superlu():
+    """Contact runs use the model's solver again ("auto" = PARDISO where MKL is found; they had been forced onto
+    SuperLU before the MKL thread-count fix): the same flat push gives the same force with either solver."""
+    from gripper_twin.fe.linsolve import PardisoSolver, pardiso_available
+
+    if not pardiso_available():
+        pytest.skip("MKL PARDISO is not installed here")
+    P = 2.0 * K_EB * 0.5
+    forces = {}
+    for ls in ("auto", "superlu"):
+        m = Model(geometry=Geometry(length=L, h_N=0.0), solver=SolverSettings(mesh="coarse", linear_solver=ls))
+        c, _ = _flat_push(0.25 * P / K_EB, P, model=m)
+        forces[ls] = c.contact_log[-1]["force_normal"][1]
+        if ls == "auto":
+            assert all(isinstance(s, PardisoSolver) for s in c._linsolvers.values()) and c._linsolvers
+    assert forces["auto"] == pytest.approx(forces["superlu"], rel=1e-9)
