@@ -123,3 +123,39 @@ def test_hooke_tangent_equals_strain_matrix_form():
         D = hooke_voigt_tangent(law.lam, law.G)
         ref = np.einsum("eqvm,eqvw,eqwn,eq->emn", B, np.broadcast_to(D, (ne, nq, 3, 3)), B, g.W)
         assert np.abs(ke - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_affine_kernel_equals_strain_matrix_form():
+    """The component-first Hooke kernel on affine groups (reference gradients × a 2×2 map per element) gives
+    the residual Σ_q W Bᵀ S and the tangent Σ_q W (Bᵀ D B + ∇N S ∇Nᵀ ⊗ I) formed with B from the physical
+    gradients, to round-off; the kinematics equal Hu = Σ_a u_a ⊗ ∇N_a."""
+    from gripper_twin.fe.assembly import ElementGroup
+    from gripper_twin.fe.mae import hooke_voigt_tangent
+
+    c, u, laws, _ = _setup(MODELS["svk"])
+    for g, law, _ in laws:
+        assert g.affine is not None
+        ne, nq, nb, _ = g.dN.shape
+        k = forms.group_kinematics(g, u)
+        Hu = np.einsum("eai,eqaj->eqij", u[g.edofs].reshape(ne, nb, 2), g.dN)
+        assert np.abs(k.F - Hu - np.eye(2)).max() <= 1e-13 * (1.0 + np.abs(Hu).max())
+        (re, re_abs), ke = forms.element_residual_tangent(g, k, law, None)
+        assert ke.shape in ((ne, 2 * nb, 2 * nb), (ne, nb, 2, nb, 2))
+        ke = np.reshape(ke, (ne, 2 * nb, 2 * nb))
+        B = kin.strain_matrix(k.F, g.dN)
+        S, _ = forms.mae.svk_stress(k.E, law.lam, law.G)
+        S = S + (law.S0 if law.S0 is not None else 0.0)
+        D = np.broadcast_to(hooke_voigt_tangent(law.lam, law.G), (ne, nq, 3, 3))
+        r_ref = np.einsum("eqvm,eqv,eq->em", B, S, g.W)
+        S2 = np.stack([np.stack([S[..., 0], S[..., 2]], -1), np.stack([S[..., 2], S[..., 1]], -1)], -2)
+        geo = np.einsum("eqaj,eqjl,eqbl,eq->eab", g.dN, S2, g.dN, g.W)
+        k_ref = np.einsum("eqvm,eqvw,eqwn,eq->emn", B, D, B, g.W)
+        k_ref.reshape(ne, nb, 2, nb, 2)[:, :, 0, :, 0] += geo
+        k_ref.reshape(ne, nb, 2, nb, 2)[:, :, 1, :, 1] += geo
+        assert np.abs(re - r_ref).max() <= 1e-12 * np.abs(re_abs).max()
+        assert np.abs(ke - k_ref).max() <= 1e-12 * np.abs(k_ref).max()
+    # a group whose gradients are not one reference set times a 2×2 map per element is not affine
+    g = laws[0][0]
+    dN = g.dN.copy()
+    dN[1, 0, 1, 0] += 1e-3 * np.abs(dN).max()
+    assert ElementGroup(g.elements, dN, g.W, g.edofs, g.xq).affine is None

@@ -34,6 +34,13 @@ class ElementGroup:
         return len(self.elements)
 
     @property
+    def affine(self) -> "AffineMap | None":
+        """The group's :class:`AffineMap` (None if its elements are not affine or not plane)."""
+        if "affine" not in self._cache:
+            self._cache["affine"] = affine_map(self.dN, self.W, self.edofs)
+        return self._cache["affine"]
+
+    @property
     def dNW_rows(self) -> np.ndarray:
         """(ne, nb, nq·2): W·∂N_a/∂X_j with rows a and columns (q, j), for the residual Σ_q W P ∇N_a."""
         if "dNW_rows" not in self._cache:
@@ -61,6 +68,46 @@ class ElementGroup:
             p[:, :, 2] = n0[..., :, None] * n1[..., None, :] + n1[..., :, None] * n0[..., None, :]
             self._cache["grad_products"] = p.reshape(ne, nq * 3, nb * nb)
         return self._cache["grad_products"]
+
+
+@dataclass(frozen=True)
+class AffineMap:
+    """The gradients of an affine (straight-sided) group as reference gradients times a 2×2 map per element:
+    dN[e, q, a, J] = Σ_M R[q, a, M] T[e, M, J] (R: the gradients of the group's first element, T_e = the
+    inverse Jacobian of element e times the Jacobian of the first one).
+
+    Component-first ("structure of arrays") layouts for the kernels of :mod:`.forms`, quadrature points as
+    (q, e) with the element index innermost: T (2, 2, ne) [M, J, e], g = T Tᵀ (2, 2, ne) [M, N, e],
+    Wt (nq, ne) the weights, Rg (nb, 2·nq) [a, (M, q)] (kinematics and residual), Pt (nb·nb, 4·nq)
+    [(a, b), (M, N, q)] = R[q, a, M] R[q, b, N] (tangent), idx (2, nb, ne) [i, a, e] the vector dofs.
+    """
+
+    T: np.ndarray
+    g: np.ndarray
+    Wt: np.ndarray
+    Rg: np.ndarray
+    Pt: np.ndarray
+    idx: np.ndarray
+
+
+def affine_map(dN: np.ndarray, W: np.ndarray, edofs: np.ndarray, rtol: float = 1e-13) -> AffineMap | None:
+    """The :class:`AffineMap` of plane (d = 2) gradients dN (ne, nq, nb, 2), or None when they are not one
+    (curved elements, 3-D, or a reconstruction error above ``rtol`` × max|dN|)."""
+    ne, nq, nb, d = dN.shape
+    if d != 2 or ne == 0:
+        return None
+    R = dN[0]                                                        # (nq, nb, 2)
+    Rf = R.reshape(nq * nb, 2)
+    T = np.einsum("Mr,erJ->eMJ", np.linalg.pinv(Rf), dN.reshape(ne, nq * nb, 2))
+    err = np.abs(np.einsum("rM,eMJ->erJ", Rf, T) - dN.reshape(ne, nq * nb, 2)).max()
+    if not err <= rtol * np.abs(dN).max():
+        return None
+    Ts = np.ascontiguousarray(T.transpose(1, 2, 0))                  # [M, J, e]
+    g = np.einsum("MJe,NJe->MNe", Ts, Ts)
+    Rg = np.ascontiguousarray(R.transpose(1, 2, 0).reshape(nb, 2 * nq))   # [a, (M, q)]
+    Pt = np.einsum("qaM,qbN->abMNq", R, R).reshape(nb * nb, 4 * nq)
+    idx = np.ascontiguousarray(edofs.reshape(ne, nb, 2).transpose(2, 1, 0))
+    return AffineMap(T=Ts, g=g, Wt=np.ascontiguousarray(W.T), Rg=Rg, Pt=np.ascontiguousarray(Pt), idx=idx)
 
 
 def make_group(basis: CellBasis, elements: np.ndarray) -> ElementGroup:
@@ -111,9 +158,30 @@ class ReducedScatter:
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=self.nfree))]).astype(np.int32)
         self.nnz = uniq.size
         self.upper = upper
+        self._offsets: dict = {}
+
+    def _values(self, i: int, ke: np.ndarray) -> np.ndarray:
+        """The kept entries of group ``i``'s element matrices, in the order of the standard layout (ne, m, m).
+
+        ``ke``: that layout, contiguous, or any axis permutation of a contiguous array with the logical shape
+        (ne, m, m) or (ne, nb, d, nb, d) (the kernels of :mod:`.forms` return such views to avoid a copy):
+        then the entries are gathered from its storage by offsets computed once per layout."""
+        keep = self.keep[i]
+        if ke.flags.c_contiguous:
+            return ke.reshape(-1)[keep]
+        key = (i, ke.shape, ke.strides)
+        off = self._offsets.get(key)
+        if off is None:
+            idx = np.unravel_index(np.flatnonzero(keep), ke.shape)
+            off = sum(j * (st // ke.itemsize) for j, st in zip(idx, ke.strides))
+            if ke.size != keep.size or min(ke.strides) <= 0 or off.max() >= ke.size:
+                raise ValueError("ReducedScatter: element matrices must be a permuted view of a contiguous array")
+            self._offsets[key] = off
+        flat = np.lib.stride_tricks.as_strided(ke, shape=(ke.size,), strides=(ke.itemsize,))
+        return flat[off]
 
     def matrix(self, element_matrices: list[np.ndarray]) -> sp.csr_matrix:
-        vals = np.concatenate([ke.ravel()[k] for ke, k in zip(element_matrices, self.keep)])
+        vals = np.concatenate([self._values(i, ke) for i, ke in enumerate(element_matrices)])
         data = np.bincount(self.slot, weights=vals, minlength=self.nnz)
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nfree, self.nfree))
 

@@ -48,10 +48,30 @@ class Kinematics:
 
 
 def group_kinematics(g: ElementGroup, u: np.ndarray) -> Kinematics:
-    ue = u[g.edofs].reshape(g.n_elements, -1, 2)
-    Hu = kin.displacement_gradient(ue, g.dN)
-    F = kin.deformation_gradient(Hu)
-    return Kinematics(F=F, E=kin.green_lagrange(Hu), detF=kin.det2(F))
+    """F, E, det F (ne, nq, 2, 2) at the quadrature points of ``g``.
+
+    For an affine group (:attr:`ElementGroup.affine`) the arrays are transposed views of component-first
+    arrays [i, J, q, e] (what :func:`element_residual_tangent` reads back without copies); the values are
+    those of the direct form Hu = Σ_a u_a ⊗ ∇N_a to round-off."""
+    am = g.affine
+    if am is None:
+        ue = u[g.edofs].reshape(g.n_elements, -1, 2)
+        Hu = kin.displacement_gradient(ue, g.dN)
+        F = kin.deformation_gradient(Hu)
+        return Kinematics(F=F, E=kin.green_lagrange(Hu), detF=kin.det2(F))
+    ne = g.n_elements
+    nq = am.Wt.shape[0]
+    U = u[am.idx]                                                  # [i, a, e]
+    U -= U[:, :1]        # Σ_a ∇N_a = 0: relative to the first node, the round-off scales with u's variation only
+    Hh = np.matmul(am.Rg.T, U).reshape(2, 2, nq, ne)              # [i, M, q, e] = Σ_a u_ai R[q, a, M]
+    Hs = Hh[:, 0, None] * am.T[0][None, :, None, :]                 # Hu[i, J, q, e] = Σ_M Hh[i, M] T[M, J]
+    Hs += Hh[:, 1, None] * am.T[1][None, :, None, :]
+    Fs = Hs.copy()
+    Fs[0, 0] += 1.0
+    Fs[1, 1] += 1.0
+    Hu = Hs.transpose(3, 2, 0, 1)
+    F = Fs.transpose(3, 2, 0, 1)
+    return Kinematics(F=F, E=kin.green_lagrange(Hu), detF=Fs[0, 0].T * Fs[1, 1].T - Fs[0, 1].T * Fs[1, 0].T)
 
 
 def stress_and_tangent(law, k: Kinematics):
@@ -76,6 +96,8 @@ def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarM
     Σ_q W Bᵀ D B (:func:`hooke_material_tangent` for Hooke's law) plus the geometric part Σ_q W ∇N_a·S·∇N_b
     on both components, plus the polar magnet's second derivatives.
     """
+    if isinstance(law, Hooke) and magnet is None and g.affine is not None:
+        return _hooke_affine(g, k, law, want_tangent, want_abs)
     S, _, D = stress_and_tangent(law, k)
     ne, nq, nb, _ = g.dN.shape
     m = 2 * nb
@@ -119,6 +141,73 @@ def element_residual_tangent(g: ElementGroup, k: Kinematics, law, magnet: PolarM
         ke += np.einsum("eqm,eqn->emn", GbW * Wbb[..., None], Gb)
         cross = np.einsum("eqm,eqn->emn", GaW * Wab[..., None], Gb)
         ke += cross + cross.transpose(0, 2, 1)
+    return (re, re_abs), ke
+
+
+def _hooke_affine(g: ElementGroup, k: Kinematics, law: Hooke, want_tangent: bool, want_abs: bool):
+    """:func:`element_residual_tangent` of Hooke's law on an affine group, component-first (no per-point
+    small matrix products; the quadrature sums are three large matrix products).
+
+    With dN = R T (:class:`~.assembly.AffineMap`) every term is a per-point quantity in the reference
+    gradients: residual f_ai = Σ_q Σ_M R[q, a, M] P̂_iM with P̂ = W F S Tᵀ; tangent
+        K[(a,i),(b,k)] = Σ_q Σ_MN R[q, a, M] Â_ikMN R[q, b, N],
+        Â_ikMN = W [λ F̂_iM F̂_kN + G F̂_iN F̂_kM + G b_ik g_MN + δ_ik Ŝ_MN],
+    F̂ = F Tᵀ, b = F Fᵀ, g = T Tᵀ, Ŝ = T S Tᵀ: the first elasticity tensor λ F⊗F + G (F ⊙ F + b ⊗ g) + S ⊗ g
+    of S = λ tr(E) g + 2G E + S0 pulled to reference gradients (material + geometric parts)."""
+    am = g.affine
+    ne, nq, nb, _ = g.dN.shape
+    m = 2 * nb
+    Fs = k.F.transpose(2, 3, 1, 0)                       # [i, J, q, e]
+    Es = k.E.transpose(2, 3, 1, 0)
+    lam = np.asarray(law.lam, dtype=float).T             # scalar or (nq, ne)
+    G = np.asarray(law.G, dtype=float).T
+    tr = Es[0, 0] + Es[1, 1]
+    S2 = np.empty((2, 2, nq, ne))
+    np.multiply(lam, tr, out=S2[0, 0])
+    S2[1, 1] = S2[0, 0]
+    S2[0, 0] += 2.0 * G * Es[0, 0]
+    S2[1, 1] += 2.0 * G * Es[1, 1]
+    np.multiply(2.0 * G, Es[0, 1], out=S2[0, 1])
+    if law.S0 is not None:
+        S0 = law.S0.transpose(2, 1, 0)
+        S2[0, 0] += S0[0]
+        S2[1, 1] += S0[1]
+        S2[0, 1] += S0[2]
+    S2[1, 0] = S2[0, 1]
+    T = am.T
+    ST = S2[:, None, 0] * T[None, :, 0, None, :]         # (S Tᵀ)[K, M]
+    ST += S2[:, None, 1] * T[None, :, 1, None, :]
+    Ph = Fs[:, 0, None] * ST[0][None]                     # (F S Tᵀ)[i, M]
+    Ph += Fs[:, 1, None] * ST[1][None]
+    Ph *= am.Wt
+    re = np.matmul(am.Rg, Ph.reshape(2, 2 * nq, ne))    # [i, a, e]
+    re = np.ascontiguousarray(re.transpose(2, 1, 0)).reshape(ne, m)
+    re_abs = None
+    if want_abs:
+        S2a = np.abs(S2.transpose(3, 2, 0, 1))
+        Pabs = np.matmul(np.abs(k.F), S2a)
+        re_abs = np.matmul(g.dNW_rows_abs, Pabs.transpose(0, 1, 3, 2).reshape(ne, nq * 2, 2)).reshape(ne, m)
+    if not want_tangent:
+        return (re, re_abs), None
+    Fh = Fs[:, None, 0] * T[None, :, 0, None, :]         # F̂[i, M] = (F Tᵀ)[i, M]
+    Fh += Fs[:, None, 1] * T[None, :, 1, None, :]
+    b = Fs[:, None, 0] * Fs[None, :, 0]                   # b[i, k] = (F Fᵀ)[i, k]
+    b += Fs[:, None, 1] * Fs[None, :, 1]
+    W = am.Wt
+    GW = G * W
+    Ft = Fh.transpose(1, 2, 0, 3)                         # [M, q, i, e]
+    X = np.empty((2, 2, nq, 2, 2, ne))                    # Â[M, N, q, i, k, e]
+    np.multiply((lam * W * Fh).transpose(1, 2, 0, 3)[:, None, :, :, None], Ft[None, :, :, None], out=X)
+    X += (GW * Fh).transpose(1, 2, 0, 3)[None, :, :, :, None] * Ft[:, None, :, None]
+    X += (GW * b).transpose(2, 0, 1, 3)[None, None] * am.g[:, :, None, None, None, :]
+    WS = T[:, 0, None, None, :] * ST[0][None]            # Ŝ[M, N] = (T S Tᵀ)[M, N]
+    WS += T[:, 1, None, None, :] * ST[1][None]
+    WS *= W
+    X[:, :, :, 0, 0] += WS
+    X[:, :, :, 1, 1] += WS
+    Kb = np.empty((4 * ne, nb * nb))                      # [(i, k, e), (a, b)]: the long dimension first
+    np.matmul(am.Pt, X.reshape(4 * nq, 4 * ne), out=Kb.T)
+    ke = Kb.reshape(2, 2, ne, nb, nb).transpose(2, 3, 0, 4, 1)   # a view [e, a, i, b, k] (ReducedScatter reads it)
     return (re, re_abs), ke
 
 
