@@ -55,7 +55,7 @@ _NITI = {
     "c0_per_MPa": ("c0", "1/MPa", "compliance"),
 }
 # solver settings passed through to SolverSettings as they are (validated there)
-_SOLVER_EXTRA = ("pattern", "integrator", "max_newton", "rtol", "utol", "max_cuts", "max_growth", "line_search",
+_SOLVER_EXTRA = ("pattern", "integrator", "max_newton", "rtol", "utol", "max_cuts", "max_growth",
                  "extrapolate", "threads")
 
 # the keys of each table; a tuple inside the list: alternatives of one quantity (exactly one may be given)

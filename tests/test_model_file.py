@@ -121,7 +121,7 @@ def test_solver_table_presets_and_explicit_settings():
 def test_round_trip_file_model_file_model(tmp_path):
     d = _tables(mae__law="neohooke", mae__magnetization="polar", mae__magnetization_angle_deg=-20.0,
                 niti__a0=0.5, niti__kappa_K_per_MPa=2.0, niti__Af_K=350.0, solver__mesh=[30, 2, 5], solver__steps=6,
-                solver__dimension=3, solver__max_newton=40, solver__line_search=True)
+                solver__dimension=3, solver__max_newton=40, solver__extrapolate=False)
     d["provenance"] = {"date": "2026-12-18", "residual": 0.012, "data": {"sweep.csv": "ab12"}}
     d["bounds"] = {"mae": {"shear_modulus_kPa": [200.0, 900.0]}, "niti": {"a0": [0.1, 2.0]}}
     first = model_from_tables(d)

@@ -114,7 +114,6 @@ class SolverSettings:
     utol: float = 1e-9          # increment tolerance, in h, relative to (1 + max|u|)
     max_cuts: int = 12          # step halvings before giving up
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
-    line_search: bool = False   # regula-falsi line search on the slope of the energy when Newton overshoots
     extrapolate: bool = True    # with predictor = "extrapolate": extrapolate the previous increment
     predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
