@@ -344,6 +344,21 @@ class PardisoHandle:
             pass
 
 
+def _with_diagonal(Ku: sp.csr_matrix) -> sp.csr_matrix:
+    """The upper triangle Ku (sorted CSR) with every diagonal entry stored, zeros included: PARDISO requires
+    them for symmetric matrices (without, its AMD ordering crashed on a matrix with a zero diagonal)."""
+    n = Ku.shape[0]
+    counts = np.diff(Ku.indptr)
+    if n == 0 or (counts.min() > 0 and np.array_equal(Ku.indices[Ku.indptr[:-1]], np.arange(n))):
+        return Ku
+    coo = Ku.tocoo()
+    missing = np.setdiff1d(np.arange(n), coo.row[coo.row == coo.col])
+    K2 = sp.csr_matrix((np.concatenate([coo.data, np.zeros(missing.size)]),
+                        (np.concatenate([coo.row, missing]), np.concatenate([coo.col, missing]))), shape=Ku.shape)
+    K2.sort_indices()
+    return K2
+
+
 class PardisoSolver:
     """MKL PARDISO on the upper triangle: Cholesky first, symmetric indefinite when that fails.
 
@@ -367,6 +382,13 @@ class PardisoSolver:
         self._chol.iparm[9] = 13   # iparm(10): (pivot perturbation is not used by Cholesky; MKL's default)
         self._chol.iparm[20] = 0   # iparm(21): no Bunch–Kaufman for mtype 2
         self._chol.iparm[55] = 1   # iparm(56): keep the pivots for pardiso_getdiag (costs nothing measurable)
+        # iparm(2) = 0: minimum degree (AMD) ordering instead of METIS nested dissection. On the thin strip it
+        # needs fewer operations (PARDISO's own count, converged tangent: 34 vs 39 Mflop and 487k vs 510k
+        # nonzeros in L at 10 000 free dofs, 105 vs 131 Mflop at 19 680); the paper program (default preset)
+        # took 0.88 × the CPU time (two alternating pairs on the shared machine). Also measured at 10 000:
+        # parallel METIS (iparm(2) = 3), the two-level factorisation (iparm(24) = 1, 10), the parallel
+        # substitution (iparm(25) = 1, 2), the matrix checker off: none faster than the noise.
+        self._chol.iparm[1] = 0
         self._ldlt = PardisoHandle(-2)
         self._patterns = {}        # handle id -> (shape, indptr, indices) it was analysed with
         self._h = None             # handle of the last successful factorisation
@@ -397,6 +419,7 @@ class PardisoSolver:
     def factor(self, K: sp.csr_matrix, upper: bool = False):
         Ku = K if upper else sp.triu(K, format="csr")
         Ku.sort_indices()
+        Ku = _with_diagonal(Ku)
         self._h = None
         if not self._prefer_ldlt and self._cholesky(Ku):
             self._h, self.last_type = self._chol, "cholesky"
