@@ -183,7 +183,9 @@ class ReducedScatter:
     def matrix(self, element_matrices: list[np.ndarray]) -> sp.csr_matrix:
         vals = np.concatenate([self._values(i, ke) for i, ke in enumerate(element_matrices)])
         data = np.bincount(self.slot, weights=vals, minlength=self.nnz)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nfree, self.nfree))
+        K = sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nfree, self.nfree))
+        K.has_sorted_indices = True   # by construction (sorted keys): spares the O(nnz) check of sort_indices()
+        return K
 
 
 def assemble_vector(groups: list[ElementGroup], element_vectors: list[np.ndarray], ndof: int) -> np.ndarray:
