@@ -18,7 +18,9 @@ instead of at quadrature points, the explicit instead of the exponential-trapezo
 Run (NGSolve from its wheel in its own venv)::
 
     python3 -m venv /work/venv-ngs && /work/venv-ngs/bin/pip install ngsolve
-    /work/venv-ngs/bin/python bench/peers/ngsolve_paper.py --mesh 100,4,8 --steps 20
+    PATH=/work/venv-ngs/bin:$PATH /work/venv-ngs/bin/python bench/peers/ngsolve_paper.py --mesh 100,4,8 --steps 20
+
+(``ngscxx``, NGSolve's compiler wrapper, is in the venv's bin; the energy is compiled to C++ once, ``compile_s``.)
 
 Prints one JSON line: dofs, Newton iterations, wall times (process, compile, run) and per-iteration means of
 assembly (linearisation + residual) and factorisation + solve.
@@ -62,6 +64,8 @@ def main():
     ap.add_argument("--mesh", default="100,4,8", help="nx,nN,nM cells (default 100,4,8: 10 050 dofs)")
     ap.add_argument("--steps", type=int, default=20, help="load steps per stage")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--no-realcompile", action="store_true",
+                    help="interpret the compiled energy instead of compiling it to C++ (needs ngscxx on PATH)")
     args = ap.parse_args()
     nx, nn, nm = (int(v) for v in args.mesh.split(","))
     ng.SetNumThreads(args.threads)
@@ -102,11 +106,11 @@ def main():
     psi = niti * psi_niti + (1 - niti) * psi_mae
     # the paper's magnetic term: −H·(R M_r), R = g + skew ∇u, M_r = (Mr, 0), H = (0, H_y): −Mr·H_y·ω(u)
     omega = 0.5 * (ng.Grad(u)[1, 0] - ng.Grad(u)[0, 1])
-    a = ng.BilinearForm(fes, symmetric=True)
-    a += ng.Variation((psi - (1 - niti) * MR * hy * omega).Compile() * ng.dx)
-
     t_compile = time.perf_counter()
-    a.AssembleLinearization(gfu.vec)             # the first call compiles the forms
+    energy = (psi - (1 - niti) * MR * hy * omega).Compile(realcompile=not args.no_realcompile, wait=True)
+    a = ng.BilinearForm(fes, symmetric=True)
+    a += ng.Variation(energy * ng.dx)
+    a.AssembleLinearization(gfu.vec)
     t_compile = time.perf_counter() - t_compile
     res = gfu.vec.CreateVector()
     du = gfu.vec.CreateVector()

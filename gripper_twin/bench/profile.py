@@ -99,3 +99,45 @@ def format_profile(p: dict) -> str:
     keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "overhead", "iteration")
     head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, min / median of {p['repeats']}): "
     return head + ", ".join(f"{k} {p[k] * 1e3:.1f} / {p['median'][k] * 1e3:.1f} ms" for k in keys)
+
+
+def compare_kernels(mesh=(100, 4, 8), repeats: int = 15, prepare_steps: int = 2) -> dict:
+    """The element kernels of the 2-D solver on affine groups (:func:`~gripper_twin.fe.forms._hooke_affine`,
+    component-first) against the general path (per-point products, taken when a group is not affine), in one
+    process and interleaved, at the converged field-on state of the paper's program. Per group: minimum times
+    (s) of kinematics and residual + tangent for both, and the largest differences (tangent relative to its
+    largest entry, residual relative to the largest summed term |r_e|)."""
+    from ..fe import Cantilever, Model, SolverSettings, paper_program
+    from ..fe import forms, niti
+    from ..fe.linsolve import thread_limit
+    from ..fe.program import Program
+
+    model = Model(solver=SolverSettings(mesh=tuple(mesh) if not isinstance(mesh, str) else mesh))
+    cant = Cantilever(model)
+    prog = paper_program(steps=1, field_steps=prepare_steps)
+    out = {"dofs": int(cant.ndof), "groups": []}
+    with thread_limit(model.solver.threads):
+        state = cant.run(Program(prog.segments[:1], prog.initial)).final_state
+        coeffs = niti.step_coefficients(model.niti, state.niti, state.load.Theta, model.solver.integrator)
+        for g, law, mag in cant.laws(coeffs, state.load):
+            affine = g.affine
+            samples = {"kinematics_affine": [], "element_affine": [], "kinematics_general": [], "element_general": []}
+            res = {}
+            for _ in range(repeats):
+                for name, am in (("affine", affine), ("general", None)):
+                    g._cache["affine"] = am
+                    t0 = time.perf_counter()
+                    k = forms.group_kinematics(g, state.u)
+                    t1 = time.perf_counter()
+                    (re, re_abs), ke = forms.element_residual_tangent(g, k, law, mag)
+                    t2 = time.perf_counter()
+                    samples[f"kinematics_{name}"].append(t1 - t0)
+                    samples[f"element_{name}"].append(t2 - t1)
+                    res[name] = (re, re_abs, np.reshape(ke, (g.n_elements, re.shape[1], re.shape[1])))
+            g._cache["affine"] = affine
+            (ra, _, ka), (rg, rg_abs, kg) = res["affine"], res["general"]
+            out["groups"].append({"elements": int(g.n_elements), **{k: min(v) for k, v in samples.items()},
+                                  "tangent_rel_diff": float(np.abs(ka - kg).max() / np.abs(kg).max()),
+                                  "residual_rel_diff": float(np.abs(ra - rg).max() / np.abs(rg_abs).max())})
+    cant.close()
+    return out

@@ -183,10 +183,12 @@ def _hooke_affine(g: ElementGroup, k: Kinematics, law: Hooke, want_tangent: bool
     re = np.matmul(am.Rg, Ph.reshape(2, 2 * nq, ne))    # [i, a, e]
     re = np.ascontiguousarray(re.transpose(2, 1, 0)).reshape(ne, m)
     re_abs = None
-    if want_abs:
-        S2a = np.abs(S2.transpose(3, 2, 0, 1))
-        Pabs = np.matmul(np.abs(k.F), S2a)
-        re_abs = np.matmul(g.dNW_rows_abs, Pabs.transpose(0, 1, 3, 2).reshape(ne, nq * 2, 2)).reshape(ne, m)
+    if want_abs:   # Σ_q W (|F||S|)_iJ |∂N_a/∂X_J| with the physical gradients (a bound, not a pull-back)
+        Fa, Sa = np.abs(Fs), np.abs(S2)
+        Pabs = Fa[:, 0, None] * Sa[0][None]                # (|F||S|)[i, J]
+        Pabs += Fa[:, 1, None] * Sa[1][None]
+        Pabs = np.ascontiguousarray(Pabs.transpose(3, 2, 1, 0)).reshape(ne, nq * 2, 2)   # [e, (q, J), i]
+        re_abs = np.matmul(g.dNW_rows_abs, Pabs).reshape(ne, m)
     if not want_tangent:
         return (re, re_abs), None
     Fh = Fs[:, None, 0] * T[None, :, 0, None, :]         # F̂[i, M] = (F Tᵀ)[i, M]
