@@ -21,10 +21,11 @@ class AccuracyPreset:
     target_error: float  # relative tip-deflection error bound it was chosen for
 
 
-# measured by `gripper-twin bench accuracy` (reference: P2 on mesh xfine, steps extrapolated; see README):
-#   draft   P2 coarse, 4 + 1 steps:   max tip error 2.2 % (bound 4.4 %), ~0.6 s
-#   default P2 medium, 10 + 2 steps:  max tip error 0.38 % (bound 0.74 %), the cheapest robust point < 1 %
-#   fine    P2 fine, 10 + 2 steps:    max tip error 0.17 % (bound 0.48 %)
+# measured by `gripper-twin bench accuracy` (reference: P2 on mesh xfine, steps extrapolated; see README),
+# re-measured with the kernels of issue 17 round 2 (same errors; CPU time on the shared 2-core machine):
+#   draft   P2 coarse, 4 + 1 steps:   max tip error 2.2 % (bound 4.4 %), 0.25 s CPU, 51 Newton iterations
+#   default P2 medium, 10 + 2 steps:  max tip error 0.38 % (bound 0.74 %), the cheapest robust point < 1 %, 1.44 s
+#   fine    P2 fine, 10 + 2 steps:    max tip error 0.17 % (bound 0.48 %), 2.43 s
 # (field-ramp steps do not change the result: at constant temperature nothing transforms)
 ACCURACY_PRESETS: dict[str, AccuracyPreset] = {
     "draft": AccuracyPreset("draft", 2, "coarse", 4, 1, 0.05),
