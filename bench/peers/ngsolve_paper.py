@@ -64,6 +64,7 @@ def main():
     ap.add_argument("--mesh", default="100,4,8", help="nx,nN,nM cells (default 100,4,8: 10 050 dofs)")
     ap.add_argument("--steps", type=int, default=20, help="load steps per stage")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--H", type=float, default=H_FIELD, help="field of the program (dimensionless, default 0.1)")
     ap.add_argument("--no-realcompile", action="store_true",
                     help="interpret the compiled energy instead of compiling it to C++ (needs ngscxx on PATH)")
     args = ap.parse_args()
@@ -167,7 +168,7 @@ def main():
     phi = 0.0
     tip = {}
     for k in range(1, n + 1):          # field on at 313 K
-        hy.Set(H_FIELD * k / n)
+        hy.Set(args.H * k / n)
         solve_step()
     tip["field_on"] = _tip(gfu, mesh)
     for k in range(1, n + 1):          # cooling in field
@@ -181,7 +182,7 @@ def main():
         solve_step()
     tip["cooled"] = _tip(gfu, mesh)
     for k in range(1, n + 1):          # field off
-        hy.Set(H_FIELD * (1 - k / n))
+        hy.Set(args.H * (1 - k / n))
         solve_step()
     tip["field_off"] = _tip(gfu, mesh)
     t_end = time.perf_counter()
