@@ -110,7 +110,9 @@ def main():
     t_compile = time.perf_counter()
     energy = (psi - (1 - niti) * MR * hy * omega).Compile(realcompile=not args.no_realcompile, wait=True)
     a = ng.BilinearForm(fes, symmetric=True)
-    a += ng.Variation(energy * ng.dx)
+    # bonus_intorder=2: order-4 rule (6 points, as the package's intorder 4); NGSolve's default order 2 under-
+    # integrates the stiff NiTi layer (tip 31 % too compliant at 20 × (2 + 4), linear regime)
+    a += ng.Variation(energy * ng.dx(bonus_intorder=2))
     a.AssembleLinearization(gfu.vec)
     t_compile = time.perf_counter() - t_compile
     res = gfu.vec.CreateVector()
