@@ -4,6 +4,11 @@ Internal virtual work ∫ S : δE dV (total Lagrangian, plane strain) with the c
     K = ∫ Bᵀ D B dV + ∫ ∇N S ∇Nᵀ dV (geometric part),
 plus, for the finite-rotation magnetic option, the energy W(θ(F)) of :mod:`.mae`.
 The paper's linear magnetic term is a dead load (a constant vector, :func:`magnetic_couple_vector`).
+
+Hooke's law on an affine group (straight P2 triangles, :class:`~.assembly.AffineMap`) takes
+:func:`_hooke_affine`: component-first arrays and three large matrix products instead of per-point small
+ones (the hot path of the 2-D solver); the neo-Hookean law, the polar magnet and non-affine groups take the
+general per-point path below.
 """
 from __future__ import annotations
 
