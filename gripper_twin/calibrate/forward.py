@@ -4,7 +4,9 @@ A parameter set is applied to the model file's SI tables (``apply_overrides``), 
 model and its scales (a fitted shear modulus changes the stress and field units), and every experiment's
 program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
 solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
-the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D; tested in 2-D).
+the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D).
+:meth:`ForwardModel.predict_and_jacobian` adds d(prediction)/d(fit coordinate) from the FE tangent
+(:mod:`.sensitivity`) or, where that does not apply, from finite differences of whole runs.
 """
 from __future__ import annotations
 
@@ -13,8 +15,17 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
+from ..fe.linsolve import thread_limit
 from ..model_file import ModelFile, model_from_tables
+from . import sensitivity
 from .experiment import Experiment, build_program
+
+FD_STEP = 1e-4            # forward-difference step in the fit coordinates (relative 1e-4 in log space)
+SENSITIVITY_STEP = 1e-4   # central-difference step of the residual in the fit coordinates
+
+
+def _values(params, x) -> dict:
+    return {p.key: p.from_x(float(xi)) for p, xi in zip(params, x)}
 
 
 def _make_solver(model):
@@ -62,16 +73,12 @@ class ForwardModel:
         return model_from_tables(tables, {**self.fixed, **{k: float(v) for k, v in values.items()}})
 
     def _solver(self, model):
+        """The finger of ``model``'s geometry and solver settings, built once and given ``model``'s materials: the
+        mesh, bases, sparsity patterns and PARDISO's symbolic analyses are reused across parameter sets."""
         key = (model.geometry, model.solver)
         s = self._solvers.get(key)
         if s is None:
             s = self._solvers[key] = _make_solver(model)
-        elif s.model != model:
-            # materials change between evaluations; the mesh and bases depend on geometry/solver only. The linear
-            # solvers' factorisations are released (a fresh PARDISO analysis per parameter set: reusing it across
-            # parameter sets crashed MKL in the CLI run of the README example)
-            if hasattr(s, "close"):
-                s.close()
         s.model = model
         return s
 
@@ -85,3 +92,45 @@ class ForwardModel:
             self.runs += 1
             out.append(response_of(res, exp, mf.scales, mf.model))
         return out
+
+    def predict_and_jacobian(self, params, x, fd_step: float = FD_STEP, delta: float = SENSITIVITY_STEP):
+        """Predictions at the fit coordinates ``x`` of ``params`` and their derivatives d(prediction)/dx, one
+        (rows × parameters) array per experiment. Columns of :data:`.sensitivity.SENSITIVE_KEYS` come from the
+        tangent (:mod:`.sensitivity`) when the run is path independent; the others from forward differences of
+        whole runs with step ``fd_step`` in x."""
+        x = np.asarray(x, float)
+        values = _values(params, x)
+        mf = self.model_file(values)
+        tangent = [j for j, p in enumerate(params) if p.key in sensitivity.SENSITIVE_KEYS]
+        pert = {}
+        for j in tangent:
+            ends = []
+            for sign in (1.0, -1.0):
+                xj = x.copy()
+                xj[j] += sign * delta
+                ends.append(self.model_file(_values(params, xj)))
+            pert[j] = ends
+        preds, jacs, need_fd = [], [], set(j for j in range(len(params)) if j not in tangent)
+        for exp in self.experiments:
+            prog = build_program(exp, mf.scales, mf.width_m)
+            solver = self._solver(mf.model)
+            res = solver.run(prog, keep_states=bool(tangent))
+            self.runs += 1
+            preds.append(response_of(res, exp, mf.scales, mf.model))
+            J = np.full((len(exp.data), len(params)), np.nan)
+            if tangent and sensitivity.applicable(res, exp, solver.initial_state().niti):
+                g0 = mf.scales.G_MAE_Pa
+                per = [(mp.model, build_program(exp, mp.scales, mp.width_m), mp.scales.G_MAE_Pa / g0,
+                        mm.model, build_program(exp, mm.scales, mm.width_m), mm.scales.G_MAE_Pa / g0, 2.0 * delta)
+                       for mp, mm in (pert[j] for j in tangent)]
+                with thread_limit(mf.model.solver.threads):
+                    J[:, tangent] = sensitivity.response_sensitivities(solver, res, exp, mf.scales, per)
+            else:
+                need_fd.update(tangent)
+            jacs.append(J)
+        for j in sorted(need_fd):
+            xj = x.copy()
+            xj[j] += fd_step
+            for J, p0, p1 in zip(jacs, preds, self.predict(_values(params, xj))):
+                J[:, j] = (p1 - p0) / fd_step
+        return preds, jacs
