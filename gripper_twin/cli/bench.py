@@ -127,6 +127,21 @@ def add_scaling_args(p) -> None:
     p.add_argument("--timeout", type=float, default=1800.0, help="per-mesh timeout in s")
 
 
+def _scales(args, default, lo: float, hi: float, context: str) -> tuple:
+    """The ``--scales`` list (mesh factors in [lo, hi]), or ``default`` when it is not given."""
+    from ..errors import ParameterError
+
+    if not args.scales:
+        return default
+    try:
+        scales = tuple(float(v) for v in args.scales.split(","))
+    except ValueError:
+        raise ParameterError(f"--scales {args.scales!r}: expected comma-separated numbers") from None
+    if any(not lo <= s <= hi for s in scales):
+        raise ParameterError(f"--scales {args.scales!r}: {context}each factor must be in [{lo:g}, {hi:g}]")
+    return scales
+
+
 def run_scaling(args) -> int:
     from ..bench.scaling import SCALES_FULL, SCALES_QUICK, format_report, run_scaling
     from ..errors import ParameterError
@@ -134,15 +149,7 @@ def run_scaling(args) -> int:
 
     if getattr(args, "dim", 2) == 3:
         return _run_scaling3d(args)
-    if args.scales:
-        try:
-            scales = tuple(float(v) for v in args.scales.split(","))
-        except ValueError:
-            raise ParameterError(f"--scales {args.scales!r}: expected comma-separated numbers") from None
-        if any(not 0.25 <= s <= 20 for s in scales):
-            raise ParameterError(f"--scales {args.scales!r}: each factor must be in [0.25, 20]")
-    else:
-        scales = SCALES_QUICK if args.quick else SCALES_FULL
+    scales = _scales(args, SCALES_QUICK if args.quick else SCALES_FULL, 0.25, 20, "")
     if args.linear_solver == "all":
         solvers = ["superlu"] + (["pardiso"] if HAVE_PARDISO else [])
     else:
@@ -161,15 +168,7 @@ def _run_scaling3d(args) -> int:
     from ..bench.scaling3d import SCALES_FULL3, SCALES_QUICK3, format_report, run_scaling3d
     from ..errors import ParameterError
 
-    if args.scales:
-        try:
-            scales = tuple(float(v) for v in args.scales.split(","))
-        except ValueError:
-            raise ParameterError(f"--scales {args.scales!r}: expected comma-separated numbers") from None
-        if any(not 0.5 <= s <= 8 for s in scales):
-            raise ParameterError(f"--scales {args.scales!r}: with --dim 3 each factor must be in [0.5, 8]")
-    else:
-        scales = SCALES_QUICK3 if args.quick else SCALES_FULL3
+    scales = _scales(args, SCALES_QUICK3 if args.quick else SCALES_FULL3, 0.5, 8, "with --dim 3 ")
     linears = {"all": ("direct", "krylov"), "superlu": ("direct",), "pardiso": ("direct",)}[args.linear_solver]
     if args.linear_solver == "superlu":
         raise ParameterError("--linear-solver superlu: with --dim 3 the direct and Krylov paths use the default "
