@@ -245,6 +245,19 @@ def test_cli_round_trip(files, tmp_path, capsys):
     assert lo <= 200.0 <= hi
 
 
+def test_cli_method_trf(files, tmp_path, capsys):
+    """--method trf (SciPy least_squares, finite differences) recovers the truth (200 kA/m) as the default does."""
+    out = tmp_path / "cal_trf.toml"
+    r = _cli(capsys, "--model", str(files / "m.toml"), "--data", str(files / "good.csv"), "--fit",
+             "mae.remanent_magnetization_kA_m", "--method", "trf", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    lo, hi = load_model_file(out).provenance["ci95"]["mae__remanent_magnetization_kA_m"]
+    assert lo <= 200.0 <= hi
+    with pytest.raises(SystemExit) as e:
+        _cli(capsys, "--model", str(files / "m.toml"), "--data", str(files / "good.csv"), "--fit",
+             "mae.remanent_magnetization_kA_m", "--method", "lm")
+    assert e.value.code == 2 and "--method" in capsys.readouterr().err
+
 def test_fe_prediction_upper_half():
     """Calibrate M_r on the lower half of a sweep (large, nonlinear deflections), predict the upper half: the
     noise-free truth of the upper half lies between the predictions at the ends of the 95 % interval."""

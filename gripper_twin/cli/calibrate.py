@@ -17,6 +17,9 @@ def add_calibrate_args(p) -> None:
     p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
                    help="2: plane strain, 3: the finite-width 3-D finger (overrides the file's solver.dimension)")
     p.add_argument("--loss", default="linear", choices=("linear", "soft_l1", "huber"), help="loss of the least squares (robust ones by reweighting)")
+    p.add_argument("--method", default="gauss-newton", choices=("gauss-newton", "trf"),
+                   help="optimiser: gauss-newton (identifiable subspace, FE-tangent Jacobian; default) or trf "
+                        "(SciPy least_squares with finite differences)")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and the 95-percent band")
     add_json_arg(p)
@@ -30,7 +33,7 @@ def run_calibrate(args) -> int:
 
     keys = [k.strip() for k in args.fit.split(",") if k.strip()]
     model = args.model if args.dimension is None else load_model_file(args.model, {"solver.dimension": args.dimension})
-    cal = calibrate(model, args.data, keys, program=args.program, loss=args.loss)
+    cal = calibrate(model, args.data, keys, program=args.program, loss=args.loss, method=args.method)
     rep = cal.report
     print(f"calibrated {', '.join(keys)} against {sum(len(e.data) for e in cal.experiments)} points "
           f"({cal.fit.nfev} evaluations, {cal.wall_s:.1f} s); weighted RMS residual {rep.rms_weighted:.3g}")
