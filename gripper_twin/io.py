@@ -1,4 +1,5 @@
-"""Files: atomic writes with the normal (umask) mode, figures, JSON of numpy values, and where the shipped data lives.
+"""Files: atomic writes with the normal (umask) mode, TOML input files, figures, JSON of numpy values, and where the
+shipped data lives.
 
 Atomic writes go to a temporary file in the target's folder, then ``os.replace`` it over the target, so a
 reader never sees a half-written file and an interrupted run leaves the previous file in place. The
@@ -70,6 +71,24 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 def atomic_write_text(path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
+
+
+def read_toml(path, what: str) -> dict:
+    """The tables of the TOML file ``path``; a missing, non-UTF-8 or malformed file is a one-line
+    ``ParameterError`` that names it as ``what`` ("model file", "scene file", ...)."""
+    import tomllib
+
+    from .errors import ParameterError
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{what} {str(p)!r} does not exist")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"{what} {str(p)!r} is not valid TOML: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{what} {str(p)!r}: not UTF-8 text ({e.reason})") from None
 
 
 def save_figure(fig, path, dpi=None) -> Path:

@@ -39,6 +39,7 @@ from pathlib import Path
 from .errors import ParameterError
 from .fe.params import Geometry, MAEParams, Model, NiTiParams, SolverSettings
 from .fe.presets import ACCURACY_PRESETS
+from .io import read_toml
 from .toml_text import toml_dumps
 from .units import MU0, PAPER_SCALES, Scales
 
@@ -411,14 +412,7 @@ def si_values(model: Model, scales: Scales) -> dict:
 def load_model_file(path, overrides: dict | None = None) -> ModelFile:
     """Read an SI model file (TOML). ``overrides``: {"table.key": value} applied on top (None removes a key)."""
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"model file {str(p)!r} does not exist")
-    try:
-        d = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"cannot parse model file {str(p)!r}: {e}") from None
-    except UnicodeDecodeError as e:
-        raise ParameterError(f"cannot read model file {str(p)!r}: not UTF-8 text ({e.reason})") from None
+    d = read_toml(p, "model file")
     try:
         return model_from_tables(d, overrides, path=str(p))
     except ParameterError as e:

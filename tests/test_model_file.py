@@ -14,6 +14,7 @@ import tomllib
 from dataclasses import asdict, replace
 
 import pytest
+from tree_support import assert_close_tree
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.fe.params import Geometry, MAEParams, Model, NiTiParams, SolverSettings
@@ -39,19 +40,7 @@ BASE = textwrap.dedent("""\
 
 
 def _close(a, b, rel=1e-12):
-    """Dataclass dicts equal: strings/ints exactly, floats to ``rel``."""
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            _close(a[k], b[k], rel)
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b):
-            _close(x, y, rel)
-    elif isinstance(a, float) or isinstance(b, float):
-        assert a == pytest.approx(b, rel=rel, abs=1e-300), (a, b)
-    else:
-        assert a == b
+    assert_close_tree(a, b, rel, abs_tol=1e-300)
 
 
 def _tables(text=BASE, **edits):

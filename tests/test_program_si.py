@@ -9,6 +9,7 @@ import math
 import textwrap
 
 import pytest
+from tree_support import assert_close_tree
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.fe.program import load_program, paper_program, program_from_dict
@@ -87,19 +88,7 @@ def _twin() -> str:
 
 
 def _close(a, b, rel=1e-12):
-    """Equal: strings, ints and tuples of names exactly, floats to ``rel``."""
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            _close(a[k], b[k], rel)
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b):
-            _close(x, y, rel)
-    elif isinstance(a, float) or isinstance(b, float):
-        assert a == pytest.approx(b, rel=rel, abs=1e-15), (a, b)
-    else:
-        assert a == b
+    assert_close_tree(a, b, rel, abs_tol=1e-15)
 
 
 def _same(a, b):

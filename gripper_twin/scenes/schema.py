@@ -21,11 +21,11 @@ numbers, the allowed range.
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
 
 from ..errors import ParameterError, check_range
+from ..io import read_toml
 
 REQUIRED = object()
 EFFECTS = ("magnetic", "thermal", "contact", "gravity", "large_deflection")
@@ -255,12 +255,7 @@ def parse_scene(d: dict, where: str = "scene") -> SceneSpec:
 
 def load_scene(path) -> SceneSpec:
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"scene file {str(p)!r} does not exist")
-    try:
-        d = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"scene file {str(p)!r} is not valid TOML: {e}") from None
+    d = read_toml(p, "scene file")
     spec = parse_scene(d, where=f"scene file {p.name}")
     object.__setattr__(spec, "path", str(p))
     return spec
