@@ -72,6 +72,7 @@ def test_residual_is_energy_gradient_and_tangent_its_derivative(element, which):
         return assemble_vector([g], [re], ndof)
 
     (re, _), ke = forms3d.element_residual_tangent3(g, forms3d.group_kinematics3(g, u), law)
+    ke = ke.reshape(g.n_elements, 3 * g.dN.shape[2], -1)
     r = assemble_vector([g], [re], ndof)
     h = 1e-6
     fd_energy = (energy(u + h * du) - energy(u - h * du)) / (2 * h)
@@ -88,6 +89,7 @@ def test_small_strain_moduli_agree_with_hooke():
     k = forms3d.group_kinematics3(g, np.zeros(3 * basis.N))
     _, K_svk = forms3d.element_residual_tangent3(g, k, forms3d.Hooke3(100.0, 1.0))
     _, K_nh = forms3d.element_residual_tangent3(g, k, forms3d.NeoHooke3(100.0, 1.0))
+    K_svk, K_nh = np.asarray(K_svk), np.asarray(K_nh)
     np.testing.assert_allclose(K_nh, K_svk, rtol=0, atol=1e-10 * np.abs(K_svk).max())
 
 

@@ -62,7 +62,7 @@ class TimedSolver:
 
 def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step") -> dict:
     """One run of the paper's program on ``mesh``; the per-iteration split (module doc)."""
-    from ..fe.linsolve import make_solver
+    from ..fe.linsolve3d import make_solver3d
 
     m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0),
               solver=SolverSettings(dimension=3, mesh=tuple(mesh), threads=threads))
@@ -71,7 +71,7 @@ def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element=
     prog = paper_program(H=0.1, steps=steps, field_steps=1)
     c = f.constraints(prog.segments[0], f.initial_state().u)
     if not f.uses_krylov():
-        f._linsolvers[c.key] = TimedSolver(make_solver(m.solver.linear_solver))
+        f._linsolvers[c.key] = TimedSolver(make_solver3d(m.solver.linear_solver))
     setup = time.perf_counter() - t0
     res = f.run(prog)
     solver = f._linsolvers[c.key]

@@ -21,11 +21,13 @@ from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .krylov import LaggedKrylovSolver
 from .linsolve import LinearSolveError
+from .linsolve3d import make_solver3d
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
 from .params import Model
 from .program import LoadState
 from .results import NodalFields
+from .scatter3d import GatherScatter
 from .solver import Cantilever, SolverState
 
 #: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 2×2×2 for the reduced-integration
@@ -152,11 +154,21 @@ class Finger3D(Cantilever):
         return self.linear == "krylov"
 
     def linear_solver(self, c):
-        """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``,
-        or the lagged Krylov solver around it (``linear``)."""
-        if c.key not in self._linsolvers and self.uses_krylov():
-            self._linsolvers[c.key] = LaggedKrylovSolver(self.model.solver.linear_solver)
-        return super().linear_solver(c)
+        """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``
+        with the 3-D ordering (:func:`.linsolve3d.make_solver3d`), or the lagged Krylov solver around it
+        (``linear``)."""
+        if c.key not in self._linsolvers:
+            direct = make_solver3d(self.model.solver.linear_solver)
+            self._linsolvers[c.key] = LaggedKrylovSolver(direct) if self.uses_krylov() else direct
+        return self._linsolvers[c.key]
+
+    def scatter(self, c) -> GatherScatter:
+        """The (cached) pattern and scatter map of the tangent on the free dofs of ``c`` (:mod:`.scatter3d`)."""
+        sc = self._scatter_cache.get(c.key)
+        if sc is None:
+            sc = self._scatter_cache[c.key] = GatherScatter(self.groups, ~c.fixed,
+                                                            upper=self.linear_solver(c).wants_upper)
+        return sc
 
     def residual_and_tangent(self, u, laws, f_ext, scatter, want_noise: bool = True):
         r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
@@ -217,9 +229,8 @@ class Finger3D(Cantilever):
 
     def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
         """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
-        (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
-        w = self.width_modelled
-        return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
+        return forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs,
+                                                 scale=1.0 / self.width_modelled)
 
     def niti_strain(self, u: np.ndarray) -> np.ndarray:
         """Green–Lagrange strain of the NiTi group, 6 components (ne, nq, 6)."""

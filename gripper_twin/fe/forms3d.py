@@ -57,32 +57,9 @@ def _dNW_cols(g: ElementGroup) -> np.ndarray:
     return _cached(g, "dNW_cols3", make)
 
 
-def _dN_cols(g: ElementGroup) -> np.ndarray:
-    """(ne, nq·3, nb): ∂_j N_b with rows (q, j) and columns b."""
-    def make():
-        ne, nq, nb, d = g.dN.shape
-        return np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
-    return _cached(g, "dN_cols3", make)
-
-
 def _dNt(g: ElementGroup) -> np.ndarray:
     """(ne, nq, 3, nb): ∂_J N_a with the derivative index first (left-multiplied by F or F⁻ᵀ gives w, v)."""
     return _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
-
-
-#: cache the per-point products ∇N_a·∇N_b of a group up to this size (bytes); larger groups recompute them
-GRADIENT_DOTS_CACHE_BYTES = 64 * 2 ** 20
-
-
-def _gradient_dots(g: ElementGroup) -> np.ndarray:
-    """(ne, nq, nb·nb): ∇N_a·∇N_b at each quadrature point (reference configuration)."""
-    if "gradient_dots" in g._cache:
-        return g._cache["gradient_dots"]
-    ne, nq, nb, _ = g.dN.shape
-    P = np.matmul(g.dN, _dNt(g)).reshape(ne, nq, nb * nb)
-    if P.nbytes <= GRADIENT_DOTS_CACHE_BYTES:
-        g._cache["gradient_dots"] = P
-    return P
 
 
 @dataclass
@@ -126,31 +103,120 @@ def second_piola3(law, k: Kinematics3):
     raise TypeError(f"unknown 3-D law {law!r}")
 
 
-def _scalar_block(g: ElementGroup, A: np.ndarray) -> np.ndarray:
-    """Σ_q ∇N_a·A_q ∇N_b (ne, nb, nb) for a per-point 3×3 matrix A (ne, nq, 3, 3) that includes the weights."""
-    ne, nq, nb, d = g.dN.shape
-    X = np.matmul(g.dN, A)                                  # (ne, nq, nb, 3): (A ∇N_a)ᵀ for symmetric A
-    return np.matmul(X.transpose(0, 2, 1, 3).reshape(ne, nb, nq * d), _dN_cols(g))
-
-
 def _rows(P: np.ndarray) -> np.ndarray:
     """(ne, nq, 3, 3) → (ne, 3, nq·3): rows i, columns (q, J)."""
     ne, nq = P.shape[:2]
     return P.transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3)
 
 
+def _dN_rows(g: ElementGroup) -> np.ndarray:
+    """(ne, 1, nb, nq·3): ∂_J N_a with rows a and columns (q, J) (the tangent's left factor, general elements)."""
+    def make():
+        ne, nq, nb, d = g.dN.shape
+        return np.ascontiguousarray(g.dN.transpose(0, 2, 1, 3).reshape(ne, nb, nq * d))[:, None]
+    return _cached(g, "dN_rows3", make)
+
+
+@dataclass(frozen=True)
+class BoxMap:
+    """Shape-function gradients of axis-aligned box elements: ∂_J N_a(e, q) = R[q, a, J] s[e, J], one reference
+    array R (nq, nb, 3) (element 0's gradients) and a scale per element and axis s (ne, 3) (the element's
+    reference length / its length along J: its Jacobian is a constant diagonal)."""
+
+    R: np.ndarray
+    s: np.ndarray
+
+
+def box_map(g: ElementGroup, rtol: float = 1e-12) -> BoxMap | None:
+    """The group's :class:`BoxMap`, or None when its gradients are not those of axis-aligned boxes (cached)."""
+    def make():
+        if g.n_elements == 0 or g.dN.shape[-1] != 3:
+            return None
+        R = g.dN[0]
+        RR = np.sum(R * R, axis=(0, 1))
+        if np.any(RR == 0.0):
+            return None
+        s = np.einsum("eqaJ,qaJ->eJ", g.dN, R) / RR            # least-squares scale per element and axis
+        if not np.allclose(g.dN, R[None] * s[:, None, None, :], rtol=0.0, atol=rtol * np.abs(g.dN).max()):
+            return None
+        return BoxMap(np.ascontiguousarray(R), s)
+    return _cached(g, "box_map", make)
+
+
+def _first_elasticity(X, W, Sg, alpha, beta, gamma=None, b=None, s2=None):
+    """A[q, J, L, i, k, e] = W (δ_ik Sg_JL + α X_iJ X_kL + β X_iL X_kJ + γ b_ik δ_JL s2_J): W ∂P_iJ/∂F_kL of the
+    module doc's laws, with the element index innermost (every product below runs over all elements at once).
+
+    X (ne, nq, 3, 3): F (SVK) or F⁻ᵀ (neo-Hooke), for box elements with column J scaled by s_J; Sg (ne, nq, 3, 3)
+    the stress of the geometric term (scaled by s_J s_L for boxes); W (ne, nq) the quadrature weights; α, β, γ
+    scalars or (ne, nq); b (ne, nq, 3, 3) = F Fᵀ (SVK); s2 (ne, 3): s_J² for boxes (None: 1)."""
+    ne, nq = X.shape[:2]
+    Xt = np.ascontiguousarray(X.transpose(1, 3, 2, 0))              # (q, J, i, e)
+    Wt = W.T                                                          # (q, e)
+
+    def per_point(c):                                                 # W c as (q, e)
+        return Wt * (c if np.ndim(c) == 0 else np.asarray(c).T)
+
+    A = np.empty((nq, 3, 3, 3, 3, ne))
+    aX = Xt * per_point(alpha)[:, None, None, :]
+    np.multiply(aX[:, :, None, :, None, :], Xt[:, None, :, None, :, :], out=A)          # α X_iJ X_kL
+    bX = aX if beta is alpha else Xt * per_point(beta)[:, None, None, :]
+    A += bX[:, None, :, :, None, :] * Xt[:, :, None, None, :, :]                          # β X_iL X_kJ
+    if gamma is not None:
+        gb = np.ascontiguousarray(b.transpose(1, 2, 3, 0)) * per_point(gamma)[:, None, None, :]   # (q, i, k, e)
+        for J in range(3):
+            A[:, J, J] += gb if s2 is None else gb * s2[:, J]
+    SgW = np.ascontiguousarray(Sg.transpose(1, 2, 3, 0)) * Wt[:, None, None, :]             # (q, J, L, e)
+    for i in range(3):
+        A[:, :, :, i, i, :] += SgW
+    return A
+
+
+def _tangent(g: ElementGroup, k: Kinematics3, law, S, nh, scale: float):
+    """Element tangents, logical shape (ne, 3, nb, 3, nb) (row (i, a), column (k, b)); a permuted view of a
+    contiguous array for box elements (element_residual_tangent3)."""
+    ne, nq, nb, _ = g.dN.shape
+    box = box_map(g)
+    W = g.W * scale
+    if nh is not None:
+        Finv, a_nh = nh
+        X = np.swapaxes(Finv, -1, -2)
+        Sg = S + np.asarray(a_nh)[..., None, None] * np.matmul(Finv, X)
+        args = (law.lam, a_nh)
+    else:
+        X, Sg = k.F, S
+        args = (law.lam, law.G, law.G, np.matmul(k.F, np.swapaxes(k.F, -1, -2)))
+    if box is None:
+        A = _first_elasticity(X, W, Sg, *args)
+        A = A.transpose(5, 3, 0, 1, 4, 2).reshape(ne, 3, nq, 9, 3)                  # (e, i, q, (J, k), L)
+        Y = np.matmul(A, _dNt(g)[:, None])                                             # (e, i, q, (J, k), b)
+        return np.matmul(_dN_rows(g), Y.reshape(ne, 3, nq * 3, 3 * nb)).reshape(ne, 3, nb, 3, nb)
+    s = box.s
+    X = X * s[:, None, None, :]
+    Sg = Sg * s[:, None, :, None] * s[:, None, None, :]
+    A = _first_elasticity(X, W, Sg, *args, s2=None if nh is not None else s * s)
+    Y = np.matmul(box.R[:, None], A.reshape(nq, 3, 3, 9 * ne))                      # (q, J, b, (i, k, e))
+    Rt = _cached(g, "box_Rt", lambda: np.ascontiguousarray(box.R.transpose(1, 0, 2).reshape(nb, nq * 3)))
+    K = Rt @ Y.reshape(nq * 3, nb * 9 * ne)                                           # (a, (b, i, k, e))
+    return K.reshape(nb, nb, 3, 3, ne).transpose(4, 2, 0, 3, 1)
+
+
 def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent: bool = True,
-                              want_abs: bool = True):
-    """((residual, |terms|) element vectors (ne, 3·nb), tangent matrices (ne, 3·nb, 3·nb) or None), in the
-    component-major layout of :func:`make_group3` (row i·nb + a).
+                              want_abs: bool = True, scale: float = 1.0):
+    """((residual, |terms|) element vectors (ne, 3·nb), tangent matrices or None), all times ``scale``, in
+    the component-major layout of :func:`make_group3` (row i·nb + a). The tangents have the logical shape
+    (ne, 3, nb, 3, nb) (``reshape(ne, 3·nb, 3·nb)`` gives the matrices; for box elements they are a permuted
+    view of a contiguous array, which :class:`.assembly.ReducedScatter` reads without a copy).
 
     |terms| = Σ_q W (|F||S|)_ij |∂_j N_a| bounds what the residual sums (its round-off floor is eps·|terms|;
     None unless ``want_abs``).
 
-    The tangent K[(i,a),(k,b)] = α w_ai w_bk + β w_ak w_bi + δ_ik D_ab (+ the SVK term G b_ik ∇N_a·∇N_b) is
-    built from one batched product M = Σ_q W w wᵀ of the (3·nb × nq) matrices w (two when α, β vary per
-    point): the β term is M with the component indices of row and column exchanged, a transpose of whole
-    (nb × nb) blocks; D and the b_ik term are added block by block (9 block additions, no element loop)."""
+    The tangent K[(i,a),(k,b)] = Σ_q W ∂_J N_a A_iJkL ∂_L N_b with the first elasticity tensor A = ∂P/∂F of
+    the module doc's terms (:func:`_first_elasticity`, 81 numbers per point) is two products: Y = A ∇N (the
+    contraction over L) and K = ∇Nᵀ Y over (q, J), which writes each element matrix once (no block additions
+    or transposed copies). For axis-aligned box elements (:func:`box_map`: the structured finger mesh) ∇N is
+    one reference array scaled per element, so the scales go into A and both products are over all elements
+    at once: Y per (q, J) a (nb × 3)·(3 × 9 ne) product, K one (nb × 3 nq)·(3 nq × 9 nb ne) matrix product."""
     _check_layout(g)
     ne, nq, nb, d = g.dN.shape
     m = 3 * nb
@@ -159,48 +225,12 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
     else:
         S = second_piola3(law, k)
     P = np.matmul(k.F, S)
-    re = np.matmul(_rows(P), _dNW_cols(g)).reshape(ne, m)
+    re = np.matmul(_rows(P), _dNW_cols(g)).reshape(ne, m) * scale
     re_abs = None
     if want_abs:
         Pabs = np.matmul(np.abs(k.F), np.abs(S))
         cols_abs = _cached(g, "dNW_cols3_abs", lambda: np.abs(_dNW_cols(g)))
-        re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m)
+        re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m) * abs(scale)
     if not want_tangent:
         return (re, re_abs), None
-    W = g.W
-    if isinstance(law, NeoHooke3):
-        F_left = np.swapaxes(Finv, -1, -2)                 # v_a = F⁻ᵀ ∇N_a
-        alpha, beta = law.lam, a_nh
-        A = W[..., None, None] * S + (beta * W)[..., None, None] * np.matmul(Finv, np.swapaxes(Finv, -1, -2))
-    else:
-        F_left = k.F                                        # w_a = F ∇N_a
-        alpha, beta = law.lam, law.G
-        A = W[..., None, None] * S
-    w = np.matmul(F_left, _dNt(g)).reshape(ne, nq, m)     # w[e, q, (i, a)]
-    wt = w.transpose(0, 2, 1)
-    if np.ndim(alpha) == 0 and np.ndim(beta) == 0:          # uniform moduli (the SVK MAE): one product
-        M = np.matmul(wt, w * W[..., None])
-        ke = M * float(alpha)
-        Mb, sb = M, float(beta)
-    else:
-        ke = np.matmul(wt, w * (np.broadcast_to(alpha, (ne, nq)) * W)[..., None])
-        Mb, sb = np.matmul(wt, w * (np.broadcast_to(beta, (ne, nq)) * W)[..., None]), 1.0
-    ke5 = ke.reshape(ne, 3, nb, 3, nb)
-    ke5 += sb * Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)   # β w_ak w_bi: blocks (i,k) ← (k,i)
-    if isinstance(law, NeoHooke3):
-        Kd = _scalar_block(g, A)
-        for i in range(3):
-            ke5[:, i, :, i, :] += Kd
-    else:  # SVK: the G b_ik ∇N_a·∇N_b part (b = F Fᵀ) on each block, the geometric part on the diagonal ones
-        b = np.matmul(k.F, np.swapaxes(k.F, -1, -2))
-        betaW = np.broadcast_to(law.G, (ne, nq)) * W
-        coef = np.stack([betaW * b[..., i, j] for i, j in kin.SYM6], axis=1)          # (ne, 6, nq)
-        Kb = np.matmul(coef, _gradient_dots(g)).reshape(ne, 6, nb, nb)
-        Kg = _scalar_block(g, A)
-        for c, (i, j) in enumerate(kin.SYM6):
-            if i == j:
-                ke5[:, i, :, i, :] += Kb[:, c] + Kg
-            else:
-                ke5[:, i, :, j, :] += Kb[:, c]
-                ke5[:, j, :, i, :] += Kb[:, c]
-    return (re, re_abs), ke
+    return (re, re_abs), _tangent(g, k, law, S, (Finv, a_nh) if isinstance(law, NeoHooke3) else None, scale)

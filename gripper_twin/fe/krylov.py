@@ -88,7 +88,7 @@ def pcg(matvec, psolve, b: np.ndarray, rtol: float, max_iter: int, check_at: int
 class LaggedKrylovSolver:
     """CG preconditioned by the factorisation of an earlier tangent (module doc); the :mod:`.linsolve` interface.
 
-    direct: the factorising solver (:func:`.linsolve.make_solver` name); rtol: CG's relative residual;
+    direct: the factorising solver (a :func:`.linsolve.make_solver` name, or such a solver); rtol: CG's relative residual;
     max_iter: CG iterations before falling back to a direct solve; refresh_after: CG iterations above which the
     next matrix is factorised; threads: MKL/BLAS threads of the factorisations and their solves (None: those in
     force). ``stats``: factorisations, CG solves, CG iterations, fallbacks, and seconds in factorising and in
@@ -99,7 +99,7 @@ class LaggedKrylovSolver:
 
     def __init__(self, direct: str = "auto", rtol: float = 1e-8, eta_max: float = 1e-2, max_iter: int = 40,
                  refresh_after: int = 15, threads: int | None = None):
-        self._direct = make_solver(direct)
+        self._direct = make_solver(direct) if isinstance(direct, str) else direct
         self.rtol, self.eta_max, self.max_iter, self.refresh_after, self.threads = rtol, eta_max, max_iter, refresh_after, threads
         self._last_b = None       # ‖b‖ of the previous solve (forcing term)
         self._P = None            # the factorised matrix (upper triangle)
