@@ -2,12 +2,12 @@
 
 Internal virtual work ∫ S : δE dV (total Lagrangian) with δE = sym(Fᵀ ∇δu). For dof (a, i) of shape function N_a
 the element residual is f_ai = Σ_q W (F S)_ij ∂_j N_a (first Piola stress on the reference gradients), and the
-tangent K[(a,i),(b,k)] = Σ_q W [material + geometric] is contracted without B matrices:
+tangent K[(a,i),(b,k)] = Σ_q W ∂_J N_a A_iJkL ∂_L N_b with the first elasticity tensor A = ∂P/∂F (no B matrices):
 
-* St Venant–Kirchhoff / NiTi Hooke (S = λ tr E g + 2G E + S0), with w_a = F ∇N_a and b = F Fᵀ:
-  λ w_ai w_bk + G (w_ak w_bi + b_ik ∇N_a·∇N_b) + δ_ik ∇N_a·S ∇N_b;
-* neo-Hooke (:func:`.mae.neohooke3`), with v_a = F⁻ᵀ ∇N_a and a = G − λ ln J:
-  λ v_ai v_bk + a v_ak v_bi + δ_ik ∇N_a·(S + a C⁻¹) ∇N_b.
+* St Venant–Kirchhoff / NiTi Hooke (S = λ tr E g + 2G E + S0), b = F Fᵀ:
+  A_iJkL = λ F_iJ F_kL + G (F_iL F_kJ + b_ik δ_JL) + δ_ik S_JL;
+* neo-Hooke (:func:`.mae.neohooke3`), with a = G − λ ln J:
+  A_iJkL = λ F⁻¹_Ji F⁻¹_Lk + a F⁻¹_Li F⁻¹_Jk + δ_ik (S + a C⁻¹)_JL.
 
 The magnetic options ``linear`` and ``zhao`` are dead loads (constant vectors, :func:`.forms.dead_gradient_vectors`).
 Elements and dofs: any scikit-fem 3-D element; global dofs interleaved (node a, component i) ↦ 3a + i, element
