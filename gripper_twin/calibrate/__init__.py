@@ -30,18 +30,19 @@ class Calibration:
 
 
 def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: int = 2,
-              method: str = "gauss-newton") -> Calibration:
+              method: str = "gauss-newton", warm_start: bool = True) -> Calibration:
     """Calibrate ``model`` (a path or :class:`ModelFile`) against ``data`` (paths or :class:`Dataset`) by
     fitting the model-file keys ``fit_keys``; ``program``: a program file for every data set (None: the
     default experiment of each, see :mod:`.experiment`); ``loss``: least_squares' loss; ``method``: the optimiser
     (:func:`.fit.fit`: "gauss-newton" with the FE tangent's sensitivities, or "trf", the earlier finite-difference
-    ``least_squares``)."""
+    ``least_squares``); ``warm_start``: start the FE runs from the previous parameter set's solution where the
+    runs are path independent (:mod:`.warm`; False: every run cold, the same result to the Newton tolerance)."""
     t0 = time.perf_counter()
     mf = model if isinstance(model, ModelFile) else load_model_file(model)
     sets = [d if isinstance(d, Dataset) else read_csv(d) for d in data]
     exps = [experiment_for(d, program, steps) for d in sets]
     params = parameters(mf, list(fit_keys))
-    fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)))
+    fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)), warm_start=warm_start)
     fr = fit(fm, params, loss, method=method)
     rep = analyse(fr)
     values = hold_unidentified(fr, rep)

@@ -4,7 +4,9 @@ A parameter set is applied to the model file's SI tables (``apply_overrides``), 
 model and its scales (a fitted shear modulus changes the stress and field units), and every experiment's
 program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
 solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
-the previous solution. ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D).
+the previous solution; between parameter sets a path-independent run starts every segment end from the
+previous parameter set's converged solution there (:mod:`.warm`, with the cold path as the fallback).
+``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D).
 :meth:`ForwardModel.predict_and_jacobian` adds d(prediction)/d(fit coordinate) from the FE tangent
 (:mod:`.sensitivity`) or, where that does not apply, from finite differences of whole runs.
 """
@@ -17,7 +19,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..fe.linsolve import thread_limit
 from ..model_file import ModelFile, model_from_tables
-from . import sensitivity
+from . import sensitivity, warm
 from .experiment import Experiment, build_program
 
 FD_STEP = 1e-4            # forward-difference step in the fit coordinates (relative 1e-4 in log space)
@@ -61,12 +63,26 @@ def response_of(result, exp: Experiment, scales, model) -> np.ndarray:
 class ForwardModel:
     """``predict(values)`` for ``values`` {"table.key": SI value} on top of the model file ``base``."""
 
-    def __init__(self, base: ModelFile, experiments: list[Experiment], fixed: dict | None = None):
+    def __init__(self, base: ModelFile, experiments: list[Experiment], fixed: dict | None = None,
+                 warm_start: bool = True):
         self.base = base
         self.experiments = experiments
         self.fixed = dict(fixed or {})   # overrides held with every parameter set (e.g. the MAE Poisson ratio)
+        self.warm_start = warm_start     # False: every run cold (from the undeformed finger, all load steps)
         self._solvers: dict = {}
+        # warm starts per (geometry, solver settings, experiment): the segment ends of the last run, and of the
+        # last run with tangent sensitivities together with their derivatives (:class:`.warm.Seed`)
+        self._last: dict = {}
+        self._anchor: dict = {}
+        self._params: dict = {}          # key -> Parameter (fit coordinates) of the anchors
         self.runs = 0
+        self.warm_runs = 0               # runs started from the previous parameter set's solution
+        self.warm_fallbacks = 0          # segments of those that fell back to the cold path
+
+    @property
+    def newton_iterations(self) -> int:
+        """Newton iterations of every FE run so far (all fingers; failed warm attempts included)."""
+        return sum(s.counters.newton for s in self._solvers.values())
 
     def model_file(self, values: dict) -> ModelFile:
         tables = {k: v for k, v in self.base.si.items()}
@@ -82,14 +98,52 @@ class ForwardModel:
         s.model = model
         return s
 
+    def _seed_guesses(self, seed, values: dict, n_segments: int):
+        """``seed``'s warm starts at ``values`` (:meth:`.warm.Seed.guesses`), None if it has no start near them."""
+        if len(seed.ends) != n_segments:
+            return None
+        x = None
+        if seed.dudx is not None and all(k in values for k in seed.keys):
+            x = [self._params[k].to_x(float(values[k])) for k in seed.keys]
+        return seed.guesses(values, x)
+
+    def _run(self, i: int, mf: ModelFile, values: dict):
+        """(finger, result, key) of experiment ``i`` at the model file ``mf`` of ``values``: warm
+        (:func:`.warm.run_warm`) from the seed of the previous runs when both those and this program are path
+        independent, else cold; the states are kept (their segment ends seed the next run). A warm run that
+        left the NiTi state (it cannot at a constant temperature) is discarded and run cold."""
+        exp = self.experiments[i]
+        prog = build_program(exp, mf.scales, mf.width_m)
+        solver = self._solver(mf.model)
+        key = (mf.model.geometry, mf.model.solver, i)
+        n0 = solver.initial_state().niti
+        iso = warm.isothermal(prog)
+        res = guesses = None
+        # the anchor's extrapolation if it is near enough, else the last run's ends if they are
+        for seed in ((self._anchor.get(key), self._last.get(key)) if iso and self.warm_start else ()):
+            guesses = self._seed_guesses(seed, values, len(prog.segments)) if seed is not None else None
+            if guesses is not None:
+                break
+        if guesses is not None:
+            res, fell = warm.run_warm(solver, prog, guesses)
+            self.warm_runs += 1
+            self.warm_fallbacks += fell
+            if not warm.elastic(res, n0):
+                res = None
+        if res is None:
+            res = solver.run(prog, keep_states=True)
+        self._last.pop(key, None)
+        if iso and warm.elastic(res, n0):
+            self._last[key] = warm.Seed(warm.stage_ends(res), {k: float(v) for k, v in values.items()})
+        self.runs += 1
+        return solver, res, key
+
     def predict(self, values: dict) -> list[np.ndarray]:
         """Predicted responses, one array per experiment (rows in the file's order)."""
         mf = self.model_file(values)
         out = []
-        for exp in self.experiments:
-            prog = build_program(exp, mf.scales, mf.width_m)
-            res = self._solver(mf.model).run(prog)
-            self.runs += 1
+        for i, exp in enumerate(self.experiments):
+            res = self._run(i, mf, values)[1]
             out.append(response_of(res, exp, mf.scales, mf.model))
         return out
 
@@ -111,11 +165,8 @@ class ForwardModel:
                 ends.append(self.model_file(_values(params, xj)))
             pert[j] = ends
         preds, jacs, need_fd = [], [], set(j for j in range(len(params)) if j not in tangent)
-        for exp in self.experiments:
-            prog = build_program(exp, mf.scales, mf.width_m)
-            solver = self._solver(mf.model)
-            res = solver.run(prog, keep_states=bool(tangent))
-            self.runs += 1
+        for i, exp in enumerate(self.experiments):
+            solver, res, key = self._run(i, mf, values)
             preds.append(response_of(res, exp, mf.scales, mf.model))
             J = np.full((len(exp.data), len(params)), np.nan)
             if tangent and sensitivity.applicable(res, exp, solver.initial_state().niti):
@@ -123,8 +174,16 @@ class ForwardModel:
                 per = [(mp.model, build_program(exp, mp.scales, mp.width_m), mp.scales.G_MAE_Pa / g0,
                         mm.model, build_program(exp, mm.scales, mm.width_m), mm.scales.G_MAE_Pa / g0, 2.0 * delta)
                        for mp, mm in (pert[j] for j in tangent)]
+                dofs = [] if key in self._last else None
                 with thread_limit(mf.model.solver.threads):
-                    J[:, tangent] = sensitivity.response_sensitivities(solver, res, exp, mf.scales, per)
+                    J[:, tangent] = sensitivity.response_sensitivities(solver, res, exp, mf.scales, per, dofs)
+                if dofs is not None:
+                    # the anchor of the next warm starts: du/dx in every fit coordinate (0 for the others')
+                    full = [np.zeros((D.shape[0], len(params))) for D in dofs]
+                    for F, D in zip(full, dofs):
+                        F[:, tangent] = D
+                    self._params.update({p.key: p for p in params})
+                    self._anchor[key] = warm.Seed(self._last[key].ends, None, x.copy(), tuple(p.key for p in params), full)
             else:
                 need_fd.update(tangent)
             jacs.append(J)

@@ -76,12 +76,13 @@ def _kinematic_rate(solver, u, du, response, scales, model) -> float:
     return math.degrees(d[2])
 
 
-def response_sensitivities(solver, result, exp, scales, perturbed) -> np.ndarray:
+def response_sensitivities(solver, result, exp, scales, perturbed, dofs: list | None = None) -> np.ndarray:
     """d(response)/dx_j of every data row (file order) × parameter j.
 
     ``solver``: the finger that ran ``result`` (its model the nominal one); ``perturbed``: per parameter j a tuple
     (model₊, program₊, G₊, model₋, program₋, G₋, 2δ) of the models at x_j ± δ, their programs of ``exp`` and their
-    shear moduli relative to the nominal one."""
+    shear moduli relative to the nominal one. ``dofs``: if a list, du/dx (full dofs × parameters, zero at the
+    prescribed dofs) of every segment end is appended to it, in program order."""
     model = solver.model
     segs = result.program.segments
     last = {rec.stage: i for i, rec in enumerate(result.history)}
@@ -94,11 +95,16 @@ def response_sensitivities(solver, result, exp, scales, perturbed) -> np.ndarray
                   if solver.g_niti.n_elements else None)
         lin, sc = solver.factor_tangent(state.u, solver.laws(coeffs, state.load), cons)
         free = sc.free
+        dudx = np.zeros((state.u.size, len(perturbed))) if dofs is not None else None
         for j, ((mp, _, gp, mm, _, gm, two_delta), (lp, lm)) in enumerate(zip(perturbed, loads)):
             dr = (gp * _residual(solver, mp, state, lp[k]) - gm * _residual(solver, mm, state, lm[k]))[free] / two_delta
             du = np.zeros_like(state.u)
             du[free] = -lin.solve(dr)
             out[k, j] = _kinematic_rate(solver, state.u, du, exp.data.response, scales, model)
+            if dudx is not None:
+                dudx[:, j] = du
+        if dofs is not None:
+            dofs.append(dudx)
     y = np.empty_like(out)
     y[exp.order] = out
     return y
