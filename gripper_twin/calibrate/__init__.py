@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from ..errors import ParameterError
 from ..model_file import ModelFile, load_model_file
 from .data import Dataset, read_csv
 from .experiment import Experiment, experiment_for
@@ -18,6 +19,9 @@ from .parameters import held_with, parameters
 from .report import Report, analyse, hold_unidentified
 
 
+FORWARDS = ("fe", "surrogate")
+
+
 @dataclass
 class Calibration:
     model_file: ModelFile          # the input
@@ -25,24 +29,32 @@ class Calibration:
     fit: FitResult
     report: Report
     values: dict                   # what the calibrated model file gets (unidentified directions held at the start)
-    forward: ForwardModel
+    forward: ForwardModel          # or a SurrogateForward (forward="surrogate")
     wall_s: float
 
 
 def calibrate(model, data, fit_keys, program=None, loss: str = "linear", steps: int = 2,
-              method: str = "gauss-newton", warm_start: bool = True) -> Calibration:
+              method: str = "gauss-newton", warm_start: bool = True, forward: str = "fe") -> Calibration:
     """Calibrate ``model`` (a path or :class:`ModelFile`) against ``data`` (paths or :class:`Dataset`) by
     fitting the model-file keys ``fit_keys``; ``program``: a program file for every data set (None: the
     default experiment of each, see :mod:`.experiment`); ``loss``: least_squares' loss; ``method``: the optimiser
     (:func:`.fit.fit`: "gauss-newton" with the FE tangent's sensitivities, or "trf", the earlier finite-difference
     ``least_squares``); ``warm_start``: start the FE runs from the previous parameter set's solution where the
-    runs are path independent (:mod:`.warm`; False: every run cold, the same result to the Newton tolerance)."""
+    runs are path independent (:mod:`.warm`; False: every run cold, the same result to the Newton tolerance);
+    ``forward``: "fe", or "surrogate" (:mod:`.surrogate_forward`: the shipped table where it covers the
+    parameter set, the FE elsewhere)."""
     t0 = time.perf_counter()
     mf = model if isinstance(model, ModelFile) else load_model_file(model)
     sets = [d if isinstance(d, Dataset) else read_csv(d) for d in data]
     exps = [experiment_for(d, program, steps) for d in sets]
     params = parameters(mf, list(fit_keys))
+    if forward not in FORWARDS:
+        raise ParameterError(f"--forward {forward!r}; allowed: {', '.join(FORWARDS)}")
     fm = ForwardModel(mf, exps, held_with(mf, list(fit_keys)), warm_start=warm_start)
+    if forward == "surrogate":
+        from .surrogate_forward import SurrogateForward
+
+        fm = SurrogateForward(fm)
     fr = fit(fm, params, loss, method=method)
     rep = analyse(fr)
     values = hold_unidentified(fr, rep)

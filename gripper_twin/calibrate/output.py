@@ -33,7 +33,9 @@ def summary(cal) -> dict:
         "singular_values": rep.singular_values.tolist(),
         "correlation": [[None if not math.isfinite(v) else float(v) for v in row] for row in rep.correlation],
         "residual_variance": rep.residual_variance, "dof": rep.dof, "rms_weighted_residual": rep.rms_weighted,
-        "loss": fr.loss, "evaluations": fr.nfev, "fe_runs": fr.runs, "wall_s": cal.wall_s, "data": sets,
+        "loss": fr.loss, "evaluations": fr.nfev, "fe_runs": fr.runs, "wall_s": cal.wall_s,
+        "table_evaluations": getattr(cal.forward, "table_evaluations", 0),
+        "surrogate_refusals": sorted(set(getattr(cal.forward, "refusals", []))), "data": sets,
     }
 
 

@@ -20,6 +20,9 @@ def add_calibrate_args(p) -> None:
     p.add_argument("--method", default="gauss-newton", choices=("gauss-newton", "trf"),
                    help="optimiser: gauss-newton (identifiable subspace, FE-tangent Jacobian; default) or trf "
                         "(SciPy least_squares with finite differences)")
+    p.add_argument("--forward", default="fe", choices=("fe", "surrogate"),
+                   help="forward model: fe (default) or surrogate (the shipped table where it covers the parameters: "
+                        "M_r of the table's design in a 313 K field sweep; the FE elsewhere)")
     p.add_argument("--out", default=None, metavar="CALIBRATED.toml", help="write the calibrated model file")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="plot data, fit and the 95-percent band")
     add_json_arg(p)
@@ -33,10 +36,14 @@ def run_calibrate(args) -> int:
 
     keys = [k.strip() for k in args.fit.split(",") if k.strip()]
     model = args.model if args.dimension is None else load_model_file(args.model, {"solver.dimension": args.dimension})
-    cal = calibrate(model, args.data, keys, program=args.program, loss=args.loss, method=args.method)
+    cal = calibrate(model, args.data, keys, program=args.program, loss=args.loss, method=args.method,
+                    forward=args.forward)
     rep = cal.report
     print(f"calibrated {', '.join(keys)} against {sum(len(e.data) for e in cal.experiments)} points "
-          f"({cal.fit.nfev} evaluations, {cal.wall_s:.1f} s); weighted RMS residual {rep.rms_weighted:.3g}")
+          f"({cal.fit.nfev} evaluations, {cal.fit.runs} FE runs, {cal.wall_s:.1f} s); weighted RMS residual "
+          f"{rep.rms_weighted:.3g}")
+    for why in sorted(set(getattr(cal.forward, "refusals", []))):
+        print(f"  the surrogate does not cover a parameter set, the FE ran it: {why}")
     for p in cal.fit.params:
         ci = rep.intervals[p.key]
         print(f"  {p.key} = {cal.values[p.key]:.6g}" + (f"  (95 % {ci[0]:.6g} .. {ci[1]:.6g})" if ci else
