@@ -71,3 +71,33 @@ def test_refusal_outside_the_table_runs_the_fe(tmp_path):
                     + "".join(f'[[segments]]\nname = "f{i}"\nsteps = 1\nfield_kA_m = {h:g}\n' for i, h in enumerate(FIELDS)))
     prog = experiment_for(_sweep(mf).data, str(path))
     assert "default field sweep" in SurrogateForward(ForwardModel(mf, [prog])).covers({MR: 245.0})
+
+
+def test_cli_forward_surrogate(tmp_path, capsys):
+    """``calibrate --forward surrogate``: a model file at the table's mesh is fitted without FE runs (the written
+    file's M_r interval contains the truth); the shipped model file (mesh medium) is refused with the reason on
+    one line and fitted by the FE."""
+    from gripper_twin.calibrate.data import write_csv
+    from gripper_twin.cli import main
+    from gripper_twin.model_file import write_model_file
+
+    mf = load_model_file(PAPER, AT_TABLE)
+    write_model_file(tmp_path / "m.toml", mf.model, mf.scales, steps=mf.steps, field_steps=mf.field_steps, name="t")
+    y0 = ForwardModel(mf, [_sweep(mf)]).predict({MR: 230.0})[0]
+    s = 0.02 * np.abs(y0)
+    csv = tmp_path / "d.csv"
+    write_csv(csv, "field_kA_m", FIELDS, "tip_deflection_mm", y0 + s * np.random.default_rng(4).standard_normal(4), s)
+    out = tmp_path / "cal.toml"
+    capsys.readouterr()
+    assert main(["calibrate", "--model", str(tmp_path / "m.toml"), "--data", str(csv), "--fit", MR,
+                 "--forward", "surrogate", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "0 FE runs" in text and "did not cover" not in text, text
+    lo, hi = load_model_file(out).provenance["ci95"]["mae__remanent_magnetization_kA_m"]
+    assert lo <= 230.0 <= hi
+    tiny = tmp_path / "tiny.toml"
+    t = load_model_file(PAPER, {"solver.mesh": "10,1,2"})
+    write_model_file(tiny, t.model, t.scales, steps=t.steps, field_steps=t.field_steps, name="t")
+    assert main(["calibrate", "--model", str(tiny), "--data", str(csv), "--fit", MR, "--forward", "surrogate"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "did not cover" in ln]
+    assert len(lines) == 1 and "solver.mesh" in lines[0]

@@ -35,7 +35,7 @@ def summary(cal) -> dict:
         "residual_variance": rep.residual_variance, "dof": rep.dof, "rms_weighted_residual": rep.rms_weighted,
         "loss": fr.loss, "evaluations": fr.nfev, "fe_runs": fr.runs, "wall_s": cal.wall_s,
         "table_evaluations": getattr(cal.forward, "table_evaluations", 0),
-        "surrogate_refusals": sorted(set(getattr(cal.forward, "refusals", []))), "data": sets,
+        "surrogate_refusals": list(getattr(cal.forward, "refusals", [])), "data": sets,
     }
 
 

@@ -42,8 +42,9 @@ def run_calibrate(args) -> int:
     print(f"calibrated {', '.join(keys)} against {sum(len(e.data) for e in cal.experiments)} points "
           f"({cal.fit.nfev} evaluations, {cal.fit.runs} FE runs, {cal.wall_s:.1f} s); weighted RMS residual "
           f"{rep.rms_weighted:.3g}")
-    for why in sorted(set(getattr(cal.forward, "refusals", []))):
-        print(f"  the surrogate does not cover a parameter set, the FE ran it: {why}")
+    refused = getattr(cal.forward, "refusals", [])
+    if refused:
+        print(f"  the surrogate did not cover {len(refused)} evaluation(s), the FE ran them; the first: {refused[0]}")
     for p in cal.fit.params:
         ci = rep.intervals[p.key]
         print(f"  {p.key} = {cal.values[p.key]:.6g}" + (f"  (95 % {ci[0]:.6g} .. {ci[1]:.6g})" if ci else
