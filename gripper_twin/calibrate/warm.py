@@ -13,8 +13,12 @@ way every segment end is the cold path's equilibrium to the Newton tolerance (``
 
 The start (:class:`Seed`): the segment ends u_k(x₀) of the last run with tangent sensitivities, extrapolated to
 first order, u_k(x₀) + (du_k/dx)(x − x₀) with du_k/dx = −K⁻¹ ∂r/∂x from :mod:`.sensitivity` (already computed for
-the Jacobian, so free; its error is O(|x − x₀|²) instead of O(|x − x₀|)); without sensitivities (finite-difference
-columns, the trf optimiser), the last run's segment ends themselves.
+the Jacobian, so free; its error is O(|x − x₀|²) instead of O(|x − x₀|)) while that change stays below
+:data:`MAX_CHANGE` of max|u|; without sensitivities (finite-difference columns, the trf optimiser), the last run's
+segment ends themselves while no parameter moved by more than :data:`MAX_PLAIN`; otherwise the run is cold. The
+thresholds, measured on the bi-layer's 12-point sweep (the cold path: 37 Newton iterations): extrapolated from a
+first-order change of ≈ 23 % 60 iterations, 3.5 % 36, 0.8 % 32, 5·10⁻⁶ 20 (one or two per point); the ends
+themselves after a 3 % parameter change 44, after 0.1 % 24.
 
 Within one run the cold path already starts every load step from the previous converged state (the previous
 field point of a sweep, advanced by the tangent predictor of :mod:`gripper_twin.fe.predictor`).
