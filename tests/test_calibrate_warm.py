@@ -96,26 +96,6 @@ def test_run_warm_falls_back_segment_by_segment():
         assert np.abs(a - b).max() <= TOL * (1.0 + np.abs(b).max())
 
 
-def test_path_dependent_program_runs_cold(tmp_path):
-    """Cooling through M_s transforms the NiTi (the end state depends on the path): no warm start, so the runs
-    are the cold path's; an isothermal program qualifies."""
-    prog = tmp_path / "cool.toml"
-    prog.write_text('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
-                    '[[segments]]\nname = "field"\nsteps = 1\nfield_kA_m = 40.0\n'
-                    '[[segments]]\nname = "cool"\nsteps = 2\ntemperature_K = 300.0\n')
-    mf = load_model_file(PAPER, BILAYER_TINY)
-    d = Dataset("d.csv", "temperature", "tip_deflection_mm", np.array([313.0, 300.0]), np.ones(2), None, "0")
-    exp = experiment_for(d, str(prog))
-    assert not warm.isothermal(build_program(exp, mf.scales, mf.width_m))
-    fm = ForwardModel(mf, [exp])
-    key = "mae.remanent_magnetization_kA_m"
-    for v in (245.0, 245.1, 245.1):
-        fm.predict({key: v})
-    assert fm.warm_runs == 0 and not fm._last
-    sweep = experiment_for(Dataset("s.csv", "field", "tip_deflection_mm", FIELDS, np.ones(len(FIELDS)), None, "0"))
-    assert warm.isothermal(build_program(sweep, mf.scales, mf.width_m))
-
-
 def test_sweep_points_start_from_the_previous_point():
     """Within one cold run each field point starts from the previous point's converged state: the sweep (one load
     step per point) takes fewer Newton iterations than the same fields each reached in one load step from the
@@ -134,3 +114,58 @@ def test_sweep_points_start_from_the_previous_point():
         one.predict(values)
         alone += one.newton_iterations
     assert sweep < alone, (sweep, alone)
+
+
+def _cooling(tmp_path):
+    prog = tmp_path / "cool.toml"
+    prog.write_text('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
+                    '[[segments]]\nname = "field"\nsteps = 1\nfield_kA_m = 40.0\n'
+                    '[[segments]]\nname = "cool"\nsteps = 3\ntemperature_K = 295.0\n')
+    mf = load_model_file(PAPER, BILAYER_TINY)
+    d = Dataset("d.csv", "temperature", "tip_deflection_mm", np.array([313.0, 295.0]), np.ones(2), None, "0")
+    return mf, experiment_for(d, str(prog))
+
+
+def test_path_dependent_run_warm_step_by_step_equals_cold(tmp_path):
+    """Cooling through M_s transforms the NiTi (path dependent): a finite-difference probe (β + 10⁻⁴ relative) run
+    warm keeps the cold path's load steps, each started from the previous run's solution at that step, and gives
+    the cold run's NiTi phase fraction and tip deflection at every step to the Newton tolerance, with fewer Newton
+    iterations; a 3 % change runs cold."""
+    mf, exp = _cooling(tmp_path)
+    assert not warm.isothermal(build_program(exp, mf.scales, mf.width_m))    # so never by segment ends
+    sweep = experiment_for(Dataset("s.csv", "field", "tip_deflection_mm", FIELDS, np.ones(len(FIELDS)), None, "0"))
+    assert warm.isothermal(build_program(sweep, mf.scales, mf.width_m))
+    key = "niti.beta"
+    b0 = load_model_file(PAPER).si["niti"]["beta"]
+    fw, fc = ForwardModel(mf, [exp]), ForwardModel(mf, [exp], warm_start=False)
+    fw.predict({key: b0})
+    fc.predict({key: b0})
+    (seed,) = fw._last.values()
+    assert seed.steps and len(seed.ends) == 4
+    n_w, n_c = fw.newton_iterations, fc.newton_iterations
+    sw, rw, _ = fw._run(0, fw.model_file({key: b0 * (1 + 1e-4)}), {key: b0 * (1 + 1e-4)})
+    sc, rc, _ = fc._run(0, fc.model_file({key: b0 * (1 + 1e-4)}), {key: b0 * (1 + 1e-4)})
+    assert (fw.warm_runs, fw.warm_fallbacks) == (1, 0)
+    assert fw.newton_iterations - n_w < fc.newton_iterations - n_c
+    assert rc.states[-1].niti.phi.mean() > 0.1                 # it transformed
+    assert len(rw.history) == len(rc.history) == 4
+    for a, b in zip(rw.states, rc.states):
+        assert np.abs(a.u - b.u).max() <= TOL * (1.0 + np.abs(b.u).max())
+        assert np.allclose(a.niti.phi, b.niti.phi, rtol=0, atol=1e-7)
+    fw.predict({key: b0 * 1.03})
+    assert fw.warm_runs == 1
+
+
+def test_path_dependent_failed_warm_start_runs_cold(tmp_path):
+    """A seed Newton cannot start from: the stepwise run gives up and the program runs cold (the cold result)."""
+    mf, exp = _cooling(tmp_path)
+    key = "niti.beta"
+    b0 = load_model_file(PAPER).si["niti"]["beta"]
+    fw = ForwardModel(mf, [exp])
+    fw.predict({key: b0})
+    (k,) = fw._last
+    fw._last[k] = warm.Seed([u + np.nan for u in fw._last[k].ends], fw._last[k].values, steps=True)
+    y = fw.predict({key: b0 * (1 + 1e-4)})[0]
+    assert (fw.warm_runs, fw.warm_fallbacks) == (1, 1)
+    ref = ForwardModel(mf, [exp], warm_start=False).predict({key: b0 * (1 + 1e-4)})[0]
+    assert np.allclose(y, ref, rtol=TOL, atol=0)

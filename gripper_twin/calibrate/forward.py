@@ -98,9 +98,10 @@ class ForwardModel:
         s.model = model
         return s
 
-    def _seed_guesses(self, seed, values: dict, n_segments: int):
-        """``seed``'s warm starts at ``values`` (:meth:`.warm.Seed.guesses`), None if it has no start near them."""
-        if len(seed.ends) != n_segments:
+    def _seed_guesses(self, seed, values: dict, prog):
+        """``seed``'s warm starts at ``values`` (:meth:`.warm.Seed.guesses`) for ``prog``, None if it has no start
+        near them."""
+        if seed is None or len(seed.ends) != (sum(g.steps for g in prog.segments) if seed.steps else len(prog.segments)):
             return None
         x = None
         if seed.dudx is not None and all(k in values for k in seed.keys):
@@ -108,10 +109,11 @@ class ForwardModel:
         return seed.guesses(values, x)
 
     def _run(self, i: int, mf: ModelFile, values: dict):
-        """(finger, result, key) of experiment ``i`` at the model file ``mf`` of ``values``: warm
-        (:func:`.warm.run_warm`) from the seed of the previous runs when both those and this program are path
-        independent, else cold; the states are kept (their segment ends seed the next run). A warm run that
-        left the NiTi state (it cannot at a constant temperature) is discarded and run cold."""
+        """(finger, result, key) of experiment ``i`` at the model file ``mf`` of ``values``: warm from the seed of
+        the previous runs (:mod:`.warm`: segment ends by :func:`.warm.run_warm` when this program and that run are
+        path independent, every load step by :func:`.warm.run_stepwise` after a path-dependent run without step
+        cuts), else cold; the states are kept (they seed the next run). A warm run that failed, or left the NiTi
+        state in an isothermal program (it cannot at a constant temperature), is redone cold."""
         exp = self.experiments[i]
         prog = build_program(exp, mf.scales, mf.width_m)
         solver = self._solver(mf.model)
@@ -119,22 +121,33 @@ class ForwardModel:
         n0 = solver.initial_state().niti
         iso = warm.isothermal(prog)
         res = guesses = None
-        # the anchor's extrapolation if it is near enough, else the last run's ends if they are
-        for seed in ((self._anchor.get(key), self._last.get(key)) if iso and self.warm_start else ()):
-            guesses = self._seed_guesses(seed, values, len(prog.segments)) if seed is not None else None
+        last = self._last.get(key)
+        if self.warm_start and last is not None and last.steps:     # path dependent: step by step
+            guesses = self._seed_guesses(last, values, prog)
             if guesses is not None:
-                break
-        if guesses is not None:
-            res, fell = warm.run_warm(solver, prog, guesses)
-            self.warm_runs += 1
-            self.warm_fallbacks += fell
-            if not warm.elastic(res, n0):
-                res = None
+                res = warm.run_stepwise(solver, prog, guesses)
+                self.warm_runs += 1
+                self.warm_fallbacks += res is None
+        elif self.warm_start and iso:
+            # the anchor's extrapolation if it is near enough, else the last run's ends if they are
+            for seed in (self._anchor.get(key), last):
+                guesses = self._seed_guesses(seed, values, prog)
+                if guesses is not None:
+                    break
+            if guesses is not None:
+                res, fell = warm.run_warm(solver, prog, guesses)
+                self.warm_runs += 1
+                self.warm_fallbacks += fell
+                if not warm.elastic(res, n0):
+                    res = None
         if res is None:
             res = solver.run(prog, keep_states=True)
         self._last.pop(key, None)
+        vals = {k: float(v) for k, v in values.items()}
         if iso and warm.elastic(res, n0):
-            self._last[key] = warm.Seed(warm.stage_ends(res), {k: float(v) for k, v in values.items()})
+            self._last[key] = warm.Seed(warm.stage_ends(res), vals)
+        elif (steps := warm.step_states(res)) is not None:
+            self._last[key] = warm.Seed(steps, vals, steps=True)
         self.runs += 1
         return solver, res, key
 
@@ -174,7 +187,7 @@ class ForwardModel:
                 per = [(mp.model, build_program(exp, mp.scales, mp.width_m), mp.scales.G_MAE_Pa / g0,
                         mm.model, build_program(exp, mm.scales, mm.width_m), mm.scales.G_MAE_Pa / g0, 2.0 * delta)
                        for mp, mm in (pert[j] for j in tangent)]
-                dofs = [] if key in self._last else None
+                dofs = [] if key in self._last and not self._last[key].steps else None
                 with thread_limit(mf.model.solver.threads):
                     J[:, tangent] = sensitivity.response_sensitivities(solver, res, exp, mf.scales, per, dofs)
                 if dofs is not None:

@@ -20,6 +20,14 @@ thresholds, measured on the bi-layer's 12-point sweep (the cold path: 37 Newton 
 first-order change of ≈ 23 % 60 iterations, 3.5 % 36, 0.8 % 32, 5·10⁻⁶ 20 (one or two per point); the ends
 themselves after a 3 % parameter change 44, after 0.1 % 24.
 
+A path-dependent run (the NiTi transforms, e.g. cooling through M_s) depends on its load steps, so
+:func:`run_stepwise` keeps them: every nominal load step of the program, in the cold path's order and at its
+fractions k/n, starts Newton from the previous parameter set's converged dofs at that step instead of the tangent
+predictor, with the NiTi state carried through this run's own steps. It is used only when the previous run took
+no step cuts (its steps are then the nominal ones) and no parameter moved by more than :data:`MAX_PLAIN` (the
+finite-difference columns of whole runs: NiTi kinetics, temperatures); if Newton fails at any step the whole
+run is redone cold. Equal to the cold path to the Newton tolerance whenever the cold path takes no cuts either.
+
 Within one run the cold path already starts every load step from the previous converged state (the previous
 field point of a sweep, advanced by the tangent predictor of :mod:`gripper_twin.fe.predictor`).
 """
@@ -44,13 +52,15 @@ MAX_PLAIN = 2e-3     # largest relative parameter change started from the previo
 @dataclass
 class Seed:
     """Segment ends ``ends`` of a run at the SI ``values``, or at the fit coordinates ``x`` of the parameters
-    ``keys`` with the derivatives ``dudx`` (one (dofs × parameters) array per segment)."""
+    ``keys`` with the derivatives ``dudx`` (one (dofs × parameters) array per segment); ``steps``: ``ends`` holds
+    every nominal load step's dofs instead (a path-dependent run, :func:`run_stepwise`)."""
 
     ends: list
     values: dict | None = None
     x: np.ndarray | None = None
     keys: tuple = ()
     dudx: list | None = None
+    steps: bool = False
 
     def guesses(self, values: dict, x=None) -> list[np.ndarray] | None:
         """The warm starts at the SI ``values`` (fit coordinates ``x`` of :attr:`keys`, if known), or None (run
@@ -94,6 +104,58 @@ def stage_ends(result: ProgramResult) -> list[np.ndarray]:
     return [result.states[last[seg.name]].u for seg in result.program.segments]
 
 
+def step_states(result: ProgramResult) -> list[np.ndarray] | None:
+    """The converged dofs at every nominal load step of ``result`` (a run with ``keep_states``), or None if the run
+    cut a step (its steps are then not the nominal ones)."""
+    if result.cuts or any(r.cuts for r in result.history) or len(result.states) != sum(
+            seg.steps for seg in result.program.segments):
+        return None
+    return [st.u for st in result.states]
+
+
+def run_stepwise(solver, program: Program, guesses: list[np.ndarray]) -> ProgramResult | None:
+    """Run ``program`` through its nominal load steps, each Newton started from ``guesses`` (one full dof vector
+    per step, the previous parameter set's, :func:`step_states`); the states are kept. None if Newton fails at a
+    step (the caller runs the program cold)."""
+    if len(guesses) != sum(seg.steps for seg in program.segments):
+        raise ValueError(f"{len(guesses)} warm-start vectors for {sum(s.steps for s in program.segments)} steps")
+    with thread_limit(solver.model.solver.threads):
+        t0 = time.perf_counter()
+        c0 = solver.counters.snapshot()
+        state = solver.initial_state()
+        state.load = program.initial
+        history, stages, states, reactions = [], {}, [], {}
+        it = iter(guesses)
+        for seg in program.segments:
+            cons = solver.constraints(seg, state.u)
+            start = state
+            for k in range(1, seg.steps + 1):
+                s = k / seg.steps        # the cold path's nominal step boundary (StepControl.propose)
+                try:
+                    state, info = solver.solve_step(state, ramp(start.load, seg, s), cons, s, next(it))
+                except StepFailure:
+                    return None
+                rec = solver.record(state, seg.name, len(history) + 1, info, 0)
+                if not np.isfinite([rec.tip_ux, rec.tip_uy, rec.tip_rotation]).all():
+                    return None
+                history.append(rec)
+                states.append(state.copy())
+            stages[seg.name] = history[-1]
+            reactions[seg.name] = solver.reactions(info["reaction"], cons)
+        return _result(solver, program, history, stages, reactions, state, states, t0, c0)
+
+
+def _result(solver, program, history, stages, reactions, state, states, t0, c0) -> ProgramResult:
+    return ProgramResult(model=solver.model, program=program, history=history, stages=stages,
+                         reactions=reactions, fields=solver.nodal_fields(state), final_state=state,
+                         states=states, dofs=solver.ndof, wall_s=time.perf_counter() - t0,
+                         newton_iterations=solver.counters.newton - c0.newton,
+                         assemblies=solver.counters.assemblies - c0.assemblies,
+                         cuts=solver.counters.cuts - c0.cuts,
+                         timing={k: v - c0.timing.get(k, 0.0) for k, v in solver.counters.timing.items()},
+                         mesh_spec=solver.mesh_spec)
+
+
 def run_warm(solver, program: Program, guesses: list[np.ndarray]) -> tuple[ProgramResult, int]:
     """Run ``program`` on ``solver`` with every segment end solved from ``guesses`` (one full dof vector per
     segment, the previous parameter set's converged ends); see the module docstring. The states are kept (one
@@ -130,12 +192,5 @@ def run_warm(solver, program: Program, guesses: list[np.ndarray]) -> tuple[Progr
             states.append(state.copy())
             stages[seg.name] = rec
             reactions[seg.name] = solver.reactions(info["reaction"], cons)
-        res = ProgramResult(model=solver.model, program=program, history=history, stages=stages,
-                            reactions=reactions, fields=solver.nodal_fields(state), final_state=state,
-                            states=states, dofs=solver.ndof, wall_s=time.perf_counter() - t0,
-                            newton_iterations=solver.counters.newton - c0.newton,
-                            assemblies=solver.counters.assemblies - c0.assemblies,
-                            cuts=solver.counters.cuts - c0.cuts,
-                            timing={k: v - c0.timing.get(k, 0.0) for k, v in solver.counters.timing.items()},
-                            mesh_spec=solver.mesh_spec)
+        res = _result(solver, program, history, stages, reactions, state, states, t0, c0)
     return res, fallbacks
