@@ -44,7 +44,8 @@ def test_surrogate_calibration_without_fe_runs():
     mf = load_model_file(PAPER, AT_TABLE)
     y0 = ForwardModel(mf, [_sweep(mf)]).predict({MR: 220.0})[0]
     s = 0.02 * np.abs(y0)
-    d = Dataset("d.csv", "field", "tip_deflection_mm", FIELDS, y0 + s * np.random.default_rng(2).standard_normal(4), s, "0")
+    y = y0 + s * np.random.default_rng(2).standard_normal(4)
+    d = Dataset("d.csv", "field", "tip_deflection_mm", FIELDS, y, s, "0")
     cal = calibrate(mf, [d], [MR], forward="surrogate")
     assert cal.fit.runs == 0 and not cal.forward.refusals
     lo, hi = cal.report.intervals[MR]
@@ -68,7 +69,8 @@ def test_refusal_outside_the_table_runs_the_fe(tmp_path):
     assert "outside the table's H range" in sf.covers({MR: 400.0})      # 120 kA/m × 400/245 > 0.2 √(G/μ0)
     path = tmp_path / "p.toml"
     path.write_text('[initial]\nfield_angle_deg = 90.0\ntemperature_K = 313.0\n'
-                    + "".join(f'[[segments]]\nname = "f{i}"\nsteps = 1\nfield_kA_m = {h:g}\n' for i, h in enumerate(FIELDS)))
+                    + "".join(f'[[segments]]\nname = "f{i}"\nsteps = 1\nfield_kA_m = {h:g}\n'
+                              for i, h in enumerate(FIELDS)))
     prog = experiment_for(_sweep(mf).data, str(path))
     assert "default field sweep" in SurrogateForward(ForwardModel(mf, [prog])).covers({MR: 245.0})
 

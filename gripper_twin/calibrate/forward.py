@@ -5,7 +5,8 @@ model and its scales (a fitted shear modulus changes the stress and field units)
 program is run. The discretised finger (mesh, bases, factorisation caches) is built once per geometry and
 solver setting and reused: only materials change between evaluations. Within a sweep each point starts from
 the previous solution; between parameter sets a path-independent run starts every segment end from the
-previous parameter set's converged solution there (:mod:`.warm`, with the cold path as the fallback).
+previous parameter set's converged solution there (extrapolated by the tangent sensitivities), a path-dependent
+one every load step (:mod:`.warm`, with the cold path as the fallback).
 ``model.solver.dimension`` selects the solver (2-D Cantilever or 3-D Finger3D).
 :meth:`ForwardModel.predict_and_jacobian` adds d(prediction)/d(fit coordinate) from the FE tangent
 (:mod:`.sensitivity`) or, where that does not apply, from finite differences of whole runs.
@@ -77,7 +78,7 @@ class ForwardModel:
         self._params: dict = {}          # key -> Parameter (fit coordinates) of the anchors
         self.runs = 0
         self.warm_runs = 0               # runs started from the previous parameter set's solution
-        self.warm_fallbacks = 0          # segments of those that fell back to the cold path
+        self.warm_fallbacks = 0          # of those, segments (run_warm) or runs (run_stepwise) redone cold
 
     @property
     def newton_iterations(self) -> int:
@@ -101,7 +102,9 @@ class ForwardModel:
     def _seed_guesses(self, seed, values: dict, prog):
         """``seed``'s warm starts at ``values`` (:meth:`.warm.Seed.guesses`) for ``prog``, None if it has no start
         near them."""
-        if seed is None or len(seed.ends) != (sum(g.steps for g in prog.segments) if seed.steps else len(prog.segments)):
+        if seed is None:
+            return None
+        if len(seed.ends) != (sum(g.steps for g in prog.segments) if seed.steps else len(prog.segments)):
             return None
         x = None
         if seed.dudx is not None and all(k in values for k in seed.keys):
@@ -196,7 +199,8 @@ class ForwardModel:
                     for F, D in zip(full, dofs):
                         F[:, tangent] = D
                     self._params.update({p.key: p for p in params})
-                    self._anchor[key] = warm.Seed(self._last[key].ends, None, x.copy(), tuple(p.key for p in params), full)
+                    self._anchor[key] = warm.Seed(self._last[key].ends, None, x.copy(), tuple(p.key for p in params),
+                                                  full)
             else:
                 need_fd.update(tangent)
             jacs.append(J)
