@@ -1,8 +1,8 @@
 """Profile of the 3-D finger's Newton iterations: where the time of one iteration goes, direct vs lagged Krylov.
 
 ``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov] [--threads 1]
-[--steps 2] [--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r; ``steps`` cooling
-steps, one step per field ramp) and splits the wall time per Newton iteration into
+[--steps 2] [--segments N] [--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r;
+``steps`` cooling steps, one step per field ramp; only its first N segments with ``--segments``) and splits the wall time per Newton iteration into
 
 * assembly: element kernels and the scatter into the sparse tangent (``Counters.timing["assembly"]`` minus
   the constitutive part below),
@@ -18,6 +18,7 @@ of one run).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import time
@@ -60,8 +61,10 @@ class TimedSolver:
         self.inner.close()
 
 
-def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step") -> dict:
-    """One run of the paper's program on ``mesh``; the per-iteration split (module doc)."""
+def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step",
+                segments: int | None = None) -> dict:
+    """One run of the paper's program on ``mesh`` (its first ``segments`` segments only, if given); the
+    per-iteration split (module doc)."""
     from ..fe.linsolve3d import make_solver3d
 
     m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0),
@@ -69,6 +72,8 @@ def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element=
     t0 = time.perf_counter()
     f = Finger3D(m, element=element, linear=linear, inertia=inertia)
     prog = paper_program(H=0.1, steps=steps, field_steps=1)
+    if segments is not None:
+        prog = dataclasses.replace(prog, segments=prog.segments[:segments])
     c = f.constraints(prog.segments[0], f.initial_state().u)
     if not f.uses_krylov():
         f._linsolvers[c.key] = TimedSolver(make_solver3d(m.solver.linear_solver))
@@ -110,12 +115,13 @@ def main(argv=None):
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
+    p.add_argument("--segments", type=int, help="run only the program's first N segments (1: the field ramp)")
     p.add_argument("--json")
     a = p.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(","))
     rows = []
     for lin in a.linear.split(","):
-        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia))
+        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia, segments=a.segments))
         print(format_row(rows[-1]), flush=True)
     if len(rows) == 2:
         d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])
