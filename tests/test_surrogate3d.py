@@ -121,7 +121,7 @@ def test_mujoco_refuses_the_3d_table_for_another_width(sur3):
     (["grasp", "--quiet", "--model", MODEL_3D, "--table", "{t2}"], "solver.dimension = 3"),
     (["grasp", "--quiet", "--model", MODEL_3D, "--width-mm", "12"], "geometry.width_mm = 12"),
     (["surrogate", "query", "--table", "{t3}", "--width-mm", "12"], "10 mm wide"),
-    (["sim", "validate", "--dimension", "3"], "3-D surrogate table is not wired"),
+    (["sim", "validate", "--model", MODEL_3D, "--table", "{t2}"], "solver.dimension = 3"),
 ])
 def test_cli_refuses_mixing_2d_and_3d_in_one_line(capsys, argv, needle):
     argv = [a.format(t2=default_table_path(2), t3=default_table_path(3)) for a in argv]

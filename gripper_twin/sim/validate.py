@@ -17,6 +17,12 @@
    path independent — checked against ``grip_force`` itself at 90 kA/m). Target 10 %.
 
 All comparisons are in the finger frame; forces are reported per unit width (N/m) and for the design's width.
+
+Either surrogate table: a 2-D (plane-strain) table is held to the 2-D FE ``Cantilever`` per unit width (its newtons
+are "per width × the design's width"); a 3-D table (``FingerDesign.dimension = 3``, the whole finger at its width)
+to the 3-D FE :class:`~gripper_twin.fe.finger3d.Finger3D` of the same design (:func:`~gripper_twin.fe.make_finger`),
+whose reaction is the finger's total force / width, so its newtons have no assumed width. Compliances are in the
+table's basis (``FingerDesign.stiffness_basis``: per unit width or the whole finger).
 """
 from __future__ import annotations
 
@@ -26,7 +32,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..units import Scales
 from .design import GripperDesign
 
@@ -90,12 +95,21 @@ def _apply_tip_load(sim, F: str, load_f: np.ndarray):
     sim.data.xfrc_applied[b, 3:] = mw + np.cross(r, fw)
 
 
-def mujoco_compliance(sim, F: str = "A", rel_load: float = 2e-4, tol=1e-9) -> np.ndarray:
-    """Dimensionless 3×3 tip compliance of the MuJoCo finger at the current field (central differences)."""
+def load_width_factor(sim) -> float:
+    """W of the surrogate table's basis (``FingerDesign.width_factor``): w/h for a 2-D table (per unit width), 1
+    for a 3-D one (the whole finger). A dimensionless force f̄ is f̄·G·h²·W newtons, a compliance C̄ is C̄/(G·h·W) m/N."""
     d = sim.design
-    G, h, w = d.finger.G_MAE_Pa, d.finger.thickness_m, d.finger.width_m
-    f_unit = G * h * w            # N per unit dimensionless force per width
-    m_unit = G * h * h * w        # N m per unit dimensionless moment per width
+    return sim.coupling.sur.table.spec.design.width_factor(d.finger.width_m, d.finger.thickness_m, "sim validate")
+
+
+def mujoco_compliance(sim, F: str = "A", rel_load: float = 2e-4, tol=1e-9) -> np.ndarray:
+    """Dimensionless 3×3 tip compliance of the MuJoCo finger at the current field (central differences), in the
+    surrogate table's basis (per unit width for a 2-D table, the whole finger for a 3-D one)."""
+    d = sim.design
+    G, h = d.finger.G_MAE_Pa, d.finger.thickness_m
+    W = load_width_factor(sim)
+    f_unit = G * h * h * W        # N per unit dimensionless force (per width: G h w)
+    m_unit = G * h ** 3 * W       # N m per unit dimensionless moment (per width: G h² w)
     scale = np.array([f_unit, f_unit, m_unit])
     C = np.zeros((3, 3))
     for j in range(3):
@@ -115,6 +129,7 @@ def mujoco_compliance(sim, F: str = "A", rel_load: float = 2e-4, tol=1e-9) -> np
 def tip_stiffness(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELDS, sim=None) -> list[dict]:
     design = design or GripperDesign()
     sim = sim or _sim(design, sur)
+    si = design.finger.G_MAE_Pa * design.finger.thickness_m * load_width_factor(sim)   # C̄ / si = C in m/N
     rows = []
     for H in _fields_in_range(sur, fields):
         sim.set_field(H)
@@ -130,8 +145,7 @@ def tip_stiffness(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELD
                "err_Cxx": rel(0, 0), "err_Cyy": rel(1, 1), "err_Ctt": rel(2, 2),
                "err_Cxy": cross(0, 1), "err_Cxt": cross(0, 2), "err_Cyt": cross(1, 2),
                "fe_asymmetry_xt": asym(0, 2), "fe_asymmetry_yt": asym(1, 2),
-               "C_yy_SI_m_per_N": float(Cm[1, 1] / (design.finger.G_MAE_Pa * design.finger.width_m)),
-               "C_yy_fe_SI_m_per_N": float(Cf[1, 1] / (design.finger.G_MAE_Pa * design.finger.width_m))}
+               "C_yy_SI_m_per_N": float(Cm[1, 1] / si), "C_yy_fe_SI_m_per_N": float(Cf[1, 1] / si)}
         row["pass"] = abs(row["err_Cyy"]) <= STIFFNESS_TARGET and abs(row["err_Ctt"]) <= STIFFNESS_TARGET
         rows.append(row)
     return rows
@@ -140,9 +154,11 @@ def tip_stiffness(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELD
 # ---------------------------------------------------------------------------------------------- 3. blocked force
 def fe_blocked_forces(table, H_program: float, retention: float, fields, steps_per_field: int = 2) -> dict:
     """FE reaction (f_x, f_y) per unit width (dimensionless, the force of the finger on the held end face, finger
-    frame) for each field ≥ 0, in one run: the paper's programming, then held segments at increasing H."""
+    frame) for each field ≥ 0, in one run: the paper's programming, then held segments at increasing H. The FE
+    finger is the table's: the 2-D ``Cantilever`` or, for a 3-D table, ``Finger3D`` (:func:`~gripper_twin.fe.
+    make_finger`; its reaction is the total force on the held end face / width)."""
+    from ..fe.finger3d import make_finger
     from ..fe.program import Program, Segment, paper_program
-    from ..fe.solver import Cantilever
     from ..surrogate.spec import heating_temperature
 
     d = table.spec.design
@@ -153,12 +169,13 @@ def fe_blocked_forces(table, H_program: float, retention: float, fields, steps_p
     Hs = sorted(float(h) for h in fields if h > 0)
     segs += [Segment(f"held{i}", steps_per_field, H=h, hold=("tip",)) for i, h in enumerate(Hs)]
     t0 = time.perf_counter()
-    res = Cantilever(d.model()).run(Program(tuple(segs), base.initial))
+    res = make_finger(d.model()).run(Program(tuple(segs), base.initial))
     out = {0.0: (0.0, 0.0)}
     for i, h in enumerate(Hs):
         fx, fy = res.reactions[f"held{i}"]["held"]
         out[h] = (-fx, -fy)
     out["wall_s"] = time.perf_counter() - t0
+    out["dimension"] = d.dimension
     return out
 
 
@@ -238,6 +255,8 @@ class ValidationReport:
     blocked_force: list
     paper_case: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    dimension: int = 2               # the surrogate table's and FE reference's: 2 (plane strain) or 3 (Finger3D)
+    stiffness_basis: str = "per_width"
 
     def summary(self) -> dict:
         def worst(rows, key):
@@ -254,17 +273,16 @@ class ValidationReport:
         return {"design": self.design, "free_tip": self.free_tip, "tip_stiffness": self.tip_stiffness,
                 "blocked_force": self.blocked_force, "paper_case": self.paper_case, "summary": self.summary(),
                 "targets": {"free_tip_of_L": FREE_TIP_TARGET, "stiffness": STIFFNESS_TARGET, "blocked": BLOCKED_TARGET},
-                "wall_s": self.wall_s}
+                "wall_s": self.wall_s, "dimension": self.dimension, "stiffness_basis": self.stiffness_basis}
 
 
 def validate(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELDS, blocked_fields=None,
              check_grip_force: bool = True, log=print) -> ValidationReport:
     """All three checks; ``check_grip_force`` also runs :func:`gripper_twin.fe.grip.grip_force` at 90 kA/m."""
-    if sur.table.spec.design.dimension != 2:
-        raise ParameterError("sim validate compares the MuJoCo fingers with the 2-D (per unit width) FE finger; a 3-D "
-                             "surrogate table is not wired into it yet: use a 2-D table (--dimension 2)")
     t0 = time.perf_counter()
     design = design or GripperDesign()
+    table_design = sur.table.spec.design
+    table_design.width_factor(design.finger.width_m, design.finger.thickness_m, "sim validate")  # a 3-D table: its width
     log = log or (lambda *a: None)
     log(f"(1) free tip, {len(fields)} fields ...")
     ft = free_tip(sur, design, fields)
@@ -290,11 +308,15 @@ def validate(sur, design: GripperDesign | None = None, fields=DEFAULT_FIELDS, bl
                       "grip_force_N_per_m": g.per_width_N_per_m(sc),
                       "chained_vs_grip_force": float(np.hypot(*r90["fe_f"]) / g.magnitude - 1.0)})
     return ValidationReport(design=design.to_dict(), free_tip=ft, tip_stiffness=ts, blocked_force=bf, paper_case=paper,
-                            wall_s=time.perf_counter() - t0)
+                            wall_s=time.perf_counter() - t0, dimension=table_design.dimension,
+                            stiffness_basis=table_design.stiffness_basis)
 
 
 def format_report(rep: ValidationReport) -> str:
     L = []
+    L.append("FE reference: " + ("the 3-D finger (Finger3D) at its width: forces in N without an assumed width, "
+                                 "compliance of the whole finger" if rep.dimension == 3 else
+                                 "the 2-D plane-strain finger per unit width (N = N/m × the design's width)"))
     L.append("(1) free tip: MuJoCo settled end-face midpoint vs FE (surrogate), error as % of finger length "
              f"(target {FREE_TIP_TARGET:.0%})")
     L.append(f"{'H':>8}{'kA/m':>8}{'FE ux/h':>9}{'FE uy/h':>9}{'MJ ux/h':>9}{'MJ uy/h':>9}{'err %L':>8}{'err mm':>8}{'drot deg':>9}  pass")
@@ -311,7 +333,8 @@ def format_report(rep: ValidationReport) -> str:
                  f"{100 * r['err_Ctt']:>7.1f}%{100 * r['err_Cxx']:>7.1f}%{100 * r['err_Cxy']:>7.1f}%{100 * r['err_Cyt']:>7.1f}%"
                  f"{100 * r['fe_asymmetry_yt']:>10.1f}%  {'yes' if r['pass'] else 'NO'}")
     L.append("    (* cross terms vs the symmetric part of the FE compliance, relative to sqrt(C_aa C_bb); FE asym: its")
-    L.append("     half-difference C_yθ − C_θy, which a symmetric model cannot match; lengths in h, forces per width in G·h)")
+    L.append("     half-difference C_yθ − C_θy, which a symmetric model cannot match; lengths in h, forces " +
+             ("of the whole finger in G·h²)" if rep.dimension == 3 else "per width in G·h)"))
     L.append("")
     L.append(f"(3) blocked force (tip welded at its H = 0 pose, field ramped): MuJoCo vs FE grip_force (target {BLOCKED_TARGET:.0%})")
     L.append(f"{'H':>8}{'kA/m':>8}{'FE N/m':>9}{'MJ N/m':>9}{'FE N':>8}{'MJ N':>8}{'err':>8}{'dir deg':>9}  pass")
