@@ -383,6 +383,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
     | `field_slew_kA_m_s` | float or None        | `None`    | sim-to-real: slew-rate limit of the field in kA/m per s, in (0, 10⁶] (combined with `field_rate`: the tighter wins); default range (1000, 5000) |
     | `finger_stiffness_error` | float           | `0.0`     | sim-to-real: the fingers' joint stiffness (and its proportional damping) is (1 + e) × the model file's calibrated value, e in [−0.5, 0.5]; default range (−0.1, 0.1) |
     | `object_shape`      | str or None          | `None`    | sim-to-real: "box", "cylinder" (axis along y) or "sphere", with the object's first extent as width/diameter (None = the design's shape); default range: all three |
+    | `model`             | str or None          | `None`    | an SI model file (`models/*/model.toml`): the fingers are its finger, and `solver.dimension = 3` selects the shipped 3-D surrogate table (forces from the finite-width finger), as `gripper-twin grasp --model` does (:func:`gripper_twin.sim.model_design.design_for_model_file`; another finger than the table's is refused) |
     | `render_mode`       | str or None          | `None`    | "rgb_array" (offscreen: MUJOCO_GL=egl or osmesa) or "human" (needs a display) |
     | `width`, `height`   | int                  | 480, 480  | rgb_array image size                                                |
     | `camera`            | str                  | `"front"` | MJCF camera ("front", "perspective")                                |
@@ -405,7 +406,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                  field_slew_kA_m_s: float | None = None, finger_stiffness_error: float = 0.0,
                  object_shape: str | None = None,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera: str = "front",
-                 **kwargs):
+                 model=None, **kwargs):
         utils.EzPickle.__init__(self, scene=scene, max_field_kA_m=max_field_kA_m, frame_skip=frame_skip,
                                 schedule=schedule, randomize=randomize, randomization=randomization,
                                 force_limit_N=force_limit_N, reset_noise_scale=reset_noise_scale,
@@ -417,7 +418,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                                 action_delay_steps=action_delay_steps, field_slew_kA_m_s=field_slew_kA_m_s,
                                 finger_stiffness_error=finger_stiffness_error, object_shape=object_shape,
                                 render_mode=render_mode, width=width, height=height,
-                                camera=camera, **kwargs)
+                                camera=camera, model=model, **kwargs)
         from .rig import GraspRig
 
         self._init_options(kwargs, max_field_kA_m, frame_skip, schedule, randomization, force_limit_N,
@@ -428,7 +429,9 @@ class GraspEnv(gym.Env, utils.EzPickle):
         self.weights = dict(hold=float(hold_reward), release=float(release_reward), bonus=float(release_bonus),
                             crush=float(crush_penalty), drop=float(drop_penalty), field=float(field_cost),
                             grip=float(grip_reward))
-        self.rig = GraspRig(_design_from_scene(scene))
+        from ..sim.model_design import design_for_model_file
+
+        self.rig = GraspRig(design_for_model_file(_design_from_scene(scene), model))
         given = dict(obs_noise=obs_noise, force_latency_steps=force_latency_steps,
                      action_delay_steps=action_delay_steps, field_slew_kA_m_s=field_slew_kA_m_s,
                      finger_stiffness_error=finger_stiffness_error,
