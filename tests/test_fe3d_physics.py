@@ -175,9 +175,6 @@ def test_make_finger_and_refusals():
     assert isinstance(make_finger(m3), Finger3D)
     with pytest.raises(ParameterError, match="width"):
         Finger3D(Model(solver=SolverSettings(dimension=3, mesh="coarse")))
-    with pytest.raises(ParameterError, match="polar"):
-        Finger3D(Model(geometry=Geometry(width=2.0), mae=MAEParams(magnetization="polar"),
-                       solver=SolverSettings(dimension=3, mesh="coarse")))
     with pytest.raises(ParameterError, match="order"):
         Finger3D(Model(geometry=Geometry(width=2.0), solver=SolverSettings(dimension=3, mesh="coarse", order=1)))
     with pytest.raises(ParameterError, match="nz"):

@@ -16,7 +16,7 @@ import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ParameterError
-from . import forms, forms3d, niti
+from . import forms, forms3d, niti, polar3d
 from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .krylov import LaggedKrylovSolver
@@ -68,9 +68,6 @@ class Finger3D(Cantilever):
                                  "(None means plane strain: use the 2-D Cantilever, dimension = 2)")
         if s.order != 2:
             raise ParameterError(f"order = {s.order!r}: the 3-D finger has quadratic elements only (order = 2)")
-        if mae_p.magnetization == "polar":
-            raise ParameterError("magnetization = 'polar' is implemented in 2-D only; in 3-D use 'zhao' (the "
-                                 "finite-rotation hard-magnetic energy) or 'linear'")
         if linear not in LINEAR_MODES:
             raise ParameterError(f"linear = {linear!r}; allowed: {', '.join(map(repr, LINEAR_MODES))}")
         if inertia not in ("step", "lazy"):
@@ -190,13 +187,15 @@ class Finger3D(Cantilever):
             laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
         if self.g_mae.n_elements:
             law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
-            laws.append((self.g_mae, law, None))
+            magnet = (polar3d.PolarMagnet3(forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3),
+                                           np.array([load.Hx, load.Hy, 0.0])) if mae_p.magnetization == "polar" else None)
+            laws.append((self.g_mae, law, magnet))
         return laws
 
     def magnetic_force(self, load: LoadState) -> np.ndarray:
         """The dead magnetic load (``linear`` or ``zhao``) for the field of ``load``, per unit width."""
         mae_p = self.model.mae
-        if self.gradient_vectors is None:
+        if self.gradient_vectors is None or mae_p.magnetization == "polar":   # polar: in the forms (polar3d)
             return np.zeros(self.ndof)
         M = forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3)
         H = np.array([load.Hx, load.Hy, 0.0])
@@ -218,6 +217,9 @@ class Finger3D(Cantilever):
     def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
         """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
         (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
+        if magnet is not None:   # the polar magnet's energy (gripper_twin.fe.polar3d)
+            (rm, rm_abs), km = polar3d.element_terms(g, k.F, magnet, want_tangent, want_abs)
+            re, re_abs, ke = re + rm, None if re_abs is None else re_abs + rm_abs, None if ke is None else ke + km
         w = self.width_modelled
         return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
 

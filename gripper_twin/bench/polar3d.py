@@ -1,0 +1,74 @@
+"""Measurements of the 3-D ``polar`` magnet (``python -m gripper_twin.bench.polar3d PART``, README "The 3-D finger").
+
+* ``wide``: the paper's program (H0 = 0.1, 10 + 2 steps) on a wide finger (w/t = 20, the default 3-D settings)
+  against the 2-D finger, for the polar magnet and, in the same run, the linear one (the plane-strain limit of
+  the issue: within 3 %).
+* ``planestrain``: a pure-MAE strip (L = 10 h, λ = 100 G, M_r = 1) at a 45° tip rotation with u_z = 0 on both side
+  faces against the 2-D finger, polar and linear, two 3-D meshes.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+
+from ..fe import Geometry, MAEParams, Model, Program, Segment, SolverSettings, make_finger, paper_program
+from ..fe.finger3d import Finger3D
+from ..fe.program import LoadState
+
+
+def wide(log=print, width=20.0, magnetizations=("polar", "linear")) -> dict:
+    out = {}
+    for mag in magnetizations:
+        row = {}
+        for dim in (2, 3):
+            m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=width if dim == 3 else None),
+                      mae=MAEParams(magnetization=mag), solver=SolverSettings(dimension=dim))
+            t0 = time.perf_counter()
+            f = make_finger(m)
+            res = f.run(paper_program(H=0.1, steps=10, field_steps=2))
+            row[f"{dim}d"] = {"dofs": int(f.ndof), "wall_s": time.perf_counter() - t0,
+                              "newton": res.newton_iterations, "tips": {k: v.tip_uy for k, v in res.stages.items()}}
+            log(mag, dim, row[f"{dim}d"])
+        row["ratio_3d_2d"] = {k: row["3d"]["tips"][k] / row["2d"]["tips"][k] for k in ("field_on", "cooled", "field_off")}
+        log(mag, row["ratio_3d_2d"])
+        out[mag] = row
+    return out
+
+
+def planestrain(log=print, alpha=2.0, meshes=((20, 1, 2, 1), (28, 1, 3, 1))) -> dict:
+    EI = 4.0 * (100.0 + 1.0) / (100.0 + 2.0) / 12.0     # plane-strain E' h³/12, E' = 4G(λ + G)/(λ + 2G)
+    H = alpha * EI / 10.0 ** 2
+    prog = Program((Segment("on", 3, H=H, field_angle=90.0),), LoadState(H=0.0, field_angle=90.0))
+    out = {"H": H}
+    for mag in ("polar", "linear"):
+        mae = MAEParams(magnetization=mag, Mr=1.0)
+        t0 = time.perf_counter()
+        r2 = make_finger(Model(geometry=Geometry(length=10.0, h_N=0.0), mae=mae,
+                               solver=SolverSettings(mesh="fine"))).run(prog).stages["on"]
+        row = {"2d": {"tip_uy": r2.tip_uy, "rotation_deg": math.degrees(r2.tip_rotation), "wall_s": time.perf_counter() - t0}}
+        for mesh in meshes:
+            t0 = time.perf_counter()
+            f = Finger3D(Model(geometry=Geometry(length=10.0, h_N=0.0, width=0.5), mae=mae,
+                               solver=SolverSettings(dimension=3, mesh=mesh)), side_uz=True)
+            r3 = f.run(prog).stages["on"]
+            row[str(mesh)] = {"dofs": int(f.ndof), "tip_uy_rel": r3.tip_uy / r2.tip_uy - 1.0,
+                              "rotation_rel": r3.tip_rotation / r2.tip_rotation - 1.0, "wall_s": time.perf_counter() - t0}
+        log(mag, row)
+        out[mag] = row
+    return out
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    parts = {"wide": wide, "planestrain": planestrain}
+    if not argv or argv[0] not in parts:
+        print(f"usage: python -m gripper_twin.bench.polar3d {{{'|'.join(parts)}}}")
+        return 2
+    print(json.dumps(parts[argv[0]](), indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
