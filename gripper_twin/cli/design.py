@@ -20,7 +20,10 @@ def add_design_args(p) -> None:
     p.add_argument("--max-phase-strain", type=float, default=None,
                    help="limit on the NiTi axial phase strain e_ph,xx (fraction: 0.016 = 1.6 %%)")
     p.add_argument("--max-stress-MPa", type=float, default=None, help="limit on the NiTi stress intensity (MPa)")
-    add_model_file_arg(p, "nothing (the FE designs any 2-D finger; the fast surrogate path only the table's)")
+    add_model_file_arg(p, "nothing (the FE designs any finger; the fast surrogate path only the shipped table's)")
+    p.add_argument("--dimension", type=int, default=None, choices=(2, 3),
+                   help="2: plane strain (force = per width × width), 3: every FE run is the finite-width 3-D "
+                        "finger (needs a width: the model file's or --width-mm); default: the model file's, else 2")
     p.add_argument("--length-mm", type=float, default=None, help="finger length l (default: the model file's, else 50 mm)")
     p.add_argument("--thickness-mm", type=float, default=None, help="finger thickness h (default 5 mm; not with --model)")
     p.add_argument("--width-mm", type=float, default=None, help="finger width (force target; default: the model file's, else 10 mm)")
@@ -84,25 +87,28 @@ def _finger(args) -> dict:
     """The finger and FE keys of DesignProblem. Without ``--model``: today's defaults (the paper's finger).
     With it: the model file's finger and solver settings, the explicit options over them (``--accuracy``
     replaces the file's mesh, order and steps; ``--thickness-mm`` / ``--G-MPa`` are refused: the file sets the
-    scales). A file whose finger equals the shipped surrogate table's (the paper's, to 1e-6) gets its exact
-    parameters, so the fast surrogate path still applies; any other 2-D finger is designed with the FE solver."""
+    scales; ``solver.dimension = 3`` or ``--dimension 3`` designs with the 3-D finger at the file's width). A file
+    whose finger equals the shipped surrogate table's (the paper's, to 1e-6) gets its exact parameters, so the
+    fast surrogate path still applies (in 3-D at the 3-D table's 10 mm width); any other finger is designed with
+    the FE solver."""
     import argparse
 
     from ..errors import ParameterError
 
     out = dict(length_mm=50.0, thickness_mm=5.0, width_mm=10.0, G_MAE_MPa=1.0, h_N=0.1, accuracy="default",
-               mesh=None, order=None, steps=None, field_steps=None)
+               mesh=None, order=None, steps=None, field_steps=None, dimension=2)
     if args.model:
         from ..fe.params import MAEParams, NiTiParams
-        from .common import check_dimension, finger_mismatch, model_file_from_args
+        from .common import finger_mismatch, model_file_from_args
 
         clash = [o for o, a in (("--thickness-mm", "thickness_mm"), ("--G-MPa", "G_MPa")) if getattr(args, a) is not None]
         if clash:
             raise ParameterError(f"{' and '.join(clash)} with --model {args.model}: the model file sets them "
                                  "(geometry.thickness_mm, mae.shear_modulus_kPa); give one or the other")
-        mf = model_file_from_args(argparse.Namespace(model=args.model))
+        mf = model_file_from_args(argparse.Namespace(model=args.model, width_mm=args.width_mm,
+                                                     dimension=args.dimension))
         m, h_mm = mf.model, mf.scales.h_m * 1e3
-        check_dimension(m, "design")
+        out.update(dimension=m.solver.dimension)
         out.update(length_mm=m.geometry.length * h_mm, thickness_mm=h_mm, G_MAE_MPa=mf.scales.G_MAE_Pa / 1e6,
                    h_N=m.geometry.h_N, niti=m.niti, mae=m.mae)
         if args.accuracy is None:
@@ -116,6 +122,11 @@ def _finger(args) -> dict:
                  ("field_steps", "field_steps")):
         if getattr(args, a) is not None:
             out[k] = getattr(args, a)
+    if args.dimension is not None:
+        out["dimension"] = args.dimension
+    if out["dimension"] == 3 and not args.model and args.width_mm is None:
+        raise ParameterError("--dimension 3 needs --width-mm (or --model FILE with geometry.width_mm): a 3-D finger "
+                             "has a finite width")
     if args.steps is not None and args.field_steps is None:
         out["field_steps"] = None   # --steps alone sets both (DesignProblem.fe_steps)
     return out

@@ -8,11 +8,13 @@ stress intensity over the whole history, which the constraints check. Runs are c
 (model, program), so two design queries on the same finger share FE runs (:func:`clear_cache`).
 
 :class:`SurrogateEvaluator` answers the residual, in-field and stroke targets of the shipped paper finger
-(h_N = 0.1, l = 10 h, the paper's materials) from :class:`gripper_twin.surrogate.Surrogate`:
+(h_N = 0.1, l = 10 h, the paper's materials; in 3-D at the 3-D table's 10 mm width) from
+:class:`gripper_twin.surrogate.Surrogate`:
 residual = query(Hp, 1, 0), in field = query(Hp, 1, Hp), stroke = query(Hp, 1, H_op) − query(Hp, 1, 0).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -103,14 +105,16 @@ class FEEvaluator:
         return Program(base.segments + (seg,), base.initial)
 
     def _cantilever(self, h_N: float):
-        from ..fe.solver import Cantilever
+        """The FE finger at ``h_N``: the 2-D ``Cantilever`` or, for ``dimension = 3``, ``Finger3D``
+        (:func:`gripper_twin.fe.make_finger`)."""
+        from ..fe.finger3d import make_finger
 
         k = round(float(h_N), 13)
         c = self._cantilevers.get(k)
         if c is None:
             if len(self._cantilevers) > 8:
                 self._cantilevers.clear()
-            c = self._cantilevers[k] = Cantilever(self.problem.model_for(h_N))
+            c = self._cantilevers[k] = make_finger(self.problem.model_for(h_N))
         return c
 
     def run(self, H_program: float, h_N: float) -> FEPoint:
@@ -201,17 +205,17 @@ class FEEvaluator:
 
 # ------------------------------------------------------------------------------------------ surrogate
 
-_SURROGATE = None
+_SURROGATES: dict = {}
 
 
-def shipped_surrogate():
-    """The shipped paper-finger surrogate (loaded once per process)."""
-    global _SURROGATE
-    if _SURROGATE is None:
-        from ..surrogate import Surrogate
+def shipped_surrogate(dimension: int = 2):
+    """The shipped paper-finger surrogate (loaded once per process): the 2-D table (plane strain) or the 3-D
+    one (``models/paper_finger_3d``, the 10 mm finger)."""
+    if dimension not in _SURROGATES:
+        from ..surrogate import Surrogate, default_table_path, load
 
-        _SURROGATE = Surrogate()
-    return _SURROGATE
+        _SURROGATES[dimension] = Surrogate(load(default_table_path(dimension)))
+    return _SURROGATES[dimension]
 
 
 def surrogate_applicability(problem: DesignProblem) -> tuple[bool, str]:
@@ -223,15 +227,18 @@ def surrogate_applicability(problem: DesignProblem) -> tuple[bool, str]:
     if problem.target == "force":
         return False, "the surrogate has no blocked-force output"
     try:
-        s = shipped_surrogate()
+        s = shipped_surrogate(problem.dimension)
     except Exception as e:  # noqa: BLE001 - a missing or corrupt table only disables the fast path
         return False, f"surrogate table unavailable: {str(e).splitlines()[0]}"
     d = s.table.spec.design
+    if d.dimension == 3 and abs(problem.width - d.width) > 1e-9:
+        return False, (f"width {problem.width_mm:g} mm (w/h = {problem.width:g}); the 3-D surrogate's finger has "
+                       f"w/h = {d.width:g}")
     if abs(problem.length - d.length) > 1e-9:
         return False, f"l/h = {problem.length:g}, the surrogate's finger has l/h = {d.length:g}"
     if abs(problem.h_N - d.h_N) > 1e-12:
         return False, f"h_N = {problem.h_N:g}, the surrogate's finger has h_N = {d.h_N:g}"
-    if problem.niti != d.niti or problem.mae != d.mae:
+    if not (_same_params(problem.niti, d.niti) and _same_params(problem.mae, d.mae)):
         return False, "materials differ from the surrogate's"
     if 1.0 not in s.table.spec.retention:
         return False, "the surrogate has no as-programmed (retention 1) column"
@@ -245,12 +252,27 @@ def surrogate_applicability(problem: DesignProblem) -> tuple[bool, str]:
     return True, ""
 
 
+def _same_params(a, b, rtol: float = 1e-6) -> bool:
+    """Two parameter records equal to ``rtol`` in every number (a table built from an SI model file carries
+    the file's rounding, e.g. M̄r = 0.27500004 for 245.3171 kA/m) and exactly in everything else."""
+    if type(a) is not type(b):
+        return False
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, (int, float)) and isinstance(y, (int, float)):
+            if not math.isclose(x, y, rel_tol=rtol, abs_tol=1e-12):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
 class SurrogateEvaluator:
     """Target values (SI) of the paper finger from the shipped surrogate, as a function of the programming field."""
 
     def __init__(self, problem: DesignProblem):
         self.problem = problem
-        self.s = shipped_surrogate()
+        self.s = shipped_surrogate(problem.dimension)
         self.H_range = self.s.ranges["H_program"]
         self.queries = 0
         self.wall_s = 0.0

@@ -68,6 +68,9 @@ class DesignProblem:
                           (mesh dependent near the clamped corner, see the README).
     max_stress_MPa      : upper limit on the NiTi von Mises stress intensity (MPa) over the load history.
     length_mm, thickness_mm, width_mm : finger length l, total thickness h and out-of-plane width.
+    dimension           : 2 (plane strain: the FE per unit width, a force is "per width × width_mm") or 3 (every
+                          FE run is the finite-width 3-D finger of width ``width_mm``, :func:`gripper_twin.fe.
+                          make_finger`; its force has no assumed width).
     G_MAE_MPa           : MAE shear modulus (sets the SI scales; paper: 1 MPa).
     h_N                 : NiTi fraction when it is not the unknown (paper: 0.1).
     H_program_kA_m      : programming field when it is not the unknown (default: ``max_field_kA_m``).
@@ -110,8 +113,11 @@ class DesignProblem:
     rtol: float = 0.005
     n_scan: int | None = None
     xatol_hN: float = 1e-3
+    dimension: int = 2
 
     def __post_init__(self):
+        if self.dimension not in (2, 3) or isinstance(self.dimension, bool):
+            raise ParameterError(f"dimension = {self.dimension!r}; allowed: 2 (plane strain), 3 (finite width)")
         object.__setattr__(self, "target", normalise_target(self.target))
         object.__setattr__(self, "unknown", normalise_unknown(self.unknown))
         v = self.value
@@ -224,8 +230,14 @@ class DesignProblem:
                 raise ParameterError(f"mesh = {self.mesh!r}: expected a level name or nx,nN,nM integers") from None
         if isinstance(mesh, list):
             mesh = tuple(mesh)
-        return Model(geometry=Geometry(length=self.length, h_N=float(h_N)), niti=self.niti, mae=self.mae,
-                     solver=SolverSettings(order=self.order or p.order, mesh=mesh))
+        return Model(geometry=Geometry(length=self.length, h_N=float(h_N), width=self.width), niti=self.niti,
+                     mae=self.mae, solver=SolverSettings(order=self.order or p.order, mesh=mesh,
+                                                         dimension=self.dimension))
+
+    @property
+    def width(self) -> float | None:
+        """Finger width / h of a 3-D problem (None in 2-D: plane strain, the width only converts forces)."""
+        return self.width_mm / self.thickness_mm if self.dimension == 3 else None
 
     # ------------------------------------------------------------------ SI conversions of the target
     def to_si(self, v: float) -> float:

@@ -96,7 +96,7 @@ class DesignResult:
             "design": {"H_program_kA_m": self.H_program_kA_m, "H_program": self.H_program, "h_N": self.h_N,
                        "h_N_mm": self.h_N_mm, "H_op_kA_m": self.H_op_kA_m, "H_op": self.H_op,
                        "length_mm": p.length_mm, "thickness_mm": p.thickness_mm, "width_mm": p.width_mm,
-                       "G_MAE_MPa": p.G_MAE_MPa},
+                       "G_MAE_MPa": p.G_MAE_MPa, "dimension": p.dimension},
             "value_search": self.value_search, "value_fe": self.value_fe, "error_rel": self.error_rel,
             "met": self.met, "limited_by": self.limited_by, "path": self.path,
             "constraints": p.describe_constraints(),
@@ -112,7 +112,8 @@ class DesignResult:
         req = "maximum" if p.value is None else f"{p.value:g} {u}"
         lines.append(f"design: {TARGET_LABELS[p.target]}, requested {req}; unknown {p.unknown}; {p.describe_constraints()}")
         d = f"  H_program = {self.H_program_kA_m:.3f} kA/m ({self.H_program:.5f} dimensionless), h_N = {self.h_N:.4f} " \
-            f"({self.h_N_mm:.3f} mm of h = {p.thickness_mm:g} mm), l = {p.length_mm:g} mm"
+            f"({self.h_N_mm:.3f} mm of h = {p.thickness_mm:g} mm), l = {p.length_mm:g} mm; " + \
+            (f"3-D finger, {p.width_mm:g} mm wide" if p.dimension == 3 else "2-D plane strain")
         if self.H_op is not None:
             d += f", H_op = {self.H_op_kA_m:.3f} kA/m"
         lines.append(d)

@@ -55,7 +55,8 @@ class MAEParams:
 
     law: "svk" (the paper's Hooke law on the Green–Lagrange strain) or "neohooke" (same small-strain moduli).
     magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)), "zhao" (Zhao et al. 2019's ideal hard-magnetic
-    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D only).
+    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D:
+    forms.polar_magnet, 3-D: fe.polar3d).
     """
 
     lam: float = 100.0       # Lamé parameter / G_MAE
