@@ -123,7 +123,7 @@ def _field_on(f, H, steps=1):
 
 def test_small_field_polar_linear_and_zhao_agree_to_first_order():
     # At small rotation R ≈ g + skew(∇u): the polar energy's gradient is the linear term's dead couple plus
-    # O(|∇u|) (measured: polar = linear to 2e-8, zhao 0.1 % away: its different shear force); both on the
+    # O(|∇u|) (measured: polar = linear to 2e-10, zhao 0.1 % away: its different shear force); both on the
     # narrow beam's Euler–Bernoulli deflection with E within (−2 %, 0) (tests/test_fe3d_physics.py).
     H = 1e-6
     tip = {m: _field_on(_beam(m), H).tip_uy for m in ("polar", "linear", "zhao")}
@@ -133,6 +133,7 @@ def test_small_field_polar_linear_and_zhao_agree_to_first_order():
     assert -0.02 < err < 0.0, err
 
 
+@pytest.mark.slow
 def test_large_field_polar_is_the_tip_load_elastica():
     # An inextensible, unsheared strip with M_r along its axis: R M_r = F M_r, so the polar and Zhao energies
     # coincide and the polar finger is the tip-load elastica (α = 3, θ = 56°). Measured: y −0.7 %, θ −0.4 %,
