@@ -51,7 +51,20 @@ def _axial_of_antisym(A: np.ndarray) -> np.ndarray:
 
 
 def _mv(A, v):
-    return np.einsum("...ij,...j->...i", A, v)
+    """A v over the leading axes (…, 3, 3) × (…, 3), written out (batched 3 × 3 matmul is slow in numpy)."""
+    return A[..., 0] * v[..., 0, None] + A[..., 1] * v[..., 1, None] + A[..., 2] * v[..., 2, None]
+
+
+def _mm(A, B):
+    """A B over the leading axes (…, 3, 3) × (…, 3, 3), written out."""
+    return (A[..., :, 0, None] * B[..., None, 0, :] + A[..., :, 1, None] * B[..., None, 1, :]
+            + A[..., :, 2, None] * B[..., None, 2, :])
+
+
+def _cross(a, b):
+    """a × b (…, 3), written out."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 @dataclass
@@ -90,27 +103,31 @@ def stress_and_tangent(F: np.ndarray, magnet: PolarMagnet3, want_tangent: bool =
     R, U, Yinv = pk.R, pk.U, pk.Yinv
     M = np.broadcast_to(magnet.M, F.shape[:-1])
     h = np.einsum("...ji,j->...i", R, magnet.H)             # Rᵀ H
-    c = np.cross(M, h)
+    c = _cross(M, h)
     g = _mv(Yinv, c)
     gx = _skew(g)
-    P = -np.matmul(R, gx)
+    P = -_mm(R, gx)
     if not want_tangent:
         return P, None
-    Rt = np.swapaxes(R, -1, -2)
-    A = np.empty(F.shape + (3, 3))
-    eye = np.eye(3)
-    for n in range(3):
-        for k in range(3):
-            # dF = e_n ⊗ e_k: Rᵀ dF has column k equal to row n of R (as a column), zero elsewhere
-            RtdF = np.zeros(F.shape)
-            RtdF[..., :, k] = Rt[..., :, n]
-            w = _mv(Yinv, _axial_of_antisym(RtdF))
-            Om = _skew(w)
-            dU = RtdF - np.matmul(Om, U)
-            dY = np.trace(dU, axis1=-2, axis2=-1)[..., None, None] * eye - dU
-            dc = -np.cross(M, np.cross(w, h))
-            dg = _mv(Yinv, dc - _mv(dY, g))
-            A[..., n, k] = -np.matmul(R, np.matmul(Om, gx) + _skew(dg))
+    # all 9 unit directions dF = e_n ⊗ e_k at once (axis -3: d = 3n + k): Rᵀ dF has column k = row n of R
+    sh = F.shape[:-2]
+    RtdF = np.zeros(sh + (3, 3, 3, 3))                  # [..., n, k, i, j]
+    for k in range(3):
+        RtdF[..., :, k, :, k] = R                       # (Rᵀ dF)_ik = R_ni for dF = e_n ⊗ e_k
+    RtdF = RtdF.reshape(sh + (9, 3, 3))
+    x = lambda a: a[..., None, :, :]                    # noqa: E731 - broadcast over the directions
+    w = _mv(x(Yinv), _axial_of_antisym(RtdF))           # (..., 9, 3)
+    Om = _skew(w)
+    dU = RtdF - _mm(Om, x(U))
+    tr = dU[..., 0, 0] + dU[..., 1, 1] + dU[..., 2, 2]
+    dY = -dU
+    for i in range(3):
+        dY[..., i, i] += tr
+    hb, Mb = np.broadcast_to(h[..., None, :], w.shape), np.broadcast_to(M[..., None, :], w.shape)
+    dc = -_cross(Mb, _cross(w, hb))
+    dg = _mv(x(Yinv), dc - _mv(dY, np.broadcast_to(g[..., None, :], w.shape)))
+    dP = -_mm(x(R), _mm(Om, x(gx)) + _skew(dg))   # (..., 9, 3, 3): [d, m, j]
+    A = np.moveaxis(dP, -3, -1).reshape(sh + (3, 3, 3, 3))   # [m, j, n, k]
     # A[..., m, j, n, k] = ∂P_mj / ∂F_nk
     return P, A
 
@@ -127,6 +144,15 @@ def element_terms(g, F: np.ndarray, magnet: PolarMagnet3, want_tangent: bool = T
         re_abs = np.einsum("eq,eqiJ,eqaJ->eia", g.W, np.abs(P), np.abs(g.dN), optimize=True).reshape(ne, m)
     if not want_tangent:
         return (re, re_abs), None
-    T = np.einsum("eqiJkL,eqbL->eqiJkb", A * g.W[..., None, None, None, None], g.dN, optimize=True)
-    ke = np.einsum("eqaJ,eqiJkb->eiakb", g.dN, T, optimize=True).reshape(ne, m, m)
+    # K_ik[a, b] = Σ_q ∂_J N_a (W A_iJkL) ∂_L N_b: per component pair one batched product over (q, L)
+    AW = A * g.W[..., None, None, None, None]
+    dNc = np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * 3, nb))   # rows (q, L)
+    ke = np.empty((ne, 3, nb, 3, nb))
+    for i in range(3):
+        for k in range(i, 3):     # A_iJkL = A_kLiJ (a Hessian): K_ki = K_ikᵀ
+            X = np.matmul(g.dN, AW[:, :, i, :, k, :])                            # (ne, nq, nb, 3): [a, L]
+            ke[:, i, :, k, :] = np.matmul(X.transpose(0, 2, 1, 3).reshape(ne, nb, nq * 3), dNc)
+            if k != i:
+                ke[:, k, :, i, :] = ke[:, i, :, k, :].transpose(0, 2, 1)
+    ke = ke.reshape(ne, m, m)
     return (re, re_abs), ke
