@@ -291,7 +291,8 @@ class _Solver:
                  "hN": f"h_N in [{p.hN_bounds[0]:g}, {p.hN_bounds[1]:g}] at H_program = {Hfix:.4g} kA/m",
                  "both": f"programming fields up to {p.max_field_kA_m:g} kA/m and h_N in "
                          f"[{p.hN_bounds[0]:g}, {p.hN_bounds[1]:g}]"}[p.unknown]
-        where_finger = f"l = {p.length_mm:g} mm, h = {p.thickness_mm:g} mm"
+        where_finger = f"l = {p.length_mm:g} mm, h = {p.thickness_mm:g} mm" + \
+            (f", 3-D finger {p.width_mm:g} mm wide" if p.dimension == 3 else "")
         best = e.best
         if best is None or not best.ok or best.payload is None:
             msg = (f"{what} is unreachable: no design with {space} ({where_finger}) satisfies the constraints "
