@@ -219,7 +219,8 @@ class Finger3D(Cantilever):
         (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
         if magnet is not None:   # the polar magnet's energy (gripper_twin.fe.polar3d)
             (rm, rm_abs), km = polar3d.element_terms(g, k.F, magnet, want_tangent, want_abs)
-            re, re_abs, ke = re + rm, None if re_abs is None else re_abs + rm_abs, None if ke is None else ke + km
+            re, re_abs = re + rm, None if re_abs is None else re_abs + rm_abs
+            ke = None if ke is None else ke.reshape(km.shape) + km   # (ne, 3·nb, 3·nb), whatever ke's layout
         w = self.width_modelled
         return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
 
