@@ -81,7 +81,8 @@ def run_scene(args) -> int:
 def _check_model(args, path):
     """Scenes build the paper's finger (at the scene's width) on their surrogate table: refuse a model file that
     is another finger, naming the first differing key (never run the paper's finger in its place). A 3-D model
-    file on a scene without its own table runs on the shipped 3-D table (returned; None: the scene's own)."""
+    file on a scene without its own table runs on the shipped 3-D table (returned; None: the scene's own), and
+    its FE programming (``programming.method = "fe"``) is then the 3-D finger's."""
     from ..scenes.run import scene_design
     from ..scenes.schema import load_scene
     from ..surrogate import load
@@ -89,7 +90,6 @@ def _check_model(args, path):
 
     import argparse
 
-    from ..errors import ParameterError
     from ..surrogate import Surrogate, default_table_path
 
     spec = load_scene(path)
@@ -97,8 +97,5 @@ def _check_model(args, path):
     mf = model_file_from_args(argparse.Namespace(model=args.model))
     three = mf.model.solver.dimension == 3 and design.surrogate is None
     table = load(default_table_path(3) if three else design.surrogate)   # a 3-D model file: the shipped 3-D table
-    if three and spec.programming.method == "fe":
-        raise ParameterError("scene run: programming.method = 'fe' runs the 2-D FE programming; with a 3-D model "
-                             "file use method = 'surrogate'")
     require_finger(mf, "scene run", design=table.spec.design, finger=design.finger)
     return Surrogate(table) if three else None

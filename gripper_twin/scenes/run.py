@@ -84,7 +84,7 @@ class SceneResult:
         lines.append(f"  straightness at the end: {self.straightness:.2e} of the finger length")
         p = self.programming
         if "fe_tip_uy_mm" in p:
-            lines.append(f"  FE programming ({p['fe_mesh']}): programmed tip u_y = {p['fe_tip_uy_mm']:.3f} mm; surrogate "
+            lines.append(f"  FE programming ({p.get('fe_dimension', 2)}-D, {p['fe_mesh']}): programmed tip u_y = {p['fe_tip_uy_mm']:.3f} mm; surrogate "
                          f"{p['surrogate_tip_uy_mm']:.3f} mm")
         for eff, c in self.counters.items():
             lines.append(f"  counters {eff}: " + ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
@@ -176,20 +176,24 @@ class SceneRuntime:
 
     # ------------------------------------------------------------------ programming
     def _fe_programming(self, design):
-        from ..fe import Cantilever, Model, SolverSettings, paper_program
+        """The FE run of the programming protocol for the surrogate table's finger: the 2-D ``Cantilever`` or, for a
+        3-D table, ``Finger3D`` at the table's width (:func:`gripper_twin.fe.make_finger`; ``fe_mesh`` is then a
+        3-D level of the same name)."""
+        from ..fe import Model, SolverSettings, make_finger, paper_program
         from ..fe.params import Geometry
 
         p = self.spec.programming
         fd = self.sur.table.spec.design
-        model = Model(geometry=Geometry(length=fd.length, h_N=fd.h_N), niti=fd.niti, mae=fd.mae,
-                      solver=SolverSettings(order=fd.order, mesh=p.fe_mesh))
+        model = Model(geometry=Geometry(length=fd.length, h_N=fd.h_N, width=fd.width), niti=fd.niti, mae=fd.mae,
+                      solver=SolverSettings(order=fd.order, mesh=p.fe_mesh, dimension=fd.dimension))
         w = time.perf_counter()
-        res = Cantilever(model).run(paper_program(H=design.H_program, steps=p.fe_steps, field_steps=1))
+        res = make_finger(model).run(paper_program(H=design.H_program, steps=p.fe_steps, field_steps=1))
         h_mm = design.finger.thickness_m * 1e3
         sl = self.sur.slice(design.H_program, 1.0)
         tip_s = np.asarray(sl.tip(np.array([0.0])))[0]
         self.programming.update({
-            "fe_mesh": p.fe_mesh, "fe_steps": p.fe_steps, "fe_newton_iterations": int(res.newton_iterations),
+            "fe_mesh": p.fe_mesh, "fe_steps": p.fe_steps, "fe_dimension": int(fd.dimension),
+            "fe_newton_iterations": int(res.newton_iterations),
             "fe_wall_s": time.perf_counter() - w, "fe_dofs": int(res.dofs),
             "fe_stages_tip_uy_mm": {k: float(r.tip_uy) * h_mm for k, r in res.stages.items()},
             "fe_tip_uy_mm": float(res.stages["field_off"].tip_uy) * h_mm,
