@@ -3,6 +3,9 @@
 * ``wide``: the paper's program (H0 = 0.1, 10 + 2 steps) on a wide finger (w/t = 20, the default 3-D settings)
   against the 2-D finger, for the polar magnet and, in the same run, the linear one (the plane-strain limit of
   the issue: within 3 %).
+* ``roll``: the 2-D hard case ``roll_past_90_neohooke`` (pure MAE, neo-Hooke, λ = 100 G, polar, H = 0.5, field
+  turned 90° → 180° in 36 steps) on the 3-D finger (w = 2 h, mesh (12, 2, 3, 1)) with hex20r and hex27, free
+  sides and u_z = 0 on them, and zhao with hex20r; the 2-D finger on (12, 2, 3) for reference.
 * ``planestrain``: a pure-MAE strip (L = 10 h, λ = 100 G, M_r = 1) at a 45° tip rotation with u_z = 0 on both side
   faces against the 2-D finger, polar and linear, two 3-D meshes.
 """
@@ -60,9 +63,40 @@ def planestrain(log=print, alpha=2.0, meshes=((20, 1, 2, 1), (28, 1, 3, 1))) -> 
     return out
 
 
+def roll(log=print) -> dict:
+    import numpy as np
+
+    from ..errors import ConvergenceError
+
+    prog = Program((Segment("field_on", 20, H=0.5), Segment("rotate", 36, field_angle=180.0)),
+                   LoadState(H=0.0, field_angle=90.0, Theta=343.0))
+    cases = [("2d", "polar", None, False), ("hex20r", "polar", "hex20r", False), ("hex20r", "zhao", "hex20r", False),
+             ("hex20r", "polar", "hex20r", True), ("hex2", "polar", "hex2", True), ("hex2", "polar", "hex2", False)]
+    out = []
+    for name, mag, element, side in cases:
+        three = element is not None
+        m = Model(geometry=Geometry(h_N=0.0, width=2.0 if three else None),
+                  mae=MAEParams(law="neohooke", magnetization=mag),
+                  solver=SolverSettings(dimension=3 if three else 2, mesh=(12, 2, 3, 1) if three else (12, 2, 3)))
+        f = Finger3D(m, element=element, side_uz=side) if three else make_finger(m)
+        rots = []
+        t0 = time.perf_counter()
+        try:
+            f.run(prog, on_step=lambda st, info: rots.append(f.tip_kinematics(st.u)[2]))
+            err = None
+        except ConvergenceError as e:
+            err = str(e).splitlines()[0][:160]
+        row = {"finger": name, "magnetization": mag, "side_uz": side, "converged": err is None, "error": err,
+               "max_rotation_deg": float(np.degrees(np.unwrap(rots)).max()), "steps": len(rots),
+               "wall_s": time.perf_counter() - t0}
+        log(row)
+        out.append(row)
+    return out
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    parts = {"wide": wide, "planestrain": planestrain}
+    parts = {"wide": wide, "planestrain": planestrain, "roll": roll}
     if not argv or argv[0] not in parts:
         print(f"usage: python -m gripper_twin.bench.polar3d {{{'|'.join(parts)}}}")
         return 2

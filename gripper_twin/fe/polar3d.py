@@ -8,8 +8,9 @@ angle; for a plane-strain F the 3-D R is that rotation about z):
 
 First derivative. With Ω = Rᵀ dR = [ω]ₓ skew, F = R U gives Rᵀ dF = Ω U + dU, so Ω U + U Ω = A − Aᵀ,
 A = Rᵀ dF; for symmetric U that is Y ω = axial(A − Aᵀ) with Y = (tr U) I − U (positive definite: its
-eigenvalues are sums of two principal stretches; axial(S)_k = −ε_kij S_ij / 2 for skew S) — the closed form of Chen & Wheeler (1993) and Hoger &
-Carlson (1984). Then dW = −H·(R Ω M_r) = −ω·c with c = M_r × h, h = Rᵀ H, and
+eigenvalues are sums of two principal stretches; axial(S)_k = −ε_kij S_ij / 2 for skew S) — the closed form of
+Chen & Wheeler, J. Elasticity 32 (1993), "Derivatives of the stretch and rotation tensors"). Then
+dW = −H·(R Ω M_r) = −ω·c with c = M_r × h, h = Rᵀ H, and
 
     P = ∂W/∂F = −R [g]ₓ,   g = Y⁻¹ c                                                  (1)
 
@@ -134,7 +135,8 @@ def stress_and_tangent(F: np.ndarray, magnet: PolarMagnet3, want_tangent: bool =
 
 def element_terms(g, F: np.ndarray, magnet: PolarMagnet3, want_tangent: bool = True, want_abs: bool = True):
     """((residual (ne, 3·nb), |terms| or None), tangent (ne, 3·nb, 3·nb) or None) of ∫ W dV over group ``g``
-    (component-major rows i·nb + a): f_ia = Σ_q W_q P_iJ ∂_J N_a, K[(i,a),(k,b)] = Σ_q W_q ∂_J N_a A_iJkL ∂_L N_b."""
+    (component-major rows i·nb + a): f_ia = Σ_q W_q P_iJ ∂_J N_a,
+    K[(i,a),(k,b)] = Σ_q W_q ∂_J N_a A_iJkL ∂_L N_b."""
     ne, nq, nb, _ = g.dN.shape
     m = 3 * nb
     P, A = stress_and_tangent(F, magnet, want_tangent)

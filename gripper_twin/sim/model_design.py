@@ -20,8 +20,8 @@ from ..errors import ParameterError
 def _mismatch(model, table_design) -> str | None:
     """The first dimensionless quantity where ``model`` is not the table's finger ``table_design``, or None."""
     d = table_design
-    pairs = [("solver.dimension", model.solver.dimension, d.dimension), ("geometry.length (l/h)", model.geometry.length, d.length),
-             ("geometry.h_N", model.geometry.h_N, d.h_N)]
+    pairs = [("solver.dimension", model.solver.dimension, d.dimension),
+             ("geometry.length (l/h)", model.geometry.length, d.length), ("geometry.h_N", model.geometry.h_N, d.h_N)]
     if d.dimension == 3:
         pairs.append(("geometry.width (w/h)", model.geometry.width, d.width))
     for rec, name in ((model.mae, "mae"), (model.niti, "niti")):
