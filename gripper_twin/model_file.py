@@ -57,7 +57,7 @@ _NITI = {
 }
 # solver settings passed through to SolverSettings as they are (validated there)
 _SOLVER_EXTRA = ("pattern", "integrator", "max_newton", "rtol", "utol", "max_cuts", "max_growth",
-                 "extrapolate", "threads")
+                 "extrapolate", "threads", "formulation")
 
 # the keys of each table; a tuple inside the list: alternatives of one quantity (exactly one may be given)
 SCHEMA: dict[str, list] = {

@@ -123,14 +123,18 @@ def iteration(log=print, element="hex20") -> dict:
     return {"rows": out}
 
 
-def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), points=12, lam=1000.0) -> dict:
-    """12 field values 0 → H(α = 5) in one continuation (each a recorded load step), neo-Hookean MAE, zhao."""
+def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), points=12, lam=1000.0,
+          formulation=None) -> dict:
+    """12 field values 0 → H(α = 5) in one continuation (each a recorded load step), neo-Hookean MAE, zhao;
+    formulation: SolverSettings.formulation (None: its default)."""
     E, _ = mae_young_poisson(lam)
     L, w = 20.0, 6.0
     EI = E / 12.0
     H_max = 5.0 * EI / L ** 2                      # α = 5 (zhao: tip-load elastica, θ_tip ≈ 70°)
     m = Model(geometry=Geometry(length=L, h_N=0.0, width=w), mae=MAEParams(lam=lam, Mr=1.0, law=law,
               magnetization=magnetization), solver=SolverSettings(dimension=3, mesh=mesh))
+    if formulation is not None:
+        m = dataclasses.replace(m, solver=dataclasses.replace(m.solver, formulation=formulation))
     t0 = time.perf_counter()
     f = Finger3D(m)
     histories = []     # Newton's residual history of every converged (sub)step: where the iterations go
@@ -140,8 +144,8 @@ def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), p
     out = {"newton_histories": histories, "dofs": f.ndof, "wall_s": wall, "newton": res.newton_iterations, "cuts": res.cuts, "lam": lam, "timing": res.timing,
            "H": [r.H for r in res.history], "tip_uy": [r.tip_uy for r in res.history],
            "tip_rotation": [r.tip_rotation for r in res.history], "mesh": mesh, "law": law,
-           "magnetization": magnetization}
-    log(f"field sweep: λ/G = {lam:g}, {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {res.cuts} cuts, "
+           "magnetization": magnetization, "formulation": m.solver.formulation}
+    log(f"field sweep ({m.solver.formulation}): λ/G = {lam:g}, {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {res.cuts} cuts, "
         f"{wall:.1f} s")
     return out
 

@@ -16,7 +16,7 @@ import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ParameterError
-from . import forms, forms3d, niti
+from . import forms, forms3d, mixed3d, niti
 from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .krylov import LaggedKrylovSolver
@@ -60,7 +60,7 @@ class Finger3D(Cantilever):
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "direct", inertia: str = "step"):
+                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae
         if geo.width is None:
@@ -87,6 +87,7 @@ class Finger3D(Cantilever):
         self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
+        self.mixed = mixed3d.for_finger(model, self.g_mae, self.basis.X, element, pressure)  # None: displacement
         self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, self.g_mae.elements), self.ndof)
                                  if self.g_mae.n_elements else None)   # (interleaved layout)
         L, w = geo.length, geo.width
@@ -169,7 +170,14 @@ class Finger3D(Cantilever):
         converged state is then factorised: its inertia goes into ``info["negative_pivots"]``, and it
         preconditions the next step (module :mod:`.krylov`)."""
         self._last_tangent = None
-        state, info = super().solve_step(a, load, c, s, predictor)
+        if self.mixed is not None:   # the pressure's Newton state lives within the step (module mixed3d)
+            k = forms3d.group_kinematics3(self.g_mae, a.u)
+            self.mixed.start(k.F, k.detF, self.g_mae)
+        try:
+            state, info = super().solve_step(a, load, c, s, predictor)
+        finally:
+            if self.mixed is not None:
+                self.mixed.stop()
         solver = self.linear_solver(c)
         if isinstance(solver, LaggedKrylovSolver) and self.inertia_check == "step" and self._last_tangent is not None:
             t0 = time.perf_counter()
@@ -190,7 +198,7 @@ class Finger3D(Cantilever):
             laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
         if self.g_mae.n_elements:
             law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
-            laws.append((self.g_mae, law, None))
+            laws.append((self.g_mae, self.mixed or law, None))
         return laws
 
     def magnetic_force(self, load: LoadState) -> np.ndarray:
@@ -217,7 +225,11 @@ class Finger3D(Cantilever):
 
     def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
         """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
-        (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
+        if isinstance(law, mixed3d.MixedNeoHooke3):
+            (re, re_abs), ke = law.element_terms(g, k.F, k.detF, want_tangent=want_tangent, want_abs=want_abs)
+        else:
+            (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent,
+                                                                 want_abs=want_abs)
         w = self.width_modelled
         return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
 
@@ -238,7 +250,8 @@ class Finger3D(Cantilever):
         if self.g_mae.n_elements:
             k = forms3d.group_kinematics3(self.g_mae, state.u)
             law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
-            out["mae_sigma_i"] = niti.stress_intensity(to6(forms3d.second_piola3(law, k)))
+            S = self.mixed.second_piola(self.g_mae, k.F, k.detF) if self.mixed else forms3d.second_piola3(law, k)
+            out["mae_sigma_i"] = niti.stress_intensity(to6(S))
         return out
 
     def nodal_fields(self, state: SolverState) -> NodalFields:

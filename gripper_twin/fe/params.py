@@ -95,13 +95,18 @@ class Geometry:
         return 1.0
 
 
+#: SolverSettings.formulation: the MAE's volumetric treatment in 3-D (README "The 3-D finger")
+FORMULATIONS = ("displacement", "mixed")
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Discretisation and Newton settings.
 
     order: 1 or 2 (P1/P2 triangles; 3-D: 2 only); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
     or an explicit (nx, nN, nM) tuple (3-D: :data:`gripper_twin.fe.mesh3d.MESH_LEVELS_3D` or (nx, nN, nM, nz)); integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
-    for eq. (3); linear_solver: "auto", "superlu", "pardiso".
+    for eq. (3); linear_solver: "auto", "superlu", "pardiso". formulation: "displacement" or "mixed" (3-D, neo-Hookean
+    MAE: element-condensed discontinuous pressure, :mod:`gripper_twin.fe.mixed3d`).
     """
 
     order: int = 2
@@ -118,10 +123,16 @@ class SolverSettings:
     predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
+    formulation: str = "displacement"  # 3-D neo-Hookean MAE: "displacement" or "mixed" (u, p) (fe/mixed3d.py)
 
     def __post_init__(self):
         if self.dimension not in (2, 3):
             raise ParameterError(f"dimension = {self.dimension!r}; allowed: 2, 3")
+        if self.formulation not in FORMULATIONS:
+            raise ParameterError(f"formulation = {self.formulation!r}; allowed: {', '.join(map(repr, FORMULATIONS))}")
+        if self.formulation == "mixed" and self.dimension != 3:
+            raise ParameterError("formulation = 'mixed' is implemented for the 3-D finger only (dimension = 3); "
+                                 "allowed with dimension = 2: 'displacement'")
         if self.order not in (1, 2):
             raise ParameterError(f"order = {self.order!r}; allowed: 1, 2")
         if self.pattern not in ("diag", "x"):

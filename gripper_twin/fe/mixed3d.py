@@ -1,0 +1,225 @@
+"""Mixed (u, p) neo-Hookean MAE in 3-D: element-wise discontinuous pressure, condensed at element level.
+
+Two-field (perturbed Lagrangian) form of the neo-Hookean law W = G/2 (I1 − 3) − G ln J + λ/2 (ln J)²
+(:func:`.mae.neohooke3`): the volumetric energy U(J) = λ/2 (ln J)² is replaced by p ln J − p²/(2λ) with an
+independent pressure p,
+
+    Π(u, p) = ∫ [G/2 (I1 − 3) − G ln J + p ln J − p²/(2λ)] dV − f_ext·u,                         (M1)
+
+p per element in the span of N_p: "p1" = (1, ξ, η, ζ) (discontinuous linear: Q2/P1, the inf-sup stable
+pair of the 27-node hexahedron; the 20-node one's hybrid pressure in Abaqus' C3D20H/C3D20RH) or "p0" = (1)
+(constant). ξ ∈ [−1, 1] are the element's reference coordinates (the hexahedra are affine: linear in ξ is
+linear in x). The pressure equation ∂Π/∂p = 0 gives the projection
+
+    p̂ = λ M⁻¹ ∫ N_p ln J dV,   M = ∫ N_p N_pᵀ dV,                                                  (M2)
+
+so where N_p spans ln J, (M1) is the displacement law; it only weakens the volumetric constraint to
+dim N_p conditions per element. The second Piola stress is S = G (g − C⁻¹) + p C⁻¹.
+
+Newton on (u, p) with p condensed per element: with B = ∫ N_p F⁻ᵀ : ∇N dV (element, 3·nb × n_p),
+
+    K̂ = K_uu(u, p) + λ B M⁻¹ Bᵀ,   r̂ = r_u(u, p̂(u)),   p_{k+1} = p̂(u_k) + λ M⁻¹ Bᵀ (u_{k+1} − u_k),     (M3)
+
+K_uu(u, p) = λ-free neo-Hooke tangent with a = G − p (spatial gradients v = F⁻ᵀ∇N):
+a v_ak v_bi + δ_ik ∇N_a·(S + a C⁻¹) ∇N_b, where S + a C⁻¹ = G g: the last term is the constant G ∇N_a·∇N_b. The condensed residual is the gradient of the condensed energy
+Π(u, p̂(u)) (the p-terms of r_u(p) − r_u(p̂) and λ B M⁻¹ r_p cancel), so the global system is
+displacement-only and symmetric, and K̂ is its exact Hessian at p = p̂. What differs from the displacement
+formulation during Newton is only the pressure in K_uu: the *linear* update p_{k+1} of (M3), not
+λ ln J(u_{k+1}). A linearised rotation increment dθ changes J by O(dθ²), which at λ/G = 10³ gives the
+displacement tangent a = G − λ ln J < 0 at the next iterate (a poor model of the energy); the mixed
+tangent keeps the pressure the increment predicted. Bᵀ (u_{k+1} − u_k) needs no element dofs: ∇(du) =
+F_{k+1} − F_k at the quadrature points, so Bᵀ du = ∫ N_p tr(F_k⁻¹ (F_{k+1} − F_k)) dV.
+
+State: the linearisation point (F_k, F_k⁻¹, p̂_k) of the last tangent assembly, within one load step only
+(:meth:`MixedNeoHooke3.start` at the step's converged start, :meth:`MixedNeoHooke3.stop` after it). Across
+load steps nothing is carried: at a converged state p = p̂(u) to Newton's tolerance (the constraint residual
+is O(|du|²) of the last increment), so p̂ of the converged u is the pressure history (tested: restarting
+from u alone gives the same step). Outside a step (e.g. the tip compliance) the tangent is K̂ at p̂.
+
+Arrays: component-major element groups (:func:`.forms3d.make_group3`: local dof i·nb + a); F (ne, nq, 3, 3).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .assembly import ElementGroup
+
+#: pressure spaces per element: discontinuous linear or constant
+PRESSURE_SPACES = ("p1", "p0")
+
+
+def pressure_shape(X: np.ndarray, space: str, simplex: bool = False) -> np.ndarray:
+    """N_p at the reference quadrature points X (3, nq): (nq, n_p). Hexahedra (reference [0, 1]³): 1 and
+    2ξ − 1 per direction (centred, for M's conditioning); tetrahedra: 1, ξ, η, ζ."""
+    if space not in PRESSURE_SPACES:
+        raise ValueError(f"pressure space {space!r}; allowed: {PRESSURE_SPACES}")
+    one = np.ones((X.shape[1], 1))
+    if space == "p0":
+        return one
+    lin = X.T if simplex else 2.0 * X.T - 1.0
+    return np.hstack([one, lin])
+
+
+def _rows(P: np.ndarray) -> np.ndarray:
+    """(ne, nq, 3, 3) → (ne, 3, nq·3): rows i, columns (q, J)."""
+    ne, nq = P.shape[:2]
+    return P.transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3)
+
+
+def _cached(g: ElementGroup, name: str, make):
+    key = "mixed3d:" + name
+    if key not in g._cache:
+        g._cache[key] = make()
+    return g._cache[key]
+
+
+def _dNW_cols(g):
+    """(ne, nq·3, nb): W ∂_J N_a, rows (q, J)."""
+    def make():
+        ne, nq, nb, d = g.dN.shape
+        return np.ascontiguousarray((g.dN * g.W[:, :, None, None]).transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
+    return _cached(g, "dNW_cols", make)
+
+
+def _dN_cols(g):
+    def make():
+        ne, nq, nb, d = g.dN.shape
+        return np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
+    return _cached(g, "dN_cols", make)
+
+
+def _dNt(g):
+    """(ne, nq, 3, nb): ∂_J N_a, derivative index first."""
+    return _cached(g, "dNt", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
+
+
+def _scalar_block(g, A):
+    """Σ_q ∇N_a·A_q ∇N_b (ne, nb, nb) for symmetric per-point A (ne, nq, 3, 3) including the weights."""
+    ne, nq, nb, d = g.dN.shape
+    X = np.matmul(g.dN, A)
+    return np.matmul(X.transpose(0, 2, 1, 3).reshape(ne, nb, nq * d), _dN_cols(g))
+
+
+@dataclass
+class MixedNeoHooke3:
+    """The mixed neo-Hookean law (M1) of one element group, with the pressure's Newton state.
+
+    Np (nq, n_p): pressure shape functions at the quadrature points; Minv (ne, n_p, n_p): M⁻¹ of (M2)."""
+
+    lam: float
+    G: float
+    Np: np.ndarray
+    Minv: np.ndarray
+    _lin: tuple | None = field(default=None, repr=False)   # (F_k, F_k⁻¹, p̂_k) of the last tangent assembly
+
+    @classmethod
+    def for_group(cls, g: ElementGroup, X: np.ndarray, lam: float, G: float, space: str = "p1",
+                  simplex: bool = False) -> "MixedNeoHooke3":
+        """The law on group ``g`` whose quadrature points have reference coordinates ``X`` (3, nq)."""
+        Np = pressure_shape(X, space, simplex)
+        M = np.einsum("eq,qi,qj->eij", g.W, Np, Np)
+        return cls(float(lam), float(G), Np, np.linalg.inv(M))
+
+    @property
+    def n_pressure(self) -> int:
+        return self.Np.shape[1]
+
+    # ------------------------------------------------------------------ pressure
+    def _project(self, W: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """λ M⁻¹ ∫ N_p f dV per element (ne, n_p) of a per-point field f (ne, nq)."""
+        return self.lam * np.einsum("eij,ej->ei", self.Minv, (W * f) @ self.Np)
+
+    def projected_pressure(self, g: ElementGroup, detF: np.ndarray) -> np.ndarray:
+        """p̂ of (M2) (ne, n_p)."""
+        return self._project(g.W, np.log(detF))
+
+    def iterate_pressure(self, g: ElementGroup, F: np.ndarray, p_hat: np.ndarray) -> np.ndarray:
+        """Newton's pressure at F (M3): the linear update from the last linearisation point, or p̂ without one."""
+        if self._lin is None:
+            return p_hat
+        F0, F0inv, p0 = self._lin
+        dv = np.einsum("eqij,eqji->eq", F0inv, F - F0)        # tr(F_k⁻¹ (F − F_k)) = F_k⁻ᵀ : ∇du
+        return p0 + self._project(g.W, dv)
+
+    def start(self, F: np.ndarray, detF: np.ndarray, g: ElementGroup):
+        """Begin a load step at the converged state with deformation gradients F (its p = p̂)."""
+        self._lin = (F.copy(), np.linalg.inv(F), self.projected_pressure(g, detF))
+
+    def stop(self):
+        """End of a load step: later assemblies use p = p̂(u) (the exact Hessian of the condensed energy)."""
+        self._lin = None
+
+    def second_piola(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray) -> np.ndarray:
+        """S = G (g − C⁻¹) + p̂ C⁻¹ (ne, nq, 3, 3) at the consistent pressure (for output)."""
+        Finv = np.linalg.inv(F)
+        Ci = np.matmul(Finv, np.swapaxes(Finv, -1, -2))
+        pq = self.projected_pressure(g, detF) @ self.Np.T
+        S = (pq - self.G)[..., None, None] * Ci
+        for i in range(3):
+            S[..., i, i] += self.G
+        return S
+
+    # ------------------------------------------------------------------ element arrays
+    def element_terms(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray, want_tangent: bool = True,
+                      want_abs: bool = True):
+        """((r̂, |terms|) (ne, 3·nb), K̂ (ne, 3·nb, 3·nb) or None) of (M3), component-major.
+
+        A tangent assembly moves the linearisation point to F (the next call's pressure is updated from
+        here); a residual-only one (e.g. the predictor's) does not."""
+        ne, nq, nb, _ = g.dN.shape
+        m = 3 * nb
+        G = self.G
+        Finv = np.linalg.inv(F)
+        FinvT = np.swapaxes(Finv, -1, -2)
+        p_hat = self.projected_pressure(g, detF)
+        phq = p_hat @ self.Np.T                                  # (ne, nq)
+        P = G * F + (phq - G)[..., None, None] * FinvT            # F S at p̂
+        re = np.matmul(_rows(P), _dNW_cols(g)).reshape(ne, m)
+        re_abs = None
+        if want_abs:
+            Pabs = G * np.abs(F) + (np.abs(phq) + G)[..., None, None] * np.abs(FinvT)
+            cols_abs = _cached(g, "dNW_cols_abs", lambda: np.abs(_dNW_cols(g)))
+            re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m)
+        if not want_tangent:
+            return (re, re_abs), None
+        pq = self.iterate_pressure(g, F, p_hat) @ self.Np.T
+        a = G - pq                                                # (ne, nq)
+        W = g.W
+        v = np.matmul(FinvT, _dNt(g)).reshape(ne, nq, m)           # v[e, q, (i, a)] = (F⁻ᵀ ∇N_a)_i
+        vt = v.transpose(0, 2, 1)
+        Mb = np.matmul(vt, v * (a * W)[..., None])                # Σ_q a W v_ai v_bk
+        ke = np.ascontiguousarray(Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)).reshape(ne, m, m)  # a v_ak v_bi
+        ke5 = ke.reshape(ne, 3, nb, 3, nb)
+        Kd = G * _cached(g, "laplace", lambda: _scalar_block(g, W[..., None, None] * np.eye(3)))   # Σ W ∇N_a·∇N_b
+        for i in range(3):
+            ke5[:, i, :, i, :] += Kd
+        B = np.matmul(vt, W[..., None] * self.Np[None])           # (ne, m, n_p): Σ_q W v N_p
+        BM = np.matmul(B, self.Minv)
+        ke += self.lam * np.matmul(BM, B.transpose(0, 2, 1))
+        self._lin = (F.copy(), Finv, p_hat)
+        return (re, re_abs), ke
+
+
+def for_finger(model, g_mae: ElementGroup, X: np.ndarray, element: str, pressure: str | None = None):
+    """The mixed MAE law of a 3-D finger by ``model.solver.formulation`` (None: the displacement formulation
+    or no MAE). ``pressure``: "p1" (default on hexahedra) or "p0" (default on the P2 tetrahedron, where
+    P2/P1-discontinuous is not inf-sup stable and P2/P0 is)."""
+    from ..errors import ParameterError
+
+    if model.solver.formulation != "mixed":
+        if pressure is not None:
+            raise ParameterError(f"pressure = {pressure!r} applies to formulation = 'mixed' only "
+                                 f"(this finger's is {model.solver.formulation!r})")
+        return None
+    if model.mae.law != "neohooke":
+        raise ParameterError(f"formulation = 'mixed' needs the neo-Hookean MAE (law = 'neohooke'), not "
+                             f"{model.mae.law!r}: the St Venant-Kirchhoff law is used displacement-only "
+                             "(formulation = 'displacement')")
+    space = pressure or ("p0" if element == "tet2" else "p1")
+    if space not in PRESSURE_SPACES:
+        raise ParameterError(f"pressure = {space!r}; allowed: {', '.join(map(repr, PRESSURE_SPACES))}")
+    if not g_mae.n_elements:
+        return None
+    return MixedNeoHooke3.for_group(g_mae, X, model.mae.lam, model.mae.G, space, simplex=element == "tet2")
