@@ -194,11 +194,13 @@ def test_make_finger_and_refusals():
 def test_a_step_that_cannot_converge_is_refused_with_the_2d_message():
     # α = 2 in one step without step cuts: the first Newton iterate (the linear solution) rotates the strip by
     # ~40° without the matching shortening, which λ/G = 10³ turns into an inverted element: a ConvergenceError
-    # in one line naming the segment, the cause and its (x, y, z), as in 2-D (measured ~2 s)
+    # in one line naming the segment, the cause and its (x, y, z), as in 2-D (measured ~2 s). The displacement
+    # formulation: the mixed one (the neo-Hookean default) converges this step (tests/test_fe3d_mixed.py)
     from gripper_twin.errors import ConvergenceError
     f = Finger3D(Model(geometry=Geometry(length=20.0, h_N=0.0, width=1.0),
                        mae=MAEParams(lam=LAM, Mr=1.0, magnetization="zhao", law="neohooke"),
-                       solver=SolverSettings(dimension=3, mesh=(12, 1, 2, 1), max_cuts=0)))
+                       solver=SolverSettings(dimension=3, mesh=(12, 1, 2, 1), max_cuts=0,
+                                             formulation="displacement")))
     with pytest.raises(ConvergenceError) as ei:
         field_on(f, 2.0 * EI_NARROW / 20.0 ** 2)
     msg = str(ei.value)

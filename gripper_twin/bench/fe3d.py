@@ -8,7 +8,9 @@
 * ``paper``: the paper's program at w = 2 h with the default 3-D settings, time and error vs that reference;
 * ``iteration``: time per Newton iteration (assembly / linear solve) near 50 000 dofs and at smaller meshes;
 * ``sweep``: a 12-point field sweep of a pure-MAE beam (L/t = 20, w/t = 6, λ/G = 10³);
-* ``sweep_lambda``: the same sweep on a coarse mesh at λ/G = 10, 100, 1000 (Newton iterations and cuts vs λ/G);
+* ``sweep_lambda``: the same sweep on a coarse mesh at λ/G = 10, 100, 1000 (Newton iterations and cuts vs λ/G),
+  displacement and mixed (u, p) formulation;
+* ``sweep_formulations``: the sweep with the displacement and the mixed formulation back to back;
 * ``width``: tip deflection per width vs width/t = 0.25 … 20 (pure MAE, small field), against the narrow
   (E) and plane-strain (E/(1 − ν²)) beams; writes docs/width_sweep.png;
 * ``wide``: the paper's program at w/t = 20 (default 3-D settings) against the 2-D model;
@@ -144,15 +146,23 @@ def sweep(log=print, law="neohooke", magnetization="zhao", mesh=(40, 1, 2, 3), p
     out = {"newton_histories": histories, "dofs": f.ndof, "wall_s": wall, "newton": res.newton_iterations, "cuts": res.cuts, "lam": lam, "timing": res.timing,
            "H": [r.H for r in res.history], "tip_uy": [r.tip_uy for r in res.history],
            "tip_rotation": [r.tip_rotation for r in res.history], "mesh": mesh, "law": law,
-           "magnetization": magnetization, "formulation": m.solver.formulation}
-    log(f"field sweep ({m.solver.formulation}): λ/G = {lam:g}, {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {res.cuts} cuts, "
+           "magnetization": magnetization, "formulation": f.formulation}
+    log(f"field sweep ({f.formulation}): λ/G = {lam:g}, {points} points, {f.ndof} dofs, {res.newton_iterations} Newton, {res.cuts} cuts, "
         f"{wall:.1f} s")
     return out
 
 
-def sweep_lambda(log=print, mesh=(20, 1, 2, 2)) -> dict:
-    """The 12-point sweep (same α = 5 path) on a coarse mesh at λ/G = 10, 100, 1000: Newton's work vs λ/G."""
-    return {"rows": [sweep(log, mesh=mesh, lam=lam) for lam in (10.0, 100.0, 1000.0)]}
+def sweep_lambda(log=print, mesh=(20, 1, 2, 2), formulations=("displacement", "mixed")) -> dict:
+    """The 12-point sweep (same α = 5 path) on a coarse mesh at λ/G = 10, 100, 1000 with each formulation
+    (SolverSettings.formulation): Newton's work vs λ/G."""
+    return {"rows": [sweep(log, mesh=mesh, lam=lam, formulation=fm) for lam in (10.0, 100.0, 1000.0)
+                     for fm in formulations]}
+
+
+def sweep_formulations(log=print, meshes=((40, 1, 2, 3),), formulations=("displacement", "mixed")) -> dict:
+    """The 12-point sweep at λ/G = 10³ with each formulation, back to back (ratios within one run); with more
+    meshes, e.g. ``meshes=((40, 1, 2, 3), (60, 2, 3, 4), (80, 2, 4, 6))``, a mesh-convergence reference."""
+    return {"rows": [sweep(log, mesh=mesh, formulation=fm) for mesh in meshes for fm in formulations]}
 
 
 def width_sweep(log=print, widths=(0.25, 0.5, 1.0, 2.0, 4.0, 6.0, 10.0, 20.0), plot="docs/width_sweep.png") -> dict:
@@ -252,7 +262,7 @@ def iteration_both(log=print) -> dict:
 
 
 PARTS = {"paper": paper, "elements": elements, "elements_reduced": lambda log=print: elements(log, ("hex20r",)), "iteration": iteration_both, "sweep": sweep,
-         "sweep_lambda": sweep_lambda, "width": width_sweep,
+         "sweep_lambda": sweep_lambda, "sweep_formulations": sweep_formulations, "width": width_sweep,
          "planestrain": plane_strain, "wide": wide}
 
 

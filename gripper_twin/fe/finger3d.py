@@ -88,6 +88,7 @@ class Finger3D(Cantilever):
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
         self.mixed = mixed3d.for_finger(model, self.g_mae, self.basis.X, element, pressure)  # None: displacement
+        self.formulation = mixed3d.resolved_formulation(model)
         self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, self.g_mae.elements), self.ndof)
                                  if self.g_mae.n_elements else None)   # (interleaved layout)
         L, w = geo.length, geo.width
@@ -225,7 +226,7 @@ class Finger3D(Cantilever):
 
     def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
         """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
-        if isinstance(law, mixed3d.MixedNeoHooke3):
+        if isinstance(law, mixed3d.MixedLaw):
             (re, re_abs), ke = law.element_terms(g, k.F, k.detF, want_tangent=want_tangent, want_abs=want_abs)
         else:
             (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent,

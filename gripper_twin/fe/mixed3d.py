@@ -45,9 +45,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assembly import ElementGroup
+from .kinematics import SYM6, green_lagrange3
 
 #: pressure spaces per element: discontinuous linear or constant
 PRESSURE_SPACES = ("p1", "p0")
+#: the MAE laws for which SolverSettings.formulation = "auto" means "mixed" (measured faster at equal accuracy,
+#: README "The 3-D finger")
+AUTO_MIXED_LAWS = ("neohooke",)
 
 
 def pressure_shape(X: np.ndarray, space: str, simplex: bool = False) -> np.ndarray:
@@ -103,8 +107,9 @@ def _scalar_block(g, A):
 
 
 @dataclass
-class MixedNeoHooke3:
-    """The mixed neo-Hookean law (M1) of one element group, with the pressure's Newton state.
+class MixedLaw:
+    """Pressure space, condensation and Newton pressure state of a mixed law on one element group; the
+    subclasses give the volumetric measure g (ln J, tr E) and the element arrays.
 
     Np (nq, n_p): pressure shape functions at the quadrature points; Minv (ne, n_p, n_p): M⁻¹ of (M2)."""
 
@@ -112,11 +117,11 @@ class MixedNeoHooke3:
     G: float
     Np: np.ndarray
     Minv: np.ndarray
-    _lin: tuple | None = field(default=None, repr=False)   # (F_k, F_k⁻¹, p̂_k) of the last tangent assembly
+    _lin: tuple | None = field(default=None, repr=False)   # (F_k, aux_k, p̂_k) of the last tangent assembly
 
     @classmethod
     def for_group(cls, g: ElementGroup, X: np.ndarray, lam: float, G: float, space: str = "p1",
-                  simplex: bool = False) -> "MixedNeoHooke3":
+                  simplex: bool = False):
         """The law on group ``g`` whose quadrature points have reference coordinates ``X`` (3, nq)."""
         Np = pressure_shape(X, space, simplex)
         M = np.einsum("eq,qi,qj->eij", g.W, Np, Np)
@@ -126,36 +131,67 @@ class MixedNeoHooke3:
     def n_pressure(self) -> int:
         return self.Np.shape[1]
 
+    # the volumetric measure g(F) per point, and its linearisation g'(F_k) : dF (with aux_k from F_k)
+    def measure(self, F: np.ndarray, detF: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _aux(self, F: np.ndarray):
+        return None
+
+    def measure_increment(self, F0: np.ndarray, aux0, dF: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
     # ------------------------------------------------------------------ pressure
     def _project(self, W: np.ndarray, f: np.ndarray) -> np.ndarray:
         """λ M⁻¹ ∫ N_p f dV per element (ne, n_p) of a per-point field f (ne, nq)."""
         return self.lam * np.einsum("eij,ej->ei", self.Minv, (W * f) @ self.Np)
 
-    def projected_pressure(self, g: ElementGroup, detF: np.ndarray) -> np.ndarray:
+    def projected_pressure(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray) -> np.ndarray:
         """p̂ of (M2) (ne, n_p)."""
-        return self._project(g.W, np.log(detF))
+        return self._project(g.W, self.measure(F, detF))
 
     def iterate_pressure(self, g: ElementGroup, F: np.ndarray, p_hat: np.ndarray) -> np.ndarray:
         """Newton's pressure at F (M3): the linear update from the last linearisation point, or p̂ without one."""
         if self._lin is None:
             return p_hat
-        F0, F0inv, p0 = self._lin
-        dv = np.einsum("eqij,eqji->eq", F0inv, F - F0)        # tr(F_k⁻¹ (F − F_k)) = F_k⁻ᵀ : ∇du
-        return p0 + self._project(g.W, dv)
+        F0, aux0, p0 = self._lin
+        return p0 + self._project(g.W, self.measure_increment(F0, aux0, F - F0))
 
     def start(self, F: np.ndarray, detF: np.ndarray, g: ElementGroup):
         """Begin a load step at the converged state with deformation gradients F (its p = p̂)."""
-        self._lin = (F.copy(), np.linalg.inv(F), self.projected_pressure(g, detF))
+        self._lin = (F.copy(), self._aux(F), self.projected_pressure(g, F, detF))
 
     def stop(self):
         """End of a load step: later assemblies use p = p̂(u) (the exact Hessian of the condensed energy)."""
         self._lin = None
 
+    def _condense(self, g: ElementGroup, ke: np.ndarray, w: np.ndarray, F: np.ndarray, aux, p_hat: np.ndarray):
+        """ke += λ B M⁻¹ Bᵀ with B = Σ_q W w N_p (w (ne, nq, 3·nb): ∂g/∂u per point); move the linearisation
+        point to F."""
+        B = np.matmul(w.transpose(0, 2, 1), g.W[..., None] * self.Np[None])     # (ne, m, n_p)
+        ke += self.lam * np.matmul(np.matmul(B, self.Minv), B.transpose(0, 2, 1))
+        self._lin = (F.copy(), aux, p_hat)
+        return ke
+
+
+@dataclass
+class MixedNeoHooke3(MixedLaw):
+    """The mixed neo-Hookean law (M1): g = ln J, S = G (g − C⁻¹) + p C⁻¹."""
+
+    def measure(self, F, detF):
+        return np.log(detF)
+
+    def _aux(self, F):
+        return np.linalg.inv(F)
+
+    def measure_increment(self, F0, F0inv, dF):
+        return np.einsum("eqij,eqji->eq", F0inv, dF)        # tr(F_k⁻¹ dF) = F_k⁻ᵀ : ∇du
+
     def second_piola(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray) -> np.ndarray:
         """S = G (g − C⁻¹) + p̂ C⁻¹ (ne, nq, 3, 3) at the consistent pressure (for output)."""
         Finv = np.linalg.inv(F)
         Ci = np.matmul(Finv, np.swapaxes(Finv, -1, -2))
-        pq = self.projected_pressure(g, detF) @ self.Np.T
+        pq = self.projected_pressure(g, F, detF) @ self.Np.T
         S = (pq - self.G)[..., None, None] * Ci
         for i in range(3):
             S[..., i, i] += self.G
@@ -173,7 +209,7 @@ class MixedNeoHooke3:
         G = self.G
         Finv = np.linalg.inv(F)
         FinvT = np.swapaxes(Finv, -1, -2)
-        p_hat = self.projected_pressure(g, detF)
+        p_hat = self.projected_pressure(g, F, detF)
         phq = p_hat @ self.Np.T                                  # (ne, nq)
         P = G * F + (phq - G)[..., None, None] * FinvT            # F S at p̂
         re = np.matmul(_rows(P), _dNW_cols(g)).reshape(ne, m)
@@ -195,11 +231,80 @@ class MixedNeoHooke3:
         Kd = G * _cached(g, "laplace", lambda: _scalar_block(g, W[..., None, None] * np.eye(3)))   # Σ W ∇N_a·∇N_b
         for i in range(3):
             ke5[:, i, :, i, :] += Kd
-        B = np.matmul(vt, W[..., None] * self.Np[None])           # (ne, m, n_p): Σ_q W v N_p
-        BM = np.matmul(B, self.Minv)
-        ke += self.lam * np.matmul(BM, B.transpose(0, 2, 1))
-        self._lin = (F.copy(), Finv, p_hat)
-        return (re, re_abs), ke
+        return (re, re_abs), self._condense(g, ke, v, F, Finv, p_hat)   # ∂ ln J/∂u_ai = v_ai
+
+
+def _gradient_dots(g):
+    """(ne, nq, nb·nb): ∇N_a·∇N_b at each point (reference configuration)."""
+    def make():
+        ne, nq, nb, _ = g.dN.shape
+        return np.matmul(g.dN, _dNt(g)).reshape(ne, nq, nb * nb)
+    return _cached(g, "gradient_dots", make)
+
+
+@dataclass
+class MixedSVK3(MixedLaw):
+    """The mixed St Venant–Kirchhoff law: W = G E:E + λ/2 (tr E)² has no volumetric–isochoric split; its λ
+    term is the one made mixed, Π = ∫ [G E:E + p tr E − p²/(2λ)] dV, g = tr E, S = 2G E + p g
+    (= SVK wherever the pressure space spans tr E). K_uu(u, p) = G (w_ak w_bi + b_ik ∇N_a·∇N_b) +
+    δ_ik ∇N_a·S ∇N_b with w = F ∇N, b = F Fᵀ; ∂ tr E/∂u_ai = w_ai."""
+
+    def measure(self, F, detF):
+        H = F - np.eye(3)
+        return np.einsum("...ii->...", H) + 0.5 * np.sum(H * H, axis=(-2, -1))    # tr E, from ∇u (round-off)
+
+    def measure_increment(self, F0, aux0, dF):
+        return np.sum(F0 * dF, axis=(-2, -1))                    # F_k : dF
+
+    def _stress(self, F, pq):
+        S = 2.0 * self.G * green_lagrange3(F - np.eye(3))
+        for i in range(3):
+            S[..., i, i] += pq
+        return S
+
+    def second_piola(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray) -> np.ndarray:
+        """S = 2G E + p̂ g (ne, nq, 3, 3) at the consistent pressure (for output)."""
+        return self._stress(F, self.projected_pressure(g, F, detF) @ self.Np.T)
+
+    def element_terms(self, g: ElementGroup, F: np.ndarray, detF: np.ndarray, want_tangent: bool = True,
+                      want_abs: bool = True):
+        """((r̂, |terms|), K̂ or None) as :meth:`MixedNeoHooke3.element_terms`, for g = tr E."""
+        ne, nq, nb, _ = g.dN.shape
+        m = 3 * nb
+        p_hat = self.projected_pressure(g, F, detF)
+        S = self._stress(F, p_hat @ self.Np.T)
+        re = np.matmul(_rows(np.matmul(F, S)), _dNW_cols(g)).reshape(ne, m)
+        re_abs = None
+        if want_abs:
+            cols_abs = _cached(g, "dNW_cols_abs", lambda: np.abs(_dNW_cols(g)))
+            re_abs = np.matmul(_rows(np.matmul(np.abs(F), np.abs(S))), cols_abs).reshape(ne, m)
+        if not want_tangent:
+            return (re, re_abs), None
+        W = g.W
+        S = self._stress(F, self.iterate_pressure(g, F, p_hat) @ self.Np.T)
+        w = np.matmul(F, _dNt(g)).reshape(ne, nq, m)             # w[e, q, (i, a)] = (F ∇N_a)_i
+        Mb = np.matmul(w.transpose(0, 2, 1), w * (self.G * W)[..., None])
+        ke = np.ascontiguousarray(Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)).reshape(ne, m, m)
+        ke5 = ke.reshape(ne, 3, nb, 3, nb)
+        b = np.matmul(F, np.swapaxes(F, -1, -2))
+        coef = np.stack([self.G * W * b[..., i, j] for i, j in SYM6], axis=1)     # (ne, 6, nq)
+        Kb = np.matmul(coef, _gradient_dots(g)).reshape(ne, 6, nb, nb)
+        Kg = _scalar_block(g, W[..., None, None] * S)
+        for c, (i, j) in enumerate(SYM6):
+            if i == j:
+                ke5[:, i, :, i, :] += Kb[:, c] + Kg
+            else:
+                ke5[:, i, :, j, :] += Kb[:, c]
+                ke5[:, j, :, i, :] += Kb[:, c]
+        return (re, re_abs), self._condense(g, ke, w, F, None, p_hat)
+
+
+def resolved_formulation(model) -> str:
+    """"mixed" or "displacement": ``model.solver.formulation`` with "auto" decided by the MAE law."""
+    form = model.solver.formulation
+    if form == "auto":
+        return "mixed" if model.mae.law in AUTO_MIXED_LAWS else "displacement"
+    return form
 
 
 def for_finger(model, g_mae: ElementGroup, X: np.ndarray, element: str, pressure: str | None = None):
@@ -208,18 +313,16 @@ def for_finger(model, g_mae: ElementGroup, X: np.ndarray, element: str, pressure
     P2/P1-discontinuous is not inf-sup stable and P2/P0 is)."""
     from ..errors import ParameterError
 
-    if model.solver.formulation != "mixed":
+    if resolved_formulation(model) != "mixed":
         if pressure is not None:
-            raise ParameterError(f"pressure = {pressure!r} applies to formulation = 'mixed' only "
-                                 f"(this finger's is {model.solver.formulation!r})")
+            raise ParameterError(f"pressure = {pressure!r} applies to the mixed formulation only (this finger's "
+                                 f"formulation = {model.solver.formulation!r} is 'displacement' for law = "
+                                 f"{model.mae.law!r})")
         return None
-    if model.mae.law != "neohooke":
-        raise ParameterError(f"formulation = 'mixed' needs the neo-Hookean MAE (law = 'neohooke'), not "
-                             f"{model.mae.law!r}: the St Venant-Kirchhoff law is used displacement-only "
-                             "(formulation = 'displacement')")
     space = pressure or ("p0" if element == "tet2" else "p1")
     if space not in PRESSURE_SPACES:
         raise ParameterError(f"pressure = {space!r}; allowed: {', '.join(map(repr, PRESSURE_SPACES))}")
     if not g_mae.n_elements:
         return None
-    return MixedNeoHooke3.for_group(g_mae, X, model.mae.lam, model.mae.G, space, simplex=element == "tet2")
+    cls = MixedNeoHooke3 if model.mae.law == "neohooke" else MixedSVK3
+    return cls.for_group(g_mae, X, model.mae.lam, model.mae.G, space, simplex=element == "tet2")

@@ -95,8 +95,9 @@ class Geometry:
         return 1.0
 
 
-#: SolverSettings.formulation: the MAE's volumetric treatment in 3-D (README "The 3-D finger")
-FORMULATIONS = ("displacement", "mixed")
+#: SolverSettings.formulation: the MAE's volumetric treatment in 3-D (README "The 3-D finger"); "auto" is the
+#: measured faster one per MAE law (gripper_twin.fe.mixed3d.AUTO_MIXED_LAWS), "displacement" in 2-D
+FORMULATIONS = ("auto", "displacement", "mixed")
 
 
 @dataclass(frozen=True)
@@ -105,8 +106,8 @@ class SolverSettings:
 
     order: 1 or 2 (P1/P2 triangles; 3-D: 2 only); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
     or an explicit (nx, nN, nM) tuple (3-D: :data:`gripper_twin.fe.mesh3d.MESH_LEVELS_3D` or (nx, nN, nM, nz)); integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
-    for eq. (3); linear_solver: "auto", "superlu", "pardiso". formulation: "displacement" or "mixed" (3-D, neo-Hookean
-    MAE: element-condensed discontinuous pressure, :mod:`gripper_twin.fe.mixed3d`).
+    for eq. (3); linear_solver: "auto", "superlu", "pardiso". formulation: the 3-D MAE's "mixed" (u, p) form
+    (element-condensed discontinuous pressure, :mod:`gripper_twin.fe.mixed3d`), "displacement", or "auto" (by law).
     """
 
     order: int = 2
@@ -123,7 +124,7 @@ class SolverSettings:
     predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
-    formulation: str = "displacement"  # 3-D neo-Hookean MAE: "displacement" or "mixed" (u, p) (fe/mixed3d.py)
+    formulation: str = "auto"   # 3-D MAE: "mixed" (u, p) (fe/mixed3d.py), "displacement", "auto" (by law)
 
     def __post_init__(self):
         if self.dimension not in (2, 3):
