@@ -1,4 +1,5 @@
-"""Mixed (u, p) neo-Hookean MAE in 3-D: element-wise discontinuous pressure, condensed at element level.
+"""Mixed (u, p) MAE in 3-D (neo-Hooke; SVK in :class:`MixedSVK3`): element-wise discontinuous pressure, condensed
+at element level.
 
 Two-field (perturbed Lagrangian) form of the neo-Hookean law W = G/2 (I1 − 3) − G ln J + λ/2 (ln J)²
 (:func:`.mae.neohooke3`): the volumetric energy U(J) = λ/2 (ln J)² is replaced by p ln J − p²/(2λ) with an
@@ -18,10 +19,11 @@ dim N_p conditions per element. The second Piola stress is S = G (g − C⁻¹) 
 
 Newton on (u, p) with p condensed per element: with B = ∫ N_p F⁻ᵀ : ∇N dV (element, 3·nb × n_p),
 
-    K̂ = K_uu(u, p) + λ B M⁻¹ Bᵀ,   r̂ = r_u(u, p̂(u)),   p_{k+1} = p̂(u_k) + λ M⁻¹ Bᵀ (u_{k+1} − u_k),     (M3)
+    K̂ = K_uu(u, p) + λ B M⁻¹ Bᵀ,   r̂ = r_u(u, p̂(u)),   p_{k+1} = p̂(u_k) + λ M⁻¹ Bᵀ (u_{k+1} − u_k),  (M3)
 
 K_uu(u, p) = λ-free neo-Hooke tangent with a = G − p (spatial gradients v = F⁻ᵀ∇N):
-a v_ak v_bi + δ_ik ∇N_a·(S + a C⁻¹) ∇N_b, where S + a C⁻¹ = G g: the last term is the constant G ∇N_a·∇N_b. The condensed residual is the gradient of the condensed energy
+a v_ak v_bi + δ_ik ∇N_a·(S + a C⁻¹) ∇N_b, where S + a C⁻¹ = G g: the last term is the constant
+G ∇N_a·∇N_b. The condensed residual is the gradient of the condensed energy
 Π(u, p̂(u)) (the p-terms of r_u(p) − r_u(p̂) and λ B M⁻¹ r_p cancel), so the global system is
 displacement-only and symmetric, and K̂ is its exact Hessian at p = p̂. What differs from the displacement
 formulation during Newton is only the pressure in K_uu: the *linear* update p_{k+1} of (M3), not
@@ -31,10 +33,11 @@ tangent keeps the pressure the increment predicted. Bᵀ (u_{k+1} − u_k) needs
 F_{k+1} − F_k at the quadrature points, so Bᵀ du = ∫ N_p tr(F_k⁻¹ (F_{k+1} − F_k)) dV.
 
 State: the linearisation point (F_k, F_k⁻¹, p̂_k) of the last tangent assembly, within one load step only
-(:meth:`MixedNeoHooke3.start` at the step's converged start, :meth:`MixedNeoHooke3.stop` after it). Across
-load steps nothing is carried: at a converged state p = p̂(u) to Newton's tolerance (the constraint residual
-is O(|du|²) of the last increment), so p̂ of the converged u is the pressure history (tested: restarting
-from u alone gives the same step). Outside a step (e.g. the tip compliance) the tangent is K̂ at p̂.
+(:meth:`MixedLaw.start` at the step's converged start, :meth:`MixedLaw.stop` after it; a residual-only
+evaluation such as the predictor's does not move it). Across load steps nothing is carried: at a converged
+state p = p̂(u) to Newton's tolerance (the constraint residual is O(|du|²) of the last increment), so p̂ of the
+converged u is the pressure history, and a run may start from any SolverState. Outside a step (e.g. the tip
+compliance) the tangent is K̂ at p̂.
 
 Arrays: component-major element groups (:func:`.forms3d.make_group3`: local dof i·nb + a); F (ne, nq, 3, 3).
 """
@@ -226,7 +229,8 @@ class MixedNeoHooke3(MixedLaw):
         v = np.matmul(FinvT, _dNt(g)).reshape(ne, nq, m)           # v[e, q, (i, a)] = (F⁻ᵀ ∇N_a)_i
         vt = v.transpose(0, 2, 1)
         Mb = np.matmul(vt, v * (a * W)[..., None])                # Σ_q a W v_ai v_bk
-        ke = np.ascontiguousarray(Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)).reshape(ne, m, m)  # a v_ak v_bi
+        # a v_ak v_bi: the blocks (i, k) of Mb exchanged
+        ke = np.ascontiguousarray(Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)).reshape(ne, m, m)
         ke5 = ke.reshape(ne, 3, nb, 3, nb)
         Kd = G * _cached(g, "laplace", lambda: _scalar_block(g, W[..., None, None] * np.eye(3)))   # Σ W ∇N_a·∇N_b
         for i in range(3):
