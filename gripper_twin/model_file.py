@@ -18,6 +18,7 @@ A model file (``models/paper_finger/model.toml`` is the paper's finger)::
     [solver]                      # optional
     dimension = 2                 # 2 (plane strain) | 3 (needs width_mm)
     accuracy = "default"          # draft | default | fine; explicit mesh / order / steps / field_steps win
+    formulation = "auto"          # 3-D MAE: "auto" (mixed for neohooke) | "mixed" (u, p) | "displacement"
 
 Scales (``units.Scales``): h = thickness_mm, G = the MAE shear modulus; the dimensionless model follows the
 paper's eq. (8): lengths / h, stresses and moduli / G, fields and M_r · sqrt(mu0 / G). NiTi moduli are given
