@@ -288,3 +288,14 @@ def test_model_file_key_solver_formulation(tmp_path):
         model_from_tables(bad)
     msg = str(ei.value)
     assert "\n" not in msg and "solver.formulation = 'mixd'" in msg and "'auto', 'displacement', 'mixed'" in msg
+
+
+def test_mixed_with_the_lagged_krylov_solver_matches_the_direct_one():
+    # the condensed tangent is symmetric positive definite: CG preconditioned by an earlier factorisation
+    # converges to the direct path's states (Newton tolerance), with exact inertia at the converged states
+    lam, L = 1000.0, 20.0
+    H = 2.0 * mae_young_poisson(lam)[0] / 12.0 / L ** 2
+    recs = {lin: _field(_finger(lam, "mixed", (10, 1, 1, 1), linear=lin), H, 2) for lin in ("direct", "krylov")}
+    a, b = recs["direct"].stages["on"], recs["krylov"].stages["on"]
+    assert b.tip_uy == pytest.approx(a.tip_uy, rel=1e-7) and b.tip_rotation == pytest.approx(a.tip_rotation, rel=1e-7)
+    assert all(r.negative_pivots == 0 for r in recs["krylov"].history)
