@@ -77,7 +77,8 @@ def roll(log=print) -> dict:
         three = element is not None
         m = Model(geometry=Geometry(h_N=0.0, width=2.0 if three else None),
                   mae=MAEParams(law="neohooke", magnetization=mag),
-                  solver=SolverSettings(dimension=3 if three else 2, mesh=(12, 2, 3, 1) if three else (12, 2, 3)))
+                  solver=SolverSettings(dimension=3 if three else 2, mesh=(12, 2, 3, 1) if three else (12, 2, 3),
+                                        formulation="displacement"))   # as measured (README); mixed: README "Mixed"
         f = Finger3D(m, element=element, side_uz=side) if three else make_finger(m)
         rots = []
         t0 = time.perf_counter()
