@@ -116,6 +116,7 @@ class SolverSettings:
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
     extrapolate: bool = True    # with predictor = "extrapolate": extrapolate the previous increment
     predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
+    update: str = "rotation"    # "rotation": increments completed by their finite rotation (fe/rotation_update.py, 2-D); "linear"
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
 
@@ -130,6 +131,8 @@ class SolverSettings:
             raise ParameterError(f"integrator = {self.integrator!r}; allowed: 'exp-trapezoid', 'exp-euler'")
         if self.predictor not in ("tangent", "extrapolate", "none"):
             raise ParameterError(f"predictor = {self.predictor!r}; allowed: 'tangent', 'extrapolate', 'none'")
+        if self.update not in ("rotation", "linear"):
+            raise ParameterError(f"update = {self.update!r}; allowed: 'rotation', 'linear'")
         if self.linear_solver not in ("auto", "superlu", "pardiso"):
             raise ParameterError(f"linear_solver = {self.linear_solver!r}; allowed: 'auto', 'superlu', 'pardiso'")
         for name, lo, hi in (("max_newton", 2, 1000), ("max_cuts", 0, 40)):

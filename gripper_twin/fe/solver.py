@@ -46,6 +46,10 @@ from .results import NodalFields, ProgramResult, StepRecord
 
 SVK_LIMIT_STRETCH = 1.0 / math.sqrt(3.0)
 NOISE_FACTOR = 10.0  # residuals below NOISE_FACTOR·eps·(size of the summed terms) are round-off
+# Newton increments below COMPLETE_MIN·(1 + max|u|) are not completed by their finite rotation: the completion
+# is O(|du|²), below Newton's own next error there (measured: the same iteration counts as completing every
+# increment, paper program at the default preset and at --mesh 100,4,8 --steps 20, half the completions)
+COMPLETE_MIN = 1e-4
 
 
 class StepFailure(Exception):
@@ -87,7 +91,7 @@ class Counters:
     assemblies: int = 0
     factorizations: int = 0
     cuts: int = 0
-    timing: dict = field(default_factory=lambda: {"assembly": 0.0, "constitutive": 0.0, "solve": 0.0})
+    timing: dict = field(default_factory=lambda: {"assembly": 0.0, "constitutive": 0.0, "solve": 0.0, "rotation": 0.0})
 
     def snapshot(self) -> "Counters":
         return Counters(self.newton, self.assemblies, self.factorizations, self.cuts, dict(self.timing))
@@ -101,7 +105,7 @@ def converged(residual: float, reference: float, noise: float, small_increment: 
 
 
 def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale: float, upper: bool = False,
-           counters: Counters | None = None):
+           counters: Counters | None = None, complete=None, residual_only=None):
     """Newton's method on the dofs ``free`` of ``u`` (full vector, fixed dofs already at their values).
 
     ``assemble(u, want_noise) -> (r, K, diag)``: full residual r = f_int − f_ext, the tangent K on the free
@@ -110,7 +114,13 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     small) and ``"min_stretch_mae"``, ``"min_detF"``, ``"where"``; r is None when an element inverted.
     ``solver``: a :mod:`.linsolve` solver; ``settings``: max_newton, rtol, utol (:class:`~.params.
     SolverSettings`); ``f_scale``: ‖f_ext‖ on the free dofs (the reference force is the larger of it and the
-    first residual). Geometry-free: the 3-D solver can call it with its own ``assemble``.
+    first residual). ``complete(u, du) -> c`` (optional; full vectors): the finite-rotation completion of each
+    increment (:mod:`.rotation_update`), applied as u ← u + du + c (c is zero at the fixed dofs and
+    O(|du|²)); None: the plain update u ← u + du. ``residual_only(u, K) -> (r, None, diag)`` (optional):
+    the residual and diagnostics without the tangent, its round-off floor taken with the last tangent K; once
+    the increment is small Newton first tests convergence with it and assembles the tangent only when the
+    iterate is not accepted (so a converged step does not assemble a tangent it never factorises).
+    Geometry-free: the 3-D solver can call it with its own ``assemble``.
 
     Returns (u, info), u updated in place; info: iterations, residual (final ‖r_free‖), reference, noise,
     history, du_history, min_detF, min_stretch_mae, where, reaction (the final full residual, = reaction
@@ -122,8 +132,12 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     ref = None
     min_stretch = np.inf
     small_du = False
+    K = None
     for it in range(settings.max_newton + 1):
-        r, K, diag = assemble(u, small_du)
+        deferred = small_du and residual_only is not None and K is not None
+        r, K_new, diag = residual_only(u, K) if deferred else assemble(u, small_du)
+        if not deferred:
+            K = K_new
         if r is None:
             raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
                               min(min_stretch, diag["min_stretch_mae"]))
@@ -142,6 +156,9 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
                               min_stretch=min_stretch)
         if nr > 1e8 * ref:
             raise StepFailure("diverged (residual grew by 1e8)", history, min_stretch=min_stretch)
+        if deferred:   # not accepted: the tangent at u after all
+            r, K, diag = assemble(u, small_du)
+            rf = r[free]
         t1 = time.perf_counter()
         try:
             solver.factor(K, upper=upper)
@@ -153,6 +170,12 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
             counters.timing["solve"] += time.perf_counter() - t1
         if not np.all(np.isfinite(du)):
             raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
+        if complete is not None and float(np.abs(du).max()) > COMPLETE_MIN * (1.0 + np.abs(u).max()):
+            d = np.zeros_like(u)
+            d[free] = du
+            c = complete(u, d)
+            if np.all(np.isfinite(c)):
+                du = du + c[free]
         u[free] += du
         du_norm = float(np.abs(du).max())
         du_history.append(du_norm)
@@ -289,6 +312,7 @@ class Cantilever:
         self._scatter_cache: dict[bytes, ReducedScatter] = {}
         self._linsolvers: dict = {}
         self._converged_tangent: dict[bytes, bool] = {}   # per constraint set: solver holds a converged K
+        self._rotation_cache: dict = {}                    # per constraint set: the finite-rotation completion
         self.counters = Counters()
 
     # ------------------------------------------------------------------ dof sets and outputs
@@ -333,6 +357,30 @@ class Cantilever:
         self._linsolvers.clear()
         self._scatter_cache.clear()
         self._converged_tangent.clear()
+        self._rotation_cache.clear()
+
+    def rotation_corrector(self, c: Constraints):
+        """The (cached) finite-rotation completion ``complete(u, du) -> c`` of constraint set ``c``
+        (:class:`~.rotation_update.RotationCorrector`, weighted by the groups' small-strain shear moduli, NiTi
+        austenite), or None when ``SolverSettings.update`` is "linear" or the model is not 2-D."""
+        if self.model.solver.update != "rotation" or self.dim != 2:
+            return None
+        rc = self._rotation_cache.get(c.key)
+        if rc is None:
+            from .rotation_update import RotationCorrector
+            p = self.model.niti
+            g_niti = p.E_A / (2.0 * (1.0 + p.nu))
+            weights = [g_niti if g is self.g_niti else self.model.mae.G for g in self.groups]
+            rc = self._rotation_cache[c.key] = RotationCorrector(self.groups, c.fixed, weights).correction
+        return rc
+
+    def _timed_completion(self, complete):
+        def timed(u, du):
+            t0 = time.perf_counter()
+            c = complete(u, du)
+            self.counters.timing["rotation"] += time.perf_counter() - t0
+            return c
+        return timed
 
     def factor_tangent(self, u: np.ndarray, laws, c: Constraints):
         """Assemble and factorise the tangent at ``u`` on the free dofs of ``c``.
@@ -414,12 +462,14 @@ class Cantilever:
         """((residual, |terms|), tangent) element arrays of group ``g`` (per unit width)."""
         return forms.element_residual_tangent(g, k, law, magnet, want_tangent=want_tangent, want_abs=want_abs)
 
-    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True):
+    def residual_and_tangent(self, u, laws, f_ext, scatter: ReducedScatter | None, want_noise: bool = True,
+                             noise_tangent=None):
         """Full residual r = f_int − f_ext, reduced tangent (if ``scatter``), kinematic diagnostics.
 
         ``diag["noise"]`` is the residual's round-off floor (0 unless ``want_noise``: it costs a second pass
         over the quadrature points and a product with |K|, and Newton needs it only once the increment is
-        small)."""
+        small). ``noise_tangent`` = (K, its ReducedScatter): without ``scatter``, the |K||u| part of the floor
+        is taken with that tangent (Newton's last one, at an iterate within the increment tolerance of u)."""
         t0 = time.perf_counter()
         res, res_abs, mats, diag = [], [], [], {"min_detF": np.inf, "where": None, "min_stretch_mae": np.inf}
         for g, law, magnet in laws:
@@ -444,13 +494,14 @@ class Cantilever:
             diag["noise"] = NOISE_FACTOR * np.finfo(float).eps * (
                 float(np.linalg.norm(assemble_vector(self.groups, res_abs, self.ndof))) + float(np.linalg.norm(f_ext)))
         K = scatter.matrix(mats) if scatter is not None else None
-        if K is not None and want_noise:
+        Kn, sn = (K, scatter) if K is not None or noise_tangent is None else noise_tangent
+        if Kn is not None and want_noise:
             # strains come from differences of displacements as large as |u|, so the residual cannot
             # resolve changes below ~eps·|K|·|u|; that is its floor for large deflections
-            absK = abs(K)
-            au = np.abs(u[scatter.free])
+            absK = abs(Kn)
+            au = np.abs(u[sn.free])
             Ku = absK @ au
-            if scatter.upper:  # |K| = |U| + |U|ᵀ − diag
+            if sn.upper:  # |K| = |U| + |U|ᵀ − diag
                 Ku += absK.T @ au - absK.diagonal() * au
             diag["noise"] += NOISE_FACTOR * np.finfo(float).eps * float(np.linalg.norm(Ku))
         self.counters.assemblies += 1
@@ -475,16 +526,26 @@ class Cantilever:
         u = a.u.copy() if predictor is None else predictor.copy()
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
         solver = self.linear_solver(c)
+        complete = self.rotation_corrector(c)
         if predictor is None and st.predictor == "tangent" and self._converged_tangent.get(c.key):
             t1 = time.perf_counter()
             up = tangent_predictor(u, free, lambda v: self.residual_and_tangent(v, laws, f_ext, None, False)[0], solver)
             self.counters.timing["solve"] += time.perf_counter() - t1   # (its residual is timed as assembly)
             if up is not None:
+                if complete is not None:
+                    t1 = time.perf_counter()
+                    cu = complete(u, up - u)
+                    self.counters.timing["rotation"] += time.perf_counter() - t1
+                    if np.all(np.isfinite(cu)):
+                        up += cu
                 u = up
         self._converged_tangent[c.key] = False
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
         u, info = newton(u, free, lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise),
-                         solver, st, f_scale, upper=scatter.upper, counters=self.counters)
+                         solver, st, f_scale, upper=scatter.upper, counters=self.counters,
+                         complete=None if complete is None else self._timed_completion(complete),
+                         residual_only=None if type(self).residual_and_tangent is not Cantilever.residual_and_tangent else (
+                             lambda v, Kp: self.residual_and_tangent(v, laws, f_ext, None, True, noise_tangent=(Kp, scatter))))
         self._converged_tangent[c.key] = True   # the solver holds K near the converged u: the next predictor's
         t0 = time.perf_counter()
         new_niti = a.niti
