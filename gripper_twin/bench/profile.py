@@ -10,6 +10,8 @@ alike), the pieces of one Newton iteration at that state:
 * ``scatter``: element matrices → CSR (upper triangle for PARDISO) and the residual vector
 * ``factor``: numeric factorisation (the symbolic analysis is reused, as in Newton)
 * ``solve``: forward/back substitution
+* ``rotation``: the finite-rotation completion of the increment (:mod:`~gripper_twin.fe.rotation_update`;
+  Newton applies it to increments above ``COMPLETE_MIN``, so the last one or two of a step skip it)
 * ``iteration``: one full Newton iteration as :func:`~gripper_twin.fe.solver.newton` does it
   (``Cantilever.residual_and_tangent`` + factor + solve + update); ``overhead`` = iteration − the parts.
 
@@ -60,12 +62,19 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
         K = sc.matrix([m[1] for m in mats])
         solver.factor(K, upper=sc.upper)
         b = -(assemble_vector(cant.groups, [m[0][0] for m in mats], cant.ndof) - f_ext)[sc.free]
+        complete = cant.rotation_corrector(cons)
+        du = np.zeros(cant.ndof)
+        du[sc.free] = solver.solve(b)
 
         def iteration():
             v = u.copy()
             r, Kt, _ = cant.residual_and_tangent(v, laws, f_ext, sc, want_noise=False)
             solver.factor(Kt, upper=sc.upper)
-            v[sc.free] += solver.solve(-r[sc.free])
+            d = np.zeros_like(v)
+            d[sc.free] = solver.solve(-r[sc.free])
+            if complete is not None:
+                d += complete(v, d)
+            v += d
 
         parts = {
             "constitutive": lambda: niti.step_coefficients(model.niti, state.niti, load.Theta, model.solver.integrator),
@@ -76,6 +85,7 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
                                 assemble_vector(cant.groups, [m[0][0] for m in mats], cant.ndof)),
             "factor": lambda: solver.factor(K, upper=sc.upper),
             "solve": lambda: solver.solve(b),
+            "rotation": (lambda: complete(u, du)) if complete is not None else (lambda: None),
             "iteration": iteration,
         }
         samples = {k: [] for k in parts}
@@ -84,9 +94,12 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
                 samples[k].append(_elapsed(fn))
     out = {k: min(v) for k, v in samples.items()}
     out["median"] = {k: statistics.median(v) for k, v in samples.items()}
-    parts_sum = ("kinematics", "element", "scatter", "factor", "solve")
+    parts_sum = ("kinematics", "element", "scatter", "factor", "solve", "rotation")
     out["overhead"] = out["iteration"] - sum(out[k] for k in parts_sum)
     out["median"]["overhead"] = out["median"]["iteration"] - sum(out["median"][k] for k in parts_sum)
+    if hasattr(solver, "factor_stats"):
+        nnz_l, mflop = solver.factor_stats()
+        out.update(nnz_L=nnz_l, mflop=mflop, gflops=mflop / 1e3 / out["factor"])
     out.update(dofs=int(cant.ndof), free_dofs=int(sc.nfree), nnz_upper=int(K.nnz), mesh=str(cant.mesh_spec),
                linear_solver=solver.name, repeats=repeats,
                negative_pivots=int(solver.negative_pivots()),
@@ -96,9 +109,33 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
 
 
 def format_profile(p: dict) -> str:
-    keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "overhead", "iteration")
+    keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "rotation", "overhead", "iteration")
     head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, min / median of {p['repeats']}): "
-    return head + ", ".join(f"{k} {p[k] * 1e3:.1f} / {p['median'][k] * 1e3:.1f} ms" for k in keys)
+    tail = (f"; factor: {p['nnz_L']} nonzeros in L, {p['mflop']} Mflop, {p['gflops']:.2f} Gflop/s (at the minimum)"
+            if "nnz_L" in p else "")
+    return head + ", ".join(f"{k} {p[k] * 1e3:.1f} / {p['median'][k] * 1e3:.1f} ms" for k in keys) + tail
+
+
+def main(argv=None) -> int:
+    """``python -m gripper_twin.bench.profile [--mesh 100,4,8] [--repeats 15] [--linear-solver auto]``: print
+    the split of one Newton iteration (:func:`profile_iteration`) and the load average it ran under."""
+    import argparse
+    import os
+
+    ap = argparse.ArgumentParser(prog="python -m gripper_twin.bench.profile", description=__doc__.splitlines()[0])
+    ap.add_argument("--mesh", default="100,4,8", help="nx,nN,nM or a level name (default 100,4,8: 10 050 dofs)")
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--linear-solver", default="auto", choices=("auto", "pardiso", "superlu"))
+    a = ap.parse_args(argv)
+    mesh = tuple(int(v) for v in a.mesh.split(",")) if "," in a.mesh else a.mesh
+    p = profile_iteration(mesh, linear_solver=a.linear_solver, repeats=a.repeats)
+    print(format_profile(p))
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
 
 
 def compare_kernels(mesh=(100, 4, 8), repeats: int = 15, prepare_steps: int = 2) -> dict:

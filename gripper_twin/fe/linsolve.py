@@ -264,6 +264,8 @@ class PardisoHandle:
         ip[12] = 0   # iparm(13): no weighted matching (symmetric default)
         ip[20] = 1   # iparm(21): Bunch–Kaufman 1×1 and 2×2 pivoting
         ip[34] = 1   # iparm(35): zero-based indices
+        ip[17] = -1  # iparm(18) < 0: report the nonzeros of the factor (phase 11; see factor_stats)
+        ip[18] = -1  # iparm(19) < 0: report the Mflop of the factorisation (phase 11)
         self._arrays = None   # (data, indptr, indices) of the last factorised matrix
         self._threads = None  # MKL threads of the current analysis (all its phases use them)
         self._n = 0
@@ -273,6 +275,8 @@ class PardisoHandle:
         # MKL's thread count: the cap of thread_limit (see there) at the symbolic analysis, else MKL's own,
         # and then the same one for every later phase of this analysis: PARDISO crashed (segmentation
         # fault) when a factorisation ran with fewer threads than the analysis it reused
+        if phase == 11:
+            self.iparm[17] = self.iparm[18] = -1
         if phase == 11 or self._threads is None:
             cap = _THREAD_CAP[-1]
             self._threads = int(cap) if cap is not None else int(self._lib.MKL_Get_Max_Threads())
@@ -337,6 +341,12 @@ class PardisoHandle:
         if err.value != 0:
             raise LinearSolveError(f"pardiso_getdiag failed with error {err.value} (iparm(56) must be 1)")
         return df, da
+
+    @property
+    def factor_stats(self) -> tuple[int, int]:
+        """(nonzeros in the factor, Mflop of one numeric factorisation) as the last analysis counted them
+        (iparm(18), iparm(19)); the next analysis asks for them again."""
+        return int(self.iparm[17]), int(self.iparm[18])
 
     @property
     def perturbed_pivots(self) -> int:
@@ -474,6 +484,10 @@ class PardisoSolver:
 
     def negative_pivots(self) -> int:
         return 0 if self._h is self._chol else self._ldlt.negative
+
+    def factor_stats(self) -> tuple[int, int]:
+        """(nonzeros in L, Mflop per factorisation) of the handle in use (:attr:`PardisoHandle.factor_stats`)."""
+        return (self._h or self._chol).factor_stats
 
     def close(self):
         self._chol.release()
