@@ -26,15 +26,21 @@ import time
 import numpy as np
 
 
-def _elapsed(fn) -> float:
-    t0 = time.perf_counter()
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+
+
+def _elapsed(fn, clock=time.perf_counter) -> float:
+    t0 = clock()
     fn()
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "auto", repeats: int = 15,
-                      prepare_steps: int = 2) -> dict:
-    """Split of one Newton iteration (minima and medians of ``repeats`` interleaved rounds, s); module doc."""
+                      prepare_steps: int = 2, clock: str = "wall") -> dict:
+    """Split of one Newton iteration (minima and medians of ``repeats`` interleaved rounds, s); module doc.
+    ``clock``: "wall" (perf_counter) or "cpu" (this thread's CPU time: on a loaded machine the wall time
+    measures the share of a core the process got, the CPU time the work; one BLAS/MKL thread runs in the
+    calling thread)."""
     from ..fe import Cantilever, Model, SolverSettings, paper_program
     from ..fe import forms, niti
     from ..fe.assembly import assemble_vector
@@ -91,7 +97,7 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
         samples = {k: [] for k in parts}
         for _ in range(repeats):
             for k, fn in parts.items():
-                samples[k].append(_elapsed(fn))
+                samples[k].append(_elapsed(fn, CLOCKS[clock]))
     out = {k: min(v) for k, v in samples.items()}
     out["median"] = {k: statistics.median(v) for k, v in samples.items()}
     parts_sum = ("kinematics", "element", "scatter", "factor", "solve", "rotation")
@@ -101,7 +107,7 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
         nnz_l, mflop = solver.factor_stats()
         out.update(nnz_L=nnz_l, mflop=mflop, gflops=mflop / 1e3 / out["factor"])
     out.update(dofs=int(cant.ndof), free_dofs=int(sc.nfree), nnz_upper=int(K.nnz), mesh=str(cant.mesh_spec),
-               linear_solver=solver.name, repeats=repeats,
+               linear_solver=solver.name, repeats=repeats, clock=clock,
                negative_pivots=int(solver.negative_pivots()),
                factorisation=getattr(solver, "last_type", solver.name))
     cant.close()
@@ -110,7 +116,7 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
 
 def format_profile(p: dict) -> str:
     keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "rotation", "overhead", "iteration")
-    head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, min / median of {p['repeats']}): "
+    head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, {p.get('clock', 'wall')} time, min / median of {p['repeats']}): "
     tail = (f"; factor: {p['nnz_L']} nonzeros in L, {p['mflop']} Mflop, {p['gflops']:.2f} Gflop/s (at the minimum)"
             if "nnz_L" in p else "")
     return head + ", ".join(f"{k} {p[k] * 1e3:.1f} / {p['median'][k] * 1e3:.1f} ms" for k in keys) + tail
@@ -126,9 +132,10 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh", default="100,4,8", help="nx,nN,nM or a level name (default 100,4,8: 10 050 dofs)")
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--linear-solver", default="auto", choices=("auto", "pardiso", "superlu"))
+    ap.add_argument("--clock", default="wall", choices=tuple(CLOCKS))
     a = ap.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(",")) if "," in a.mesh else a.mesh
-    p = profile_iteration(mesh, linear_solver=a.linear_solver, repeats=a.repeats)
+    p = profile_iteration(mesh, linear_solver=a.linear_solver, repeats=a.repeats, clock=a.clock)
     print(format_profile(p))
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     return 0

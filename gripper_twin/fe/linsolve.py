@@ -178,51 +178,26 @@ def _perm_sign(p: np.ndarray) -> int:
 
 # ------------------------------------------------------------------------------------------------ PARDISO
 
-MKL_THREADING_SEQUENTIAL = 1   # MKL_Set_Threading_Layer's code of the sequential layer (mkl_service.h)
-
-
 @functools.lru_cache(maxsize=1)
 def mkl_library():
     """MKL's ``mkl_rt`` as a ctypes CDLL, or None. Looked up once per process, in pypardiso's order:
     the path in ``PYPARDISO_MKL_RT``; ``find_library('mkl_rt')`` / ``('mkl_rt.1')``; the shortest match of
-    ``*mkl_rt*`` under ``sys.prefix/lib*`` (then the user site), trying ``sys.prefix/lib`` itself first.
-    Then its threading layer is chosen (:func:`_choose_threading_layer`)."""
-    def candidates():
-        yield from (os.environ.get("PYPARDISO_MKL_RT"), find_library("mkl_rt"), find_library("mkl_rt.1"))
-        for root in (sys.prefix, site.USER_BASE):   # searched only when the names above fail
-            paths = glob.glob(f"{root}/[Ll]ib*/*mkl_rt*") or glob.glob(f"{root}/[Ll]ib*/**/*mkl_rt*", recursive=True)
-            yield from sorted(paths, key=len)
-
-    for path in candidates():
-        if path:
+    ``*mkl_rt*`` under ``sys.prefix/lib*`` (then the user site), trying ``sys.prefix/lib`` itself first."""
+    names = [os.environ.get("PYPARDISO_MKL_RT"), find_library("mkl_rt"), find_library("mkl_rt.1")]
+    for name in names:
+        if name:
             try:
-                lib = ctypes.CDLL(path)
+                return ctypes.CDLL(name)
             except OSError:
-                continue
-            _choose_threading_layer(lib)
-            return lib
+                pass
+    for root in (sys.prefix, site.USER_BASE):
+        paths = glob.glob(f"{root}/[Ll]ib*/*mkl_rt*") or glob.glob(f"{root}/[Ll]ib*/**/*mkl_rt*", recursive=True)
+        for path in sorted(paths, key=len):
+            try:
+                return ctypes.CDLL(path)
+            except OSError:
+                pass
     return None
-
-
-def _choose_threading_layer(lib) -> int:
-    """MKL's sequential layer unless ``MKL_THREADING_LAYER`` is set in the environment (then MKL reads it).
-
-    The solver runs MKL with one thread (``SolverSettings.threads = 1``, the default), and with one thread
-    the sequential layer is the faster one: the OpenMP layer's per-region overhead is paid for every small
-    supernode. Measured on the converged tangent at 10 000 free dofs, alternating processes, shared 2-core
-    machine: PARDISO Cholesky (AMD ordering) 24 → 14 ms (minima of 15), LDLᵀ 28 → 18 ms. A later
-    ``threads`` > 1 then has no effect on PARDISO; for a parallel PARDISO set ``MKL_THREADING_LAYER=INTEL``
-    (or ``GNU``) before the process starts. Must run before any other MKL call (MKL fixes its layer at the
-    first one); returns the layer MKL reports (−1 when the call is unavailable)."""
-    if os.environ.get("MKL_THREADING_LAYER"):
-        return -1
-    try:
-        f = lib.MKL_Set_Threading_Layer
-    except AttributeError:  # pragma: no cover - every mkl_rt has it
-        return -1
-    f.restype = ctypes.c_int
-    f.argtypes = [ctypes.c_int]
-    return int(f(MKL_THREADING_SEQUENTIAL))
 
 
 def pardiso_available() -> bool:
