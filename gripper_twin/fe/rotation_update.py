@@ -17,8 +17,8 @@ uniform curvature κ its leading term −½ω²F gives the second-order arc Δx 
 the constraints hold. Near convergence c = O(|du|²), so Newton keeps its quadratic rate; the true residual
 still decides convergence. The fit is a weighted Poisson problem per displacement component with a constant
 (reference-configuration) matrix, factorised once per constraint set: one correction costs a kinematics
-pass, one vector assembly and one two-column back-substitution of a scalar problem (≈ 1/10 of a Newton
-iteration at 10 050 dofs).
+pass, one vector assembly and one two-column back-substitution of a scalar problem (4.3 ms of CPU time at
+10 050 dofs, against 29 ms for a Newton iteration; `python -m gripper_twin.bench.profile --clock cpu`).
 """
 from __future__ import annotations
 
