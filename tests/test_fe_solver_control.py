@@ -137,3 +137,30 @@ def test_timing_is_per_run():
         assert r1.timing[k] + r2.timing[k] == pytest.approx(total, rel=1e-12, abs=1e-12)
         assert 0.0 <= r2.timing[k] <= r2.wall_s
     assert r1.newton_iterations + r2.newton_iterations == c.counters.newton
+
+
+def test_accepted_iterate_assembles_no_tangent():
+    """newton() with ``residual_only``: the accepted iterate is tested on a residual-only assembly, so every
+    tangent assembled is factorised (one per iteration) and the answer is the root of the same equations,
+    here r(u) = u³ + u − 2 per dof (root u = 1, Newton from 0)."""
+    from gripper_twin.fe.linsolve import make_solver
+    from gripper_twin.fe.solver import newton
+    import scipy.sparse as sp
+
+    n = 3
+    counts = {"tangent": 0, "residual": 0}
+    diag = {"noise": 0.0, "min_detF": 1.0, "min_stretch_mae": 1.0, "where": None}
+
+    def assemble(u, want_noise):
+        counts["tangent"] += 1
+        return u ** 3 + u - 2.0, sp.csr_matrix(sp.diags(3.0 * u ** 2 + 1.0)), diag
+
+    def residual_only(u, K):
+        assert K is not None and K.shape == (n, n)
+        counts["residual"] += 1
+        return u ** 3 + u - 2.0, None, diag
+
+    u, info = newton(np.zeros(n), np.arange(n), assemble, make_solver("superlu"), SolverSettings(), 2.0,
+                     residual_only=residual_only)
+    assert np.abs(u - 1.0).max() < 1e-12
+    assert counts["tangent"] == info["iterations"] and counts["residual"] >= 1
