@@ -91,10 +91,12 @@ class Counters:
     assemblies: int = 0
     factorizations: int = 0
     cuts: int = 0
+    plain_retries: int = 0     # steps that failed with the finite-rotation completion and were retried without
     timing: dict = field(default_factory=lambda: {"assembly": 0.0, "constitutive": 0.0, "solve": 0.0, "rotation": 0.0})
 
     def snapshot(self) -> "Counters":
-        return Counters(self.newton, self.assemblies, self.factorizations, self.cuts, dict(self.timing))
+        return Counters(self.newton, self.assemblies, self.factorizations, self.cuts, self.plain_retries,
+                        dict(self.timing))
 
 
 def converged(residual: float, reference: float, noise: float, small_increment: bool, rtol: float) -> bool:
@@ -105,7 +107,7 @@ def converged(residual: float, reference: float, noise: float, small_increment: 
 
 
 def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale: float, upper: bool = False,
-           counters: Counters | None = None, complete=None, residual_only=None):
+           counters: Counters | None = None, complete=None, residual_only=None, retract=None):
     """Newton's method on the dofs ``free`` of ``u`` (full vector, fixed dofs already at their values).
 
     ``assemble(u, want_noise) -> (r, K, diag)``: full residual r = f_int − f_ext, the tangent K on the free
@@ -116,7 +118,9 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     SolverSettings`); ``f_scale``: ‖f_ext‖ on the free dofs (the reference force is the larger of it and the
     first residual). ``complete(u, du) -> c`` (optional; full vectors): the finite-rotation completion of each
     increment (:mod:`.rotation_update`), applied as u ← u + du + c (c is zero at the fixed dofs and
-    O(|du|²)); None: the plain update u ← u + du. ``residual_only(u, K) -> (r, None, diag)`` (optional):
+    O(|du|²)); None: the plain update u ← u + du. When the iterate after a completion has an inverted
+    element, the completion is taken back (the plain update) before the step fails; ``retract`` (free dofs)
+    is such a completion already in ``u`` (the predictor's). ``residual_only(u, K) -> (r, None, diag)`` (optional):
     the residual and diagnostics without the tangent, its round-off floor taken with the last tangent K; once
     the increment is small Newton first tests convergence with it and assembles the tangent only when the
     iterate is not accepted (so a converged step does not assemble a tangent it never factorises).
@@ -136,6 +140,11 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     for it in range(settings.max_newton + 1):
         deferred = small_du and residual_only is not None and K is not None
         r, K_new, diag = residual_only(u, K) if deferred else assemble(u, small_du)
+        if r is None and retract is not None:   # the completion inverted an element: the plain update instead
+            u[free] -= retract
+            deferred = False
+            r, K_new, diag = assemble(u, small_du)
+        retract = None
         if not deferred:
             K = K_new
         if r is None:
@@ -176,6 +185,7 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
             c = complete(u, d)
             if np.all(np.isfinite(c)):
                 du = du + c[free]
+                retract = c[free]
         u[free] += du
         du_norm = float(np.abs(du).max())
         du_history.append(du_norm)
@@ -514,7 +524,9 @@ class Cantilever:
         fraction ``s`` of their increment, starting from ``predictor`` (full dof vector; None: from ``a.u``).
 
         Returns (state, info), info as returned by :func:`newton`. Raises :class:`StepFailure` when Newton does
-        not converge."""
+        not converge. With the finite-rotation completion (``SolverSettings.update = "rotation"``) a step that
+        fails is tried once more with the plain update from the plain predictor (the former algorithm) before
+        it fails: the completion may not make a step fail that converged without it."""
         st = self.model.solver
         t0 = time.perf_counter()
         coeffs = niti.step_coefficients(self.model.niti, a.niti, load.Theta, st.integrator) if self.g_niti.n_elements else None
@@ -527,6 +539,7 @@ class Cantilever:
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
         solver = self.linear_solver(c)
         complete = self.rotation_corrector(c)
+        retract = None
         if predictor is None and st.predictor == "tangent" and self._converged_tangent.get(c.key):
             t1 = time.perf_counter()
             up = tangent_predictor(u, free, lambda v: self.residual_and_tangent(v, laws, f_ext, None, False)[0], solver)
@@ -537,15 +550,26 @@ class Cantilever:
                     cu = complete(u, up - u)
                     self.counters.timing["rotation"] += time.perf_counter() - t1
                     if np.all(np.isfinite(cu)):
+                        retract = cu[free]
+                        u_plain = up.copy()
                         up += cu
                 u = up
         self._converged_tangent[c.key] = False
         f_scale = max(np.linalg.norm(f_ext[free]), 1e-30)
-        u, info = newton(u, free, lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise),
-                         solver, st, f_scale, upper=scatter.upper, counters=self.counters,
-                         complete=None if complete is None else self._timed_completion(complete),
-                         residual_only=None if type(self).residual_and_tangent is not Cantilever.residual_and_tangent else (
-                             lambda v, Kp: self.residual_and_tangent(v, laws, f_ext, None, True, noise_tangent=(Kp, scatter))))
+        u_plain = u.copy() if retract is None else u_plain
+        assemble = lambda v, want_noise: self.residual_and_tangent(v, laws, f_ext, scatter, want_noise)  # noqa: E731
+        residual_only = None if type(self).residual_and_tangent is not Cantilever.residual_and_tangent else (
+            lambda v, Kp: self.residual_and_tangent(v, laws, f_ext, None, True, noise_tangent=(Kp, scatter)))
+        try:
+            u, info = newton(u, free, assemble, solver, st, f_scale, upper=scatter.upper, counters=self.counters,
+                             complete=None if complete is None else self._timed_completion(complete), retract=retract,
+                             residual_only=residual_only)
+        except StepFailure:
+            if complete is None:
+                raise
+            self.counters.plain_retries += 1
+            u, info = newton(u_plain, free, assemble, solver, st, f_scale, upper=scatter.upper, counters=self.counters,
+                             residual_only=residual_only)
         self._converged_tangent[c.key] = True   # the solver holds K near the converged u: the next predictor's
         t0 = time.perf_counter()
         new_niti = a.niti
