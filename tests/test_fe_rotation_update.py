@@ -101,3 +101,16 @@ def test_same_stages_fewer_iterations_than_the_plain_update():
 def test_bad_update_name_is_refused():
     with pytest.raises(ParameterError, match="update"):
         SolverSettings(update="corotational")
+
+
+def test_a_step_the_completion_breaks_is_retried_with_the_plain_update(monkeypatch):
+    """A completion that undoes every increment (c = −du: Newton cannot move) makes each step fail; the step
+    is then solved once more with the plain update and gives the plain update's stage values."""
+    prog = paper_program(steps=2, field_steps=1)
+    ref = Cantilever(Model(solver=SolverSettings(mesh="coarse", update="linear"))).run(prog)
+    c = Cantilever(Model(solver=SolverSettings(mesh="coarse")))
+    monkeypatch.setattr(c, "rotation_corrector", lambda cons: (lambda u, du: -du))
+    res = c.run(prog)
+    assert c.counters.plain_retries == len(res.history) and res.cuts == 0
+    for stage in ref.stages:
+        assert res.stages[stage].tip_uy == pytest.approx(ref.stages[stage].tip_uy, rel=1e-12)
