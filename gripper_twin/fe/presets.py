@@ -22,10 +22,12 @@ class AccuracyPreset:
 
 
 # measured by `gripper-twin bench accuracy` (reference: P2 on mesh xfine, steps extrapolated; see README),
-# re-measured with the kernels of issue 17 round 2 (same errors; CPU time on the shared 2-core machine):
-#   draft   P2 coarse, 4 + 1 steps:   max tip error 2.2 % (bound 4.4 %), 0.25 s CPU, 51 Newton iterations
-#   default P2 medium, 10 + 2 steps:  max tip error 0.38 % (bound 0.74 %), the cheapest robust point < 1 %, 1.44 s
-#   fine    P2 fine, 10 + 2 steps:    max tip error 0.17 % (bound 0.48 %), 2.43 s
+# re-measured with the finite-rotation completion of issue 17 round 3 (same errors; CPU time on the shared
+# 2-core machine):
+#   draft   P2 coarse, 4 + 1 steps:   max tip error 2.2 % (bound 4.4 %), 0.18 s CPU, 26 Newton iterations
+#   default P2 medium, 10 + 2 steps:  max tip error 0.38 % (bound 0.74 %), the cheapest robust point < 1 %, 1.16 s,
+#                                     53 Newton iterations
+#   fine    P2 fine, 10 + 2 steps:    max tip error 0.17 % (bound 0.48 %), 1.99 s, 55 Newton iterations
 # (field-ramp steps do not change the result: at constant temperature nothing transforms)
 ACCURACY_PRESETS: dict[str, AccuracyPreset] = {
     "draft": AccuracyPreset("draft", 2, "coarse", 4, 1, 0.05),
