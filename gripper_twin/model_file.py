@@ -19,6 +19,7 @@ A model file (``models/paper_finger/model.toml`` is the paper's finger)::
     dimension = 2                 # 2 (plane strain) | 3 (needs width_mm)
     accuracy = "default"          # draft | default | fine; explicit mesh / order / steps / field_steps win
     formulation = "auto"          # 3-D MAE: "auto" (mixed for neohooke) | "mixed" (u, p) | "displacement"
+    update = "rotation"           # 2-D Newton increments: "rotation" (finite-rotation completion) | "linear"
 
 Scales (``units.Scales``): h = thickness_mm, G = the MAE shear modulus; the dimensionless model follows the
 paper's eq. (8): lengths / h, stresses and moduli / G, fields and M_r · sqrt(mu0 / G). NiTi moduli are given
@@ -58,7 +59,7 @@ _NITI = {
 }
 # solver settings passed through to SolverSettings as they are (validated there)
 _SOLVER_EXTRA = ("pattern", "integrator", "max_newton", "rtol", "utol", "max_cuts", "max_growth",
-                 "extrapolate", "threads", "formulation")
+                 "extrapolate", "threads", "formulation", "update")
 
 # the keys of each table; a tuple inside the list: alternatives of one quantity (exactly one may be given)
 SCHEMA: dict[str, list] = {

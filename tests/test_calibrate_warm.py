@@ -15,6 +15,8 @@ from gripper_twin.model_file import load_model_file
 
 PAPER = str(data_path("models", "paper_finger", "model.toml"))
 BILAYER_TINY = {"solver.mesh": "10,1,2", "solver.order": 2}          # the bi-layer paper finger, 20 P2 cells
+# the segment-end warm start applies where the cold path has no finite-rotation completion (2-D: update = "linear")
+BILAYER_LINEAR = {**BILAYER_TINY, "solver.update": "linear"}
 FINGER3D_TINY = {"solver.dimension": 3, "solver.mesh": "10,1,2,1"}    # the 3-D finger, one row of elements
 KEYS = ["mae.shear_modulus_kPa", "mae.remanent_magnetization_kA_m"]
 FIELDS = np.linspace(10.0, 120.0, 6)
@@ -38,7 +40,7 @@ def _ends(fm):
     return seed.ends
 
 
-@pytest.mark.parametrize("over, fields", [(BILAYER_TINY, FIELDS), (FINGER3D_TINY, FIELDS[1::2])], ids=["2d", "3d"])
+@pytest.mark.parametrize("over, fields", [(BILAYER_LINEAR, FIELDS), (FINGER3D_TINY, FIELDS[1::2])], ids=["2d", "3d"])
 def test_warm_run_equals_the_cold_path(over, fields):
     """A Gauss–Newton-sized step (+2 % G, −1 % M_r in log space) after an evaluation with its Jacobian: the warm
     run (every field point from the previous evaluation's solution, extrapolated by the tangent sensitivities)
@@ -68,7 +70,7 @@ def test_warm_run_equals_the_cold_path(over, fields):
 def test_a_failed_warm_start_falls_back_to_the_cold_path():
     """Seeds that Newton cannot start from (every segment end moved by 50 h: inverted elements) make every segment
     rerun by the cold path from this run's previous segment end: the cold run's predictions."""
-    mf, exp, ps, x0, make = _setup(BILAYER_TINY)
+    mf, exp, ps, x0, make = _setup(BILAYER_LINEAR)
     x1 = x0 + np.array([0.0005, 0.0005])
     fw, fc = make(True), make(False)
     fw.predict(_values(ps, x0))
@@ -83,7 +85,7 @@ def test_a_failed_warm_start_falls_back_to_the_cold_path():
 def test_run_warm_falls_back_segment_by_segment():
     """One bad seed among good ones: only that segment takes the cold path; the kept states line up with the
     records (the sensitivities index them by record) and every segment end is the cold one."""
-    mf, exp, ps, x0, make = _setup(BILAYER_TINY)
+    mf, exp, ps, x0, make = _setup(BILAYER_LINEAR)
     fc = make(False)
     solver = fc._solver(mf.model)
     prog = build_program(exp, mf.scales, mf.width_m)
@@ -100,7 +102,7 @@ def test_sweep_points_start_from_the_previous_point():
     """Within one cold run each field point starts from the previous point's converged state: the sweep (one load
     step per point) takes fewer Newton iterations than the same fields each reached in one load step from the
     undeformed finger."""
-    mf, exp, ps, x0, make = _setup(BILAYER_TINY)
+    mf, exp, ps, x0, make = _setup(BILAYER_LINEAR)
     fc = make(False)
     values = _values(ps, x0)
     n = fc.newton_iterations
@@ -169,3 +171,16 @@ def test_path_dependent_failed_warm_start_runs_cold(tmp_path):
     assert (fw.warm_runs, fw.warm_fallbacks) == (1, 1)
     ref = ForwardModel(mf, [exp], warm_start=False).predict({key: b0 * (1 + 1e-4)})[0]
     assert np.allclose(y, ref, rtol=TOL, atol=0)
+
+
+def test_isothermal_2d_runs_with_the_rotation_completion_stay_cold():
+    """With the 2-D finite-rotation completion (the default update) an isothermal run is not started from the
+    previous evaluation's ends (its tangent predictor is as close): every run cold, the same predictions as
+    ``warm_start=False``."""
+    mf, exp, ps, x0, make = _setup(BILAYER_TINY)
+    fw, fc = make(True), make(False)
+    for x in (x0, x0 + np.array([0.02, -0.01])):
+        (pw,), _ = fw.predict_and_jacobian(ps, x)
+        (pc,), _ = fc.predict_and_jacobian(ps, x)
+        assert np.allclose(pw, pc, rtol=1e-12, atol=0)
+    assert fw.warm_runs == 0 and fw.newton_iterations == fc.newton_iterations

@@ -61,6 +61,15 @@ def response_of(result, exp: Experiment, scales, model) -> np.ndarray:
     return y
 
 
+def _completes_rotations(settings) -> bool:
+    """True when the cold path's load steps are completed by their finite rotation (2-D, ``update = "rotation"``,
+    fe/rotation_update.py). Its tangent predictor then starts each field point as close as a segment-end warm
+    start does: ``python -m gripper_twin.calibrate.benchmark speed --cold`` measured 102 Newton iterations warm
+    against 100 cold (2.90 / 2.95 s CPU), so isothermal 2-D runs stay cold; the step-by-step warm start of
+    path-dependent runs still saves 30 % (``benchmark kinetics``: 392 / 558 iterations)."""
+    return settings.dimension == 2 and settings.update == "rotation"
+
+
 class ForwardModel:
     """``predict(values)`` for ``values`` {"table.key": SI value} on top of the model file ``base``."""
 
@@ -131,7 +140,7 @@ class ForwardModel:
                 res = warm.run_stepwise(solver, prog, guesses)
                 self.warm_runs += 1
                 self.warm_fallbacks += res is None
-        elif self.warm_start and iso:
+        elif self.warm_start and iso and not _completes_rotations(mf.model.solver):
             # the anchor's extrapolation if it is near enough, else the last run's ends if they are
             for seed in (self._anchor.get(key), last):
                 guesses = self._seed_guesses(seed, values, prog)
