@@ -241,3 +241,28 @@ def test_slip_controller_ratchets_its_force_target_by_the_documented_rule(env):
     for _ in range(5):
         c(obs)
     assert c.fraction == 0.8
+
+
+def test_a_sphere_out_of_reach_is_infeasible_and_nothing_touches_it(env):
+    """A 16 mm sphere (scale 0.8) with the field 15 % weak: the largest command never makes contact, so the reach
+    condition labels it infeasible after one rollout. Independently, neither the scripted controller nor any
+    constant true field of the planner's grid ever presses on it (normal force 0 at every check)."""
+    opts = dict(randomize=False, object_scale=0.8, object_shape="sphere", field_error=-0.15, mass_kg=0.01,
+                friction=0.8, force_limit_N=1.5, x_offset_m=0.0)
+    env.reset(seed=0, options=opts)
+    lab, plan = label_episode(env)
+    assert lab.label == "infeasible" and lab.reason == "reach" and plan is None and lab.rollouts == 1
+    _, ok, peak, *_ = run_episode(env, ScriptedController(), seed=0, options=opts)
+    assert not ok and peak == 0.0
+    for level in (0.5, 0.85, 1.0):
+        env.reset(seed=0, options=opts)
+        a = np.array([level / 0.85], np.float32)
+        while True:
+            _, _, te, tr, info = env.step(a)
+            assert info["max_normal_N"] == 0.0
+            if te or tr:
+                break
+    # the full-size sphere is within reach
+    env.reset(seed=0, options={**opts, "object_scale": 1.0})
+    from gripper_twin.env.oracle import reach_ok
+    assert reach_ok(env)

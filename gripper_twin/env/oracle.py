@@ -16,8 +16,14 @@ observations:
   N_A, N_B ≤ F_lim (else crushed) the friction is at most μ(N_A + N_B) ≤ 2μF_lim. With less, the object
   slides at a ≥ g − 2μF_lim/m and falls ½aT_h² ≥ δ = ``drop_tol_m`` (1 cm) behind the base: dropped.
   Assumes horizontal contact normals (fingertips on the box's vertical faces) and that the crush test's
-  samples (every 5 ms) see a force held above the limit; for a cylinder or a sphere no condition is stated.
-- *undecided*: neither (the planner found nothing, and eq. 2 holds).
+  samples (every 5 ms) see a force held above the limit; for a cylinder or a sphere eq. 2 is not stated.
+  Second necessary condition, for every shape (:func:`reach_ok`): *the fingers reach the object*. The rollout
+  of the largest command (+1 from the first step, held; the episode's delay, slew limit, stiffness error and
+  calibration error included) is the fastest and furthest closing any schedule can produce, if the fingers'
+  closing is monotone in the field (the surrogate's rest angle grows with the field) and a step has the
+  largest overshoot; if no finger touches the object at any force check of that rollout, no schedule can
+  hold it (a hold needs friction, friction needs contact). Small spheres (diameter ≲ 16.6 mm) are out of reach.
+- *undecided*: neither (the planner found nothing, eq. 2 holds and the object is within reach).
 
 **Coulomb heuristic** (:func:`feasibility`, the earlier label, kept as a cheap reference). Two fingers pinch
 an object of mass m with friction μ; while the gripper accelerates upward with a, 2μN ≥ m(g + a), so
@@ -151,10 +157,30 @@ def hold_limit_ok(params, env) -> bool:
     return 2.0 * params.friction * params.force_limit_N > params.mass_kg * g_eff
 
 
+def reach_ok(env) -> bool:
+    """The reach condition (module doc): True if the fingers touch the object (a normal force > 0 at any force
+    check) in the rollout of the largest command (+1 every step) from the env's current (reset) state. The env's
+    state is restored."""
+    u = env.unwrapped
+    snap = u.get_state()
+    try:
+        a = np.array([1.0], dtype=np.float32)
+        for _ in range(u.n_steps - u._k):
+            _, _, terminated, truncated, info = u.step(a)
+            if info["max_normal_N"] > 0.0:
+                return True
+            if terminated or truncated:
+                return False
+        return False
+    finally:
+        u.set_state(snap)
+
+
 @dataclass(frozen=True)
 class EpisodeLabel:
     label: str              # "feasible", "infeasible" or "undecided" (LABELS)
-    reason: str             # "planned" (a schedule succeeded in simulation), "hold" (eq. 2 fails), "no schedule found"
+    reason: str             # "planned" (a schedule succeeded in simulation), "hold" (eq. 2 fails), "reach" (the
+    #                         largest field does not touch the object, reach_ok), "no schedule found"
     coulomb: Feasibility    # the necessary-condition heuristic of eq. (1) (:func:`feasibility`), for reference
     rollouts: int = 0       # planner rollouts spent
 
@@ -163,12 +189,15 @@ def label_episode(env, oracle=None, force_map=None):
     """(EpisodeLabel, planned actions or None) for the episode the env is at (just after ``reset``).
 
     *feasible*: the oracle's planner found a field schedule within the rules that succeeds in simulation (a
-    sufficient condition: that schedule is a witness); *infeasible*: the necessary condition eq. (2) fails
-    (:func:`hold_limit_ok`); *undecided*: neither. The env is left in the state it was given."""
+    sufficient condition: that schedule is a witness); *infeasible*: a necessary condition fails, eq. (2)
+    (:func:`hold_limit_ok`) or the reach (:func:`reach_ok`, one rollout); *undecided*: neither. The env is left in
+    the state it was given."""
     u = env.unwrapped
     coul = feasibility(u.params, u, force_map or force_map_for(u))
     if not hold_limit_ok(u.params, u):
         return EpisodeLabel("infeasible", "hold", coul), None
+    if not reach_ok(u):
+        return EpisodeLabel("infeasible", "reach", coul, 1), None
     oracle = OracleController() if oracle is None else oracle
     n0 = oracle.rollouts
     actions, found = oracle.plan(u)
