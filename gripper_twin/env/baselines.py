@@ -273,16 +273,25 @@ def evaluate(policy, env_id: str = "GripperTwin/Grasp-v0", episodes: int = 100, 
 
 
 def trained_policy_path():
-    """The shipped CEM policy (models/grasp_cem, provenance in its README)."""
+    """The CEM policy (models/grasp_cem, provenance in its README): ``--policy trained``."""
     from ..io import data_path
 
     return data_path("models", "grasp_cem", "policy.npz")
 
 
+def shipped_policy_path():
+    """The shipped default policy, the grip controller (models/grasp_grip, provenance and the numbers that chose
+    it over the CEM policy in its README): ``--policy shipped`` (or ``grip``)."""
+    from ..io import data_path
+
+    return data_path("models", "grasp_grip", "controller.json")
+
+
 def load_policy(spec: str):
     """``scripted``, ``slip`` (:class:`SlipController`), ``random``, ``oracle`` (privileged, :class:`gripper_twin.env.oracle.OracleController`),
-    ``trained`` (the shipped CEM policy, :func:`trained_policy_path`) or a file written by ``gripper-twin train``
-    (.npz: CEM, .zip: SB3)."""
+    ``shipped`` or ``grip`` (the shipped grip controller, :func:`shipped_policy_path`), ``trained`` (the CEM
+    policy, :func:`trained_policy_path`) or a file: .npz (CEM) or .zip (SB3) written by ``gripper-twin train``,
+    .json (a grip controller, :func:`gripper_twin.env.grip_control.save_grip_controller`)."""
     from pathlib import Path
 
     if spec == "oracle":
@@ -295,10 +304,15 @@ def load_policy(spec: str):
         return SlipController()
     if spec == "random":
         return RandomController()
-    p = trained_policy_path() if spec == "trained" else Path(spec)
+    p = trained_policy_path() if spec == "trained" else shipped_policy_path() if spec in ("shipped", "grip") \
+        else Path(spec)
     if not p.is_file():
-        raise ParameterError(f"--policy {spec!r}: expected 'scripted', 'slip', 'random', 'trained', 'oracle' or an existing "
-                             "policy file")
+        raise ParameterError(f"--policy {spec!r}: expected 'shipped', 'grip', 'scripted', 'slip', 'random', 'trained', "
+                             "'oracle' or an existing policy file")
+    if p.suffix == ".json":
+        from .grip_control import load_grip_controller
+
+        return load_grip_controller(p)
     from .train import load_trained
 
     return load_trained(p)

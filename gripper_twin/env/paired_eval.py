@@ -2,7 +2,7 @@
 
 ``python -m gripper_twin.env.paired_eval --out DIR [--episodes 1000] [--sim-to-real]`` runs, per chunk of
 ``--chunk`` seeds from 10⁶, the oracle (with its three-class labels, :func:`gripper_twin.env.oracle.label_episode`),
-the shipped CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
+the shipped grip controller (``shipped``, :mod:`.grip_control`), the CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
 chunk (:meth:`EvalResult.per_episode`). :func:`combine` reads the chunks complete for every policy and reports
 each policy's success ± binomial SE, its success on the planner-feasible episodes, and its paired difference
 to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
@@ -18,7 +18,7 @@ import numpy as np
 
 from .compare import paired_difference
 
-POLICIES = ("oracle", "trained", "scripted", "slip")
+POLICIES = ("oracle", "shipped", "trained", "scripted", "slip")
 
 
 def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = False, seed: int = 1_000_000,
@@ -39,8 +39,41 @@ def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = 
             res = evaluate(load_policy(name), episodes=n, seed=s0, env_kwargs=kw,
                            label="planner" if name == "oracle" else "coulomb")
             tmp = f.with_name(f.name + ".tmp")
-            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real}))
+            extra = {"reach_checked": True} if name == "oracle" else {}
+            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real, **extra}))
             os.replace(tmp, f)
+
+
+def relabel_reach(out, sim_to_real: bool = False) -> int:
+    """Oracle chunks written before the reach condition (:func:`gripper_twin.env.oracle.reach_ok`) existed: its
+    one rollout on their undecided episodes, relabelled infeasible where it fails. The result equals a fresh run
+    (the condition is checked only where the planner found nothing, and an episode out of reach has no
+    witness). Returns the number of relabelled episodes."""
+    import gymnasium as gym
+
+    from . import register_envs
+    from .grasp import SIM_TO_REAL
+    from .oracle import reach_ok
+
+    register_envs()
+    env = gym.make("GripperTwin/Grasp-v0", randomize=True, **(dict(randomization=SIM_TO_REAL) if sim_to_real else {}))
+    n = 0
+    for f in sorted(Path(out).glob("oracle_*.json")):
+        d = json.loads(f.read_text())
+        if d.get("reach_checked"):
+            continue
+        for i, (s, lab) in enumerate(zip(d["seed"], d["label"])):
+            if lab == "undecided":
+                env.reset(seed=s)
+                if not reach_ok(env):
+                    d["label"][i] = "infeasible"
+                    n += 1
+        d["reach_checked"] = True
+        tmp = f.with_name(f.name + ".tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, f)
+    env.close()
+    return n
 
 
 def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
@@ -86,10 +119,14 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--sim-to-real", action="store_true")
     ap.add_argument("--combine-only", action="store_true")
+    ap.add_argument("--relabel-reach", action="store_true",
+                    help="apply the reach condition to oracle chunks written before it (their undecided episodes)")
     ap.add_argument("--from-seed", type=int, default=0, help="combine only the chunks from this seed on")
     ap.add_argument("--policies", default=",".join(POLICIES), help="comma-separated (default: all four)")
     a = ap.parse_args(argv)
     pol = tuple(p.strip() for p in a.policies.split(","))
+    if a.relabel_reach:
+        print(f"relabelled {relabel_reach(a.out, a.sim_to_real)} undecided episodes infeasible (out of reach)")
     if not a.combine_only:
         run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, policies=pol)
     print(json.dumps(combine(a.out, pol, a.from_seed), indent=1))
