@@ -266,3 +266,17 @@ def test_a_sphere_out_of_reach_is_infeasible_and_nothing_touches_it(env):
     env.reset(seed=0, options={**opts, "object_scale": 1.0})
     from gripper_twin.env.oracle import reach_ok
     assert reach_ok(env)
+
+
+def test_a_closed_loop_witness_labels_feasible_when_the_open_loop_families_fail(env):
+    """An easy episode (10 g, μ = 0.8, 1.5 N) with the planner's families cut to one level too weak to grip (0.05):
+    no open-loop schedule succeeds, the shipped grip controller does, so its actions are the witness (label
+    feasible), and the oracle executing them open loop succeeds. Without witnesses the label is undecided."""
+    opts = dict(randomize=False, mass_kg=0.01, friction=0.8, force_limit_N=1.5, x_offset_m=0.0)
+    weak = dict(levels=[0.05], ramp_steps=10, release_offsets=(0,), exhaustive=False)
+    env.reset(seed=0, options=opts)
+    lab, _ = label_episode(env, OracleController(**weak, witnesses=()))
+    assert lab.label == "undecided"
+    oracle = OracleController(**weak)
+    _, ok, *_ = run_episode(env, oracle, seed=0, options=opts)
+    assert oracle.label.label == "feasible" and oracle.plan_key == ("witness", "shipped") and ok

@@ -543,7 +543,8 @@ class GraspEnv(gym.Env, utils.EzPickle):
                 x[4:6] = self._fbuf[0]
             if self._noise_std is not None:
                 x += self._noise_rng.normal(0.0, 1.0, x.size) * self._noise_std
-        return np.minimum(np.maximum(x, self._obs_lo), self._obs_hi).astype(np.float32)
+        self._obs = np.minimum(np.maximum(x, self._obs_lo), self._obs_hi).astype(np.float32)
+        return self._obs.copy()
 
     def _start_sim_to_real(self, p: EpisodeParams) -> None:
         """Per-episode buffers and generators of the sim-to-real options (all None when they are off)."""
@@ -694,7 +695,8 @@ class GraspEnv(gym.Env, utils.EzPickle):
         ctrl, mocap, equality flags, …) and its warning counters; the model fields that reset and the field
         coupling write (the fingers' rest angles, stiffness and damping, the object's size, mass, inertia,
         friction, the table's height); the applied field; the env's own variables (step count, hence phase and
-        time, applied command, held-step count, last normal forces, the observation vector, the episode's
+        time, applied command, held-step count, last normal forces, the observation vector and the last
+        observation returned (:attr:`last_obs`, what a closed-loop policy branched here sees first), the episode's
         :class:`EpisodeParams`) and the state of ``self.np_random``."""
         if self.params is None:
             raise ParameterError("get_state() before reset(): the env has no episode yet")
@@ -707,6 +709,7 @@ class GraspEnv(gym.Env, utils.EzPickle):
                 "field_H": self.sim.H, "half_z": self.rig.half_z, "shape": self.rig.shape,
                 "env": {f: getattr(self, f) for f in self._ENV_FIELDS},
                 "normal_N": list(self._nf), "obs_state": self._state.copy(), "params": self.params,
+                "last_obs": self._obs.copy(),
                 "rng": copy.deepcopy(self.np_random.bit_generator.state),
                 "extra": self._extra_state()}
 
@@ -735,6 +738,8 @@ class GraspEnv(gym.Env, utils.EzPickle):
             setattr(self, f, v)
         self._nf = list(state["normal_N"])
         self._state[:] = state["obs_state"]
+        if "last_obs" in state:
+            self._obs = np.array(state["last_obs"], dtype=np.float32)
         self.params = state["params"]
         self.np_random.bit_generator.state = copy.deepcopy(state["rng"])
         self._set_extra_state(state.get("extra", {}))
@@ -746,6 +751,11 @@ class GraspEnv(gym.Env, utils.EzPickle):
     def _set_extra_state(self, extra: dict) -> None:
         extra = copy.deepcopy(extra)
         self._fbuf, self._abuf, self._noise_rng = extra["fbuf"], extra["abuf"], extra["noise_rng"]
+
+    @property
+    def last_obs(self) -> np.ndarray:
+        """The observation the last ``reset``/``step`` returned (a copy; restored by :meth:`set_state`)."""
+        return self._obs.copy()
 
     @property
     def mj_time_s(self) -> float:

@@ -43,7 +43,9 @@ from a release step. Fast search first, per ramp and release offset: bisection f
 does not drop the object (more field grips harder), then upward to the first success; where a level crushes
 before any succeeds, ``refine`` levels between it and the level below. If that fails everywhere, the whole
 grid (0.20…1.00 in 0.05) and its refinements for the first ramp (10 steps) and release at the phase start
-(this catches non-monotone outcomes). The first successful
+(this catches non-monotone outcomes). If every family fails, the closed-loop controllers ``witnesses`` (the shipped grip controller, the
+scripted one) are run from the same state, and the actions of a successful run are the witness (a closed-loop
+controller adapts its field to what it sees, which no single open-loop family here does). The first successful
 rollout is the plan; the executed episode is that rollout. With the sim-to-real options on, the rollouts
 include them (delay, slew, stiffness error, shape; noise and latency do not affect an open-loop schedule).
 """
@@ -211,10 +213,12 @@ class OracleController:
     ``ramp_steps``: the closing ramps tried (one schedule family each); ``release_offsets``: release steps
     before the release phase; ``refine``: levels tried between a dropping and a crushing grid level;
     ``exhaustive``: after the fast search fails, roll out the whole grid for the first ramp and release offset
-    (catches non-monotone outcomes)."""
+    (catches non-monotone outcomes); ``witnesses``: then run these observation-only controllers (names of
+    :func:`~.baselines.load_policy`) from the same state: a successful run's actions are a witness too."""
 
     def __init__(self, levels=None, ramp_steps=(10, 20), release_command: float = -0.3,
-                 release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True):
+                 release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True,
+                 witnesses=("shipped", "scripted")):
         self.levels = np.round(np.arange(0.20, 1.001, 0.05), 4) if levels is None else np.asarray(levels, float)
         ramps = (ramp_steps,) if np.ndim(ramp_steps) == 0 else tuple(ramp_steps)
         if not ramps or any(int(r) != r or r < 1 for r in ramps):
@@ -222,6 +226,7 @@ class OracleController:
         self.ramps, self.release_command = tuple(int(r) for r in ramps), float(release_command)
         self.release_offsets = tuple(int(o) for o in release_offsets)
         self.refine, self.exhaustive = int(refine), bool(exhaustive)
+        self.witnesses = tuple(witnesses)
         self.discrete = False
         self.rollouts = 0
         self.found = False
@@ -315,10 +320,39 @@ class OracleController:
                 if level is not None:
                     self.plan_key = (level, off, ramp)
                     return self._actions(u, level, off, ramp), True
+            for name, pol in self._witness_policies():
+                u.set_state(snap)
+                acts = self._policy_rollout(u, pol)
+                if acts is not None:
+                    self.plan_key = ("witness", name)
+                    return acts, True
         finally:
             u.set_state(snap)
         self.plan_key = None
         return self._actions(u, 0.5, 0), False
+
+    def _witness_policies(self):
+        """The closed-loop controllers tried after the open-loop families (``witnesses``): name, policy."""
+        out = []
+        for name in self.witnesses:
+            from .baselines import load_policy
+
+            out.append((name, load_policy(name)))
+        return out
+
+    def _policy_rollout(self, env, policy):
+        """Run an observation-only policy from the env's state (it sees :attr:`GraspEnv.last_obs` first); its
+        actions if the episode succeeds, else None. Replayed open loop from the same state they give the same
+        episode (the dynamics do not depend on what the policy observed)."""
+        self.rollouts += 1
+        policy.reset(env, None)
+        obs, acts = env.last_obs, []
+        while True:
+            a = float(np.asarray(policy(obs), dtype=np.float64).reshape(-1)[0])
+            acts.append(a)
+            obs, _, terminated, truncated, info = env.step(np.array([a], dtype=np.float32))
+            if terminated or truncated:
+                return acts if info.get("is_success", False) else None
 
     # ------------------------------------------------------------------ policy protocol
     def reset(self, env, seed=None):

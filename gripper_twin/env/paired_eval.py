@@ -39,9 +39,37 @@ def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = 
             res = evaluate(load_policy(name), episodes=n, seed=s0, env_kwargs=kw,
                            label="planner" if name == "oracle" else "coulomb")
             tmp = f.with_name(f.name + ".tmp")
-            extra = {"reach_checked": True} if name == "oracle" else {}
+            extra = {"reach_checked": True, "witness_checked": True} if name == "oracle" else {}
             tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real, **extra}))
             os.replace(tmp, f)
+
+
+def relabel_witness(out, witnesses=("shipped", "scripted")) -> int:
+    """Oracle chunks written before the planner's closed-loop witnesses (:class:`~.oracle.OracleController`
+    ``witnesses``): their undecided episodes on which one of those policies succeeded in its own chunk become
+    feasible, and the oracle's success there True. The same as a fresh run: the planner runs the witnesses from
+    the reset state, where each sees the observation the evaluation's reset returned, so its run is the
+    evaluated episode, and the oracle executes the first successful one. Needs the policies' chunks; returns
+    the number of relabelled episodes."""
+    out, n = Path(out), 0
+    for f in sorted(out.glob("oracle_*.json")):
+        d = json.loads(f.read_text())
+        if d.get("witness_checked"):
+            continue
+        s0 = f.stem.split("_")[-1]
+        wf = [out / f"{w}_{s0}.json" for w in witnesses]
+        if not all(x.exists() for x in wf):
+            continue
+        ws = [json.loads(x.read_text()) for x in wf]
+        for i, (s, lab) in enumerate(zip(d["seed"], d["label"])):
+            if lab == "undecided" and any(w["seed"][i] == s and w["success"][i] for w in ws):
+                d["label"][i], d["success"][i] = "feasible", True
+                n += 1
+        d["witness_checked"] = True
+        tmp = f.with_name(f.name + ".tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, f)
+    return n
 
 
 def relabel_reach(out, sim_to_real: bool = False) -> int:
@@ -119,6 +147,9 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--sim-to-real", action="store_true")
     ap.add_argument("--combine-only", action="store_true")
+    ap.add_argument("--relabel-witness", action="store_true",
+                    help="apply the closed-loop witnesses to oracle chunks written before them (needs the "
+                         "shipped and scripted chunks)")
     ap.add_argument("--relabel-reach", action="store_true",
                     help="apply the reach condition to oracle chunks written before it (their undecided episodes)")
     ap.add_argument("--from-seed", type=int, default=0, help="combine only the chunks from this seed on")
@@ -127,6 +158,8 @@ def main(argv=None) -> int:
     pol = tuple(p.strip() for p in a.policies.split(","))
     if a.relabel_reach:
         print(f"relabelled {relabel_reach(a.out, a.sim_to_real)} undecided episodes infeasible (out of reach)")
+    if a.relabel_witness:
+        print(f"relabelled {relabel_witness(a.out)} undecided episodes feasible (a controller's run is a witness)")
     if not a.combine_only:
         run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, policies=pol)
     print(json.dumps(combine(a.out, pol, a.from_seed), indent=1))
