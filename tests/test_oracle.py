@@ -214,6 +214,29 @@ def test_paired_eval_combines_only_chunks_every_policy_has(tmp_path):
     assert s["success"] == 1.0 and s["success_feasible"] == 1.0 and s["ratio_to_oracle"] == 2.0
     assert s["paired_minus_oracle"] == 0.5 and s["paired_se"] == pytest.approx(math.sqrt((0.5 - 0.25) / 2))
     assert r["oracle"]["success_feasible"] == 1.0 and r["oracle"]["se"] == pytest.approx(0.5 / math.sqrt(2))
+    # the ratio's paired delta-method SE by hand: a − 2·o = (−1, 1), std 1, so 1 / (√2 · 0.5)
+    assert s["ratio_se"] == pytest.approx(1.0 / (math.sqrt(2) * 0.5))
+
+
+def test_relabel_witness_turns_undecided_episodes_a_controller_solved_into_feasible(tmp_path):
+    """Constructed chunks: of two undecided seeds, the scripted controller solved one; that one becomes feasible
+    with the oracle's success True (the oracle would execute that run), the other stays undecided; a second
+    call changes nothing (the chunk is marked)."""
+    import json
+
+    from gripper_twin.env.paired_eval import combine, relabel_witness
+
+    def put(name, success, label=None):
+        (tmp_path / f"{name}_10.json").write_text(json.dumps({"seed": [10, 11, 12], "success": success,
+                                                              "label": label or []}))
+
+    put("oracle", [True, False, False], ["feasible", "undecided", "undecided"])
+    put("shipped", [True, False, False])
+    put("scripted", [False, True, False])
+    assert relabel_witness(tmp_path) == 1 and relabel_witness(tmp_path) == 0
+    r = combine(tmp_path, policies=("oracle", "shipped", "scripted"))
+    assert r["labels"]["feasible"]["count"] == 2 and r["labels"]["undecided"]["count"] == 1
+    assert r["oracle"]["success"] == pytest.approx(2 / 3)
 
 
 def test_slip_controller_ratchets_its_force_target_by_the_documented_rule(env):

@@ -4,15 +4,17 @@ from __future__ import annotations
 from .common import add_json_arg, write_json
 
 EVALUATE_HELP = ("grasp env: success rate (over all and over feasible episodes), mean return, max force of a policy "
-                 "(scripted | random | trained | oracle | FILE)")
+                 "(shipped | grip | scripted | slip | random | trained | oracle | FILE)")
 TRAIN_HELP = "grasp env: train a policy (CEM, numpy only; or PPO with Stable-Baselines3)"
 ENV_HELP = "grasp env: throughput bench, gymnasium check_env, render an episode"
 
 
 # ---------------------------------------------------------------------------------------------- evaluate
 def add_evaluate_args(p) -> None:
-    p.add_argument("--policy", default="scripted", help="scripted | random | trained (the shipped CEM policy, models/grasp_cem) | "
-                        "oracle (privileged planner, Grasp-v0 only) | FILE (.npz from train --algo cem, .zip from PPO)")
+    p.add_argument("--policy", default="scripted", help="shipped | grip (the shipped grip controller, models/grasp_grip) | "
+                        "scripted | slip | random | trained (the CEM policy, models/grasp_cem) | "
+                        "oracle (privileged planner, Grasp-v0 only) | FILE (.npz from train --algo cem, .zip from PPO, "
+                        ".json grip controller)")
     p.add_argument("--episodes", type=int, default=None, help="episodes (default 100; 1 with --rerun)")
     p.add_argument("--seed", type=int, default=1_000_000,
                    help="first episode seed (default 1000000: held out, training uses seeds below it)")

@@ -4,8 +4,8 @@
 ``--chunk`` seeds from 10⁶, the oracle (with its three-class labels, :func:`gripper_twin.env.oracle.label_episode`),
 the shipped grip controller (``shipped``, :mod:`.grip_control`), the CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
 chunk (:meth:`EvalResult.per_episode`). :func:`combine` reads the chunks complete for every policy and reports
-each policy's success ± binomial SE, its success on the planner-feasible episodes, and its paired difference
-to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
+each policy's success ± binomial SE, its success on the planner-feasible episodes, its ratio to the oracle's
+success (± the paired delta-method SE), and its paired difference to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
 """
 from __future__ import annotations
 
@@ -134,8 +134,12 @@ def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
         a = np.array(per[n]["success"], bool)
         p, pf = float(a.mean()), float(a[feas].mean()) if feas.any() else float("nan")
         d = paired_difference(a, o)
+        po = float(o.mean())
+        ratio = p / po if po > 0 else float("nan")
+        # delta method, paired: R − R̂ ≈ mean(a_i − R̂ o_i) / p_o, so SE(R̂) = std(a_i − R̂ o_i) / (√N p_o)
+        ratio_se = float(np.std(a - ratio * o) / (np.sqrt(N) * po)) if po > 0 else float("nan")
         res[n] = {"success": p, "se": se(p, N), "success_feasible": pf, "se_feasible": se(pf, int(feas.sum())),
-                  "ratio_to_oracle": p / float(o.mean()) if o.any() else float("nan"),
+                  "ratio_to_oracle": ratio, "ratio_se": ratio_se,
                   "paired_minus_oracle": d.difference, "paired_se": d.standard_error}
     return res
 
