@@ -8,7 +8,7 @@ observations:
   witness. The oracle then succeeds on every feasible episode by construction (the env is deterministic and
   it executes the witness), so its success on feasible episodes is a fact about the planner, and the
   number to read is the undecided fraction.
-- *infeasible*: the stated necessary condition fails (a box only):
+- *infeasible*: a stated necessary condition fails. First (a box only):
 
       2 μ F_lim  ≤  m (g − 2 δ / T_h²)                                                                   (2)
 
@@ -43,11 +43,14 @@ from a release step. Fast search first, per ramp and release offset: bisection f
 does not drop the object (more field grips harder), then upward to the first success; where a level crushes
 before any succeeds, ``refine`` levels between it and the level below. If that fails everywhere, the whole
 grid (0.20…1.00 in 0.05) and its refinements for the first ramp (10 steps) and release at the phase start
-(this catches non-monotone outcomes). If every family fails, the closed-loop controllers ``witnesses`` (the shipped grip controller, the
-scripted one) are run from the same state, and the actions of a successful run are the witness (a closed-loop
-controller adapts its field to what it sees, which no single open-loop family here does). The first successful
+(this catches non-monotone outcomes). If every family fails, the closed-loop controllers ``witnesses`` (the
+shipped grip controller, the scripted one) are run from the same state, and the actions of a successful run
+are the witness (a closed-loop controller adapts its field to what it sees, which no single open-loop family
+here does; with the sim-to-real options on it sees their noise and latency). The first successful
 rollout is the plan; the executed episode is that rollout. With the sim-to-real options on, the rollouts
 include them (delay, slew, stiffness error, shape; noise and latency do not affect an open-loop schedule).
+Witnesses make the label depend on the shipped controller's file: a better controller can only move episodes
+from undecided to feasible.
 """
 from __future__ import annotations
 
