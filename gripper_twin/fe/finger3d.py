@@ -16,16 +16,18 @@ import numpy as np
 from skfem import CellBasis, ElementHex2, ElementHexS2, ElementTetP2, FacetBasis, LinearForm
 
 from ..errors import ParameterError
-from . import forms, forms3d, niti
+from . import forms, forms3d, mixed3d, niti, polar3d
 from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
 from .krylov import LaggedKrylovSolver
 from .linsolve import LinearSolveError
+from .linsolve3d import make_solver3d
 from .mesh import niti_elements
 from .mesh3d import make_mesh3d
 from .params import Model
 from .program import LoadState
 from .results import NodalFields
+from .scatter3d import GatherScatter
 from .solver import Cantilever, SolverState
 
 #: quadrature order per element: 3×3×3 Gauss for the 27- and 20-node hexahedra, 2×2×2 for the reduced-integration
@@ -60,7 +62,7 @@ class Finger3D(Cantilever):
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "direct", inertia: str = "step"):
+                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None):
         self.model = model = model or Model()
         s, geo, mae_p = model.solver, model.geometry, model.mae
         if geo.width is None:
@@ -68,9 +70,6 @@ class Finger3D(Cantilever):
                                  "(None means plane strain: use the 2-D Cantilever, dimension = 2)")
         if s.order != 2:
             raise ParameterError(f"order = {s.order!r}: the 3-D finger has quadratic elements only (order = 2)")
-        if mae_p.magnetization == "polar":
-            raise ParameterError("magnetization = 'polar' is implemented in 2-D only; in 3-D use 'zhao' (the "
-                                 "finite-rotation hard-magnetic energy) or 'linear'")
         if linear not in LINEAR_MODES:
             raise ParameterError(f"linear = {linear!r}; allowed: {', '.join(map(repr, LINEAR_MODES))}")
         if inertia not in ("step", "lazy"):
@@ -87,6 +86,8 @@ class Finger3D(Cantilever):
         self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
         self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
         self.nq = self.basis.X.shape[1]
+        self.mixed = mixed3d.for_finger(model, self.g_mae, self.basis.X, element, pressure)  # None: displacement
+        self.formulation = mixed3d.resolved_formulation(model)
         self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, self.g_mae.elements), self.ndof)
                                  if self.g_mae.n_elements else None)   # (interleaved layout)
         L, w = geo.length, geo.width
@@ -152,11 +153,21 @@ class Finger3D(Cantilever):
         return self.linear == "krylov"
 
     def linear_solver(self, c):
-        """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``,
-        or the lagged Krylov solver around it (``linear``)."""
-        if c.key not in self._linsolvers and self.uses_krylov():
-            self._linsolvers[c.key] = LaggedKrylovSolver(self.model.solver.linear_solver)
-        return super().linear_solver(c)
+        """The (cached) linear solver of constraint set ``c``: the direct one of ``model.solver.linear_solver``
+        with the 3-D ordering (:func:`.linsolve3d.make_solver3d`), or the lagged Krylov solver around it
+        (``linear``)."""
+        if c.key not in self._linsolvers:
+            direct = make_solver3d(self.model.solver.linear_solver)
+            self._linsolvers[c.key] = LaggedKrylovSolver(direct) if self.uses_krylov() else direct
+        return self._linsolvers[c.key]
+
+    def scatter(self, c) -> GatherScatter:
+        """The (cached) pattern and scatter map of the tangent on the free dofs of ``c`` (:mod:`.scatter3d`)."""
+        sc = self._scatter_cache.get(c.key)
+        if sc is None:
+            sc = self._scatter_cache[c.key] = GatherScatter(self.groups, ~c.fixed,
+                                                            upper=self.linear_solver(c).wants_upper)
+        return sc
 
     def residual_and_tangent(self, u, laws, f_ext, scatter, want_noise: bool = True):
         r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
@@ -169,7 +180,14 @@ class Finger3D(Cantilever):
         converged state is then factorised: its inertia goes into ``info["negative_pivots"]``, and it
         preconditions the next step (module :mod:`.krylov`)."""
         self._last_tangent = None
-        state, info = super().solve_step(a, load, c, s, predictor)
+        if self.mixed is not None:   # the pressure's Newton state lives within the step (module mixed3d)
+            k = forms3d.group_kinematics3(self.g_mae, a.u)
+            self.mixed.start(k.F, k.detF, self.g_mae)
+        try:
+            state, info = super().solve_step(a, load, c, s, predictor)
+        finally:
+            if self.mixed is not None:
+                self.mixed.stop()
         solver = self.linear_solver(c)
         if isinstance(solver, LaggedKrylovSolver) and self.inertia_check == "step" and self._last_tangent is not None:
             t0 = time.perf_counter()
@@ -190,13 +208,15 @@ class Finger3D(Cantilever):
             laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
         if self.g_mae.n_elements:
             law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
-            laws.append((self.g_mae, law, None))
+            magnet = (polar3d.PolarMagnet3(forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3),
+                                           np.array([load.Hx, load.Hy, 0.0])) if mae_p.magnetization == "polar" else None)
+            laws.append((self.g_mae, self.mixed or law, magnet))
         return laws
 
     def magnetic_force(self, load: LoadState) -> np.ndarray:
         """The dead magnetic load (``linear`` or ``zhao``) for the field of ``load``, per unit width."""
         mae_p = self.model.mae
-        if self.gradient_vectors is None:
+        if self.gradient_vectors is None or mae_p.magnetization == "polar":   # polar: in the forms (polar3d)
             return np.zeros(self.ndof)
         M = forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3)
         H = np.array([load.Hx, load.Hy, 0.0])
@@ -217,9 +237,18 @@ class Finger3D(Cantilever):
 
     def element_terms(self, g, k, law, magnet, want_tangent: bool, want_abs: bool):
         """((residual, |terms|), tangent) element arrays of group ``g``, per unit width of the finger."""
-        (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent, want_abs=want_abs)
         w = self.width_modelled
-        return (re / w, None if re_abs is None else re_abs / w), (None if ke is None else ke / w)
+        if isinstance(law, mixed3d.MixedLaw):
+            (re, re_abs), ke = law.element_terms(g, k.F, k.detF, want_tangent=want_tangent, want_abs=want_abs)
+            re, re_abs, ke = re / w, None if re_abs is None else re_abs / w, None if ke is None else ke / w
+        else:
+            (re, re_abs), ke = forms3d.element_residual_tangent3(g, k, law, want_tangent=want_tangent,
+                                                                 want_abs=want_abs, scale=1.0 / w)
+        if magnet is not None:   # the polar magnet's energy (gripper_twin.fe.polar3d)
+            (rm, rm_abs), km = polar3d.element_terms(g, k.F, magnet, want_tangent, want_abs)
+            re, re_abs = re + rm / w, None if re_abs is None else re_abs + rm_abs / w
+            ke = None if ke is None else ke.reshape(km.shape) + km / w   # (ne, 3·nb, 3·nb), whatever ke's layout
+        return (re, re_abs), ke
 
     def niti_strain(self, u: np.ndarray) -> np.ndarray:
         """Green–Lagrange strain of the NiTi group, 6 components (ne, nq, 6)."""
@@ -238,7 +267,8 @@ class Finger3D(Cantilever):
         if self.g_mae.n_elements:
             k = forms3d.group_kinematics3(self.g_mae, state.u)
             law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
-            out["mae_sigma_i"] = niti.stress_intensity(to6(forms3d.second_piola3(law, k)))
+            S = self.mixed.second_piola(self.g_mae, k.F, k.detF) if self.mixed else forms3d.second_piola3(law, k)
+            out["mae_sigma_i"] = niti.stress_intensity(to6(S))
         return out
 
     def nodal_fields(self, state: SolverState) -> NodalFields:

@@ -55,7 +55,8 @@ class MAEParams:
 
     law: "svk" (the paper's Hooke law on the Green–Lagrange strain) or "neohooke" (same small-strain moduli).
     magnetization: "linear" (the paper's R = g + ½(∇uᵀ − ∇u)), "zhao" (Zhao et al. 2019's ideal hard-magnetic
-    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D only).
+    energy −B·(F M_r), a dead first Piola stress) or "polar" (M_r rotated by the polar rotation of F; 2-D:
+    forms.polar_magnet, 3-D: fe.polar3d).
     """
 
     lam: float = 100.0       # Lamé parameter / G_MAE
@@ -95,13 +96,19 @@ class Geometry:
         return 1.0
 
 
+#: SolverSettings.formulation: the MAE's volumetric treatment in 3-D (README "The 3-D finger"); "auto" is the
+#: measured faster one per MAE law (gripper_twin.fe.mixed3d.AUTO_MIXED_LAWS), "displacement" in 2-D
+FORMULATIONS = ("auto", "displacement", "mixed")
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Discretisation and Newton settings.
 
     order: 1 or 2 (P1/P2 triangles; 3-D: 2 only); mesh: a level name of :data:`gripper_twin.fe.mesh.MESH_LEVELS`
     or an explicit (nx, nN, nM) tuple (3-D: :data:`gripper_twin.fe.mesh3d.MESH_LEVELS_3D` or (nx, nN, nM, nz)); integrator: "exp-trapezoid" (2nd order) or "exp-euler" (1st order)
-    for eq. (3); linear_solver: "auto", "superlu", "pardiso".
+    for eq. (3); linear_solver: "auto", "superlu", "pardiso". formulation: the 3-D MAE's "mixed" (u, p) form
+    (element-condensed discontinuous pressure, :mod:`gripper_twin.fe.mixed3d`), "displacement", or "auto" (by law).
     """
 
     order: int = 2
@@ -116,12 +123,19 @@ class SolverSettings:
     max_growth: int = 2         # after a cut, sub-steps grow back by this factor on success
     extrapolate: bool = True    # with predictor = "extrapolate": extrapolate the previous increment
     predictor: str = "tangent"  # "tangent" (Euler–Newton, converged tangent), "extrapolate", "none" (fe/predictor.py)
+    update: str = "rotation"    # "rotation": increments completed by their finite rotation (fe/rotation_update.py, 2-D); "linear"
     threads: int | None = 1     # BLAS/MKL threads while the solver runs (None: as configured; see linsolve)
     dimension: int = 2          # 2: plane strain; 3: finite-width finger (needs Geometry.width)
+    formulation: str = "auto"   # 3-D MAE: "mixed" (u, p) (fe/mixed3d.py), "displacement", "auto" (by law)
 
     def __post_init__(self):
         if self.dimension not in (2, 3):
             raise ParameterError(f"dimension = {self.dimension!r}; allowed: 2, 3")
+        if self.formulation not in FORMULATIONS:
+            raise ParameterError(f"formulation = {self.formulation!r}; allowed: {', '.join(map(repr, FORMULATIONS))}")
+        if self.formulation == "mixed" and self.dimension != 3:
+            raise ParameterError("formulation = 'mixed' is implemented for the 3-D finger only (dimension = 3); "
+                                 "allowed with dimension = 2: 'displacement'")
         if self.order not in (1, 2):
             raise ParameterError(f"order = {self.order!r}; allowed: 1, 2")
         if self.pattern not in ("diag", "x"):
@@ -130,6 +144,8 @@ class SolverSettings:
             raise ParameterError(f"integrator = {self.integrator!r}; allowed: 'exp-trapezoid', 'exp-euler'")
         if self.predictor not in ("tangent", "extrapolate", "none"):
             raise ParameterError(f"predictor = {self.predictor!r}; allowed: 'tangent', 'extrapolate', 'none'")
+        if self.update not in ("rotation", "linear"):
+            raise ParameterError(f"update = {self.update!r}; allowed: 'rotation', 'linear'")
         if self.linear_solver not in ("auto", "superlu", "pardiso"):
             raise ParameterError(f"linear_solver = {self.linear_solver!r}; allowed: 'auto', 'superlu', 'pardiso'")
         for name, lo, hi in (("max_newton", 2, 1000), ("max_cuts", 0, 40)):
