@@ -214,6 +214,29 @@ def test_paired_eval_combines_only_chunks_every_policy_has(tmp_path):
     assert s["success"] == 1.0 and s["success_feasible"] == 1.0 and s["ratio_to_oracle"] == 2.0
     assert s["paired_minus_oracle"] == 0.5 and s["paired_se"] == pytest.approx(math.sqrt((0.5 - 0.25) / 2))
     assert r["oracle"]["success_feasible"] == 1.0 and r["oracle"]["se"] == pytest.approx(0.5 / math.sqrt(2))
+    # the ratio's paired delta-method SE by hand: a − 2·o = (−1, 1), std 1, so 1 / (√2 · 0.5)
+    assert s["ratio_se"] == pytest.approx(1.0 / (math.sqrt(2) * 0.5))
+
+
+def test_relabel_witness_turns_undecided_episodes_a_controller_solved_into_feasible(tmp_path):
+    """Constructed chunks: of two undecided seeds, the scripted controller solved one; that one becomes feasible
+    with the oracle's success True (the oracle would execute that run), the other stays undecided; a second
+    call changes nothing (the chunk is marked)."""
+    import json
+
+    from gripper_twin.env.paired_eval import combine, relabel_witness
+
+    def put(name, success, label=None):
+        (tmp_path / f"{name}_10.json").write_text(json.dumps({"seed": [10, 11, 12], "success": success,
+                                                              "label": label or []}))
+
+    put("oracle", [True, False, False], ["feasible", "undecided", "undecided"])
+    put("shipped", [True, False, False])
+    put("scripted", [False, True, False])
+    assert relabel_witness(tmp_path) == 1 and relabel_witness(tmp_path) == 0
+    r = combine(tmp_path, policies=("oracle", "shipped", "scripted"))
+    assert r["labels"]["feasible"]["count"] == 2 and r["labels"]["undecided"]["count"] == 1
+    assert r["oracle"]["success"] == pytest.approx(2 / 3)
 
 
 def test_slip_controller_ratchets_its_force_target_by_the_documented_rule(env):
@@ -241,3 +264,42 @@ def test_slip_controller_ratchets_its_force_target_by_the_documented_rule(env):
     for _ in range(5):
         c(obs)
     assert c.fraction == 0.8
+
+
+def test_a_sphere_out_of_reach_is_infeasible_and_nothing_touches_it(env):
+    """A 16 mm sphere (scale 0.8) with the field 15 % weak: the largest command never makes contact, so the reach
+    condition labels it infeasible after one rollout. Independently, neither the scripted controller nor any
+    constant true field of the planner's grid ever presses on it (normal force 0 at every check)."""
+    opts = dict(randomize=False, object_scale=0.8, object_shape="sphere", field_error=-0.15, mass_kg=0.01,
+                friction=0.8, force_limit_N=1.5, x_offset_m=0.0)
+    env.reset(seed=0, options=opts)
+    lab, plan = label_episode(env)
+    assert lab.label == "infeasible" and lab.reason == "reach" and plan is None and lab.rollouts == 1
+    _, ok, peak, *_ = run_episode(env, ScriptedController(), seed=0, options=opts)
+    assert not ok and peak == 0.0
+    for level in (0.5, 0.85, 1.0):
+        env.reset(seed=0, options=opts)
+        a = np.array([level / 0.85], np.float32)
+        while True:
+            _, _, te, tr, info = env.step(a)
+            assert info["max_normal_N"] == 0.0
+            if te or tr:
+                break
+    # the full-size sphere is within reach
+    env.reset(seed=0, options={**opts, "object_scale": 1.0})
+    from gripper_twin.env.oracle import reach_ok
+    assert reach_ok(env)
+
+
+def test_a_closed_loop_witness_labels_feasible_when_the_open_loop_families_fail(env):
+    """An easy episode (10 g, μ = 0.8, 1.5 N) with the planner's families cut to one level too weak to grip (0.05):
+    no open-loop schedule succeeds, the shipped grip controller does, so its actions are the witness (label
+    feasible), and the oracle executing them open loop succeeds. Without witnesses the label is undecided."""
+    opts = dict(randomize=False, mass_kg=0.01, friction=0.8, force_limit_N=1.5, x_offset_m=0.0)
+    weak = dict(levels=[0.05], ramp_steps=10, release_offsets=(0,), exhaustive=False)
+    env.reset(seed=0, options=opts)
+    lab, _ = label_episode(env, OracleController(**weak, witnesses=()))
+    assert lab.label == "undecided"
+    oracle = OracleController(**weak)
+    _, ok, *_ = run_episode(env, oracle, seed=0, options=opts)
+    assert oracle.label.label == "feasible" and oracle.plan_key == ("witness", "shipped") and ok

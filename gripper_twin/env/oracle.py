@@ -8,7 +8,7 @@ observations:
   witness. The oracle then succeeds on every feasible episode by construction (the env is deterministic and
   it executes the witness), so its success on feasible episodes is a fact about the planner, and the
   number to read is the undecided fraction.
-- *infeasible*: the stated necessary condition fails (a box only):
+- *infeasible*: a stated necessary condition fails. First (a box only):
 
       2 μ F_lim  ≤  m (g − 2 δ / T_h²)                                                                   (2)
 
@@ -16,8 +16,14 @@ observations:
   N_A, N_B ≤ F_lim (else crushed) the friction is at most μ(N_A + N_B) ≤ 2μF_lim. With less, the object
   slides at a ≥ g − 2μF_lim/m and falls ½aT_h² ≥ δ = ``drop_tol_m`` (1 cm) behind the base: dropped.
   Assumes horizontal contact normals (fingertips on the box's vertical faces) and that the crush test's
-  samples (every 5 ms) see a force held above the limit; for a cylinder or a sphere no condition is stated.
-- *undecided*: neither (the planner found nothing, and eq. 2 holds).
+  samples (every 5 ms) see a force held above the limit; for a cylinder or a sphere eq. 2 is not stated.
+  Second necessary condition, for every shape (:func:`reach_ok`): *the fingers reach the object*. The rollout
+  of the largest command (+1 from the first step, held; the episode's delay, slew limit, stiffness error and
+  calibration error included) is the fastest and furthest closing any schedule can produce, if the fingers'
+  closing is monotone in the field (the surrogate's rest angle grows with the field) and a step has the
+  largest overshoot; if no finger touches the object at any force check of that rollout, no schedule can
+  hold it (a hold needs friction, friction needs contact). Small spheres (diameter ≲ 16.6 mm) are out of reach.
+- *undecided*: neither (the planner found nothing, eq. 2 holds and the object is within reach).
 
 **Coulomb heuristic** (:func:`feasibility`, the earlier label, kept as a cheap reference). Two fingers pinch
 an object of mass m with friction μ; while the gripper accelerates upward with a, 2μN ≥ m(g + a), so
@@ -37,9 +43,14 @@ from a release step. Fast search first, per ramp and release offset: bisection f
 does not drop the object (more field grips harder), then upward to the first success; where a level crushes
 before any succeeds, ``refine`` levels between it and the level below. If that fails everywhere, the whole
 grid (0.20…1.00 in 0.05) and its refinements for the first ramp (10 steps) and release at the phase start
-(this catches non-monotone outcomes). The first successful
+(this catches non-monotone outcomes). If every family fails, the closed-loop controllers ``witnesses`` (the
+shipped grip controller, the scripted one) are run from the same state, and the actions of a successful run
+are the witness (a closed-loop controller adapts its field to what it sees, which no single open-loop family
+here does; with the sim-to-real options on it sees their noise and latency). The first successful
 rollout is the plan; the executed episode is that rollout. With the sim-to-real options on, the rollouts
 include them (delay, slew, stiffness error, shape; noise and latency do not affect an open-loop schedule).
+Witnesses make the label depend on the shipped controller's file: a better controller can only move episodes
+from undecided to feasible.
 """
 from __future__ import annotations
 
@@ -151,10 +162,30 @@ def hold_limit_ok(params, env) -> bool:
     return 2.0 * params.friction * params.force_limit_N > params.mass_kg * g_eff
 
 
+def reach_ok(env) -> bool:
+    """The reach condition (module doc): True if the fingers touch the object (a normal force > 0 at any force
+    check) in the rollout of the largest command (+1 every step) from the env's current (reset) state. The env's
+    state is restored."""
+    u = env.unwrapped
+    snap = u.get_state()
+    try:
+        a = np.array([1.0], dtype=np.float32)
+        for _ in range(u.n_steps - u._k):
+            _, _, terminated, truncated, info = u.step(a)
+            if info["max_normal_N"] > 0.0:
+                return True
+            if terminated or truncated:
+                return False
+        return False
+    finally:
+        u.set_state(snap)
+
+
 @dataclass(frozen=True)
 class EpisodeLabel:
     label: str              # "feasible", "infeasible" or "undecided" (LABELS)
-    reason: str             # "planned" (a schedule succeeded in simulation), "hold" (eq. 2 fails), "no schedule found"
+    reason: str             # "planned" (a schedule succeeded in simulation), "hold" (eq. 2 fails), "reach" (the
+    #                         largest field does not touch the object, reach_ok), "no schedule found"
     coulomb: Feasibility    # the necessary-condition heuristic of eq. (1) (:func:`feasibility`), for reference
     rollouts: int = 0       # planner rollouts spent
 
@@ -163,12 +194,15 @@ def label_episode(env, oracle=None, force_map=None):
     """(EpisodeLabel, planned actions or None) for the episode the env is at (just after ``reset``).
 
     *feasible*: the oracle's planner found a field schedule within the rules that succeeds in simulation (a
-    sufficient condition: that schedule is a witness); *infeasible*: the necessary condition eq. (2) fails
-    (:func:`hold_limit_ok`); *undecided*: neither. The env is left in the state it was given."""
+    sufficient condition: that schedule is a witness); *infeasible*: a necessary condition fails, eq. (2)
+    (:func:`hold_limit_ok`) or the reach (:func:`reach_ok`, one rollout); *undecided*: neither. The env is left in
+    the state it was given."""
     u = env.unwrapped
     coul = feasibility(u.params, u, force_map or force_map_for(u))
     if not hold_limit_ok(u.params, u):
         return EpisodeLabel("infeasible", "hold", coul), None
+    if not reach_ok(u):
+        return EpisodeLabel("infeasible", "reach", coul, 1), None
     oracle = OracleController() if oracle is None else oracle
     n0 = oracle.rollouts
     actions, found = oracle.plan(u)
@@ -182,10 +216,12 @@ class OracleController:
     ``ramp_steps``: the closing ramps tried (one schedule family each); ``release_offsets``: release steps
     before the release phase; ``refine``: levels tried between a dropping and a crushing grid level;
     ``exhaustive``: after the fast search fails, roll out the whole grid for the first ramp and release offset
-    (catches non-monotone outcomes)."""
+    (catches non-monotone outcomes); ``witnesses``: then run these observation-only controllers (names of
+    :func:`~.baselines.load_policy`) from the same state: a successful run's actions are a witness too."""
 
     def __init__(self, levels=None, ramp_steps=(10, 20), release_command: float = -0.3,
-                 release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True):
+                 release_offsets=(0, 4), refine: int = 8, exhaustive: bool = True,
+                 witnesses=("shipped", "scripted")):
         self.levels = np.round(np.arange(0.20, 1.001, 0.05), 4) if levels is None else np.asarray(levels, float)
         ramps = (ramp_steps,) if np.ndim(ramp_steps) == 0 else tuple(ramp_steps)
         if not ramps or any(int(r) != r or r < 1 for r in ramps):
@@ -193,6 +229,7 @@ class OracleController:
         self.ramps, self.release_command = tuple(int(r) for r in ramps), float(release_command)
         self.release_offsets = tuple(int(o) for o in release_offsets)
         self.refine, self.exhaustive = int(refine), bool(exhaustive)
+        self.witnesses = tuple(witnesses)
         self.discrete = False
         self.rollouts = 0
         self.found = False
@@ -286,10 +323,39 @@ class OracleController:
                 if level is not None:
                     self.plan_key = (level, off, ramp)
                     return self._actions(u, level, off, ramp), True
+            for name, pol in self._witness_policies():
+                u.set_state(snap)
+                acts = self._policy_rollout(u, pol)
+                if acts is not None:
+                    self.plan_key = ("witness", name)
+                    return acts, True
         finally:
             u.set_state(snap)
         self.plan_key = None
         return self._actions(u, 0.5, 0), False
+
+    def _witness_policies(self):
+        """The closed-loop controllers tried after the open-loop families (``witnesses``): name, policy."""
+        out = []
+        for name in self.witnesses:
+            from .baselines import load_policy
+
+            out.append((name, load_policy(name)))
+        return out
+
+    def _policy_rollout(self, env, policy):
+        """Run an observation-only policy from the env's state (it sees :attr:`GraspEnv.last_obs` first); its
+        actions if the episode succeeds, else None. Replayed open loop from the same state they give the same
+        episode (the dynamics do not depend on what the policy observed)."""
+        self.rollouts += 1
+        policy.reset(env, None)
+        obs, acts = env.last_obs, []
+        while True:
+            a = float(np.asarray(policy(obs), dtype=np.float64).reshape(-1)[0])
+            acts.append(a)
+            obs, _, terminated, truncated, info = env.step(np.array([a], dtype=np.float32))
+            if terminated or truncated:
+                return acts if info.get("is_success", False) else None
 
     # ------------------------------------------------------------------ policy protocol
     def reset(self, env, seed=None):

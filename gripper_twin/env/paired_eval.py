@@ -2,10 +2,10 @@
 
 ``python -m gripper_twin.env.paired_eval --out DIR [--episodes 1000] [--sim-to-real]`` runs, per chunk of
 ``--chunk`` seeds from 10⁶, the oracle (with its three-class labels, :func:`gripper_twin.env.oracle.label_episode`),
-the shipped CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
+the shipped grip controller (``shipped``, :mod:`.grip_control`), the CEM policy (``trained``), the scripted controller and the slip controller (``slip``) on the same seeds, writing one JSON per policy and
 chunk (:meth:`EvalResult.per_episode`). :func:`combine` reads the chunks complete for every policy and reports
-each policy's success ± binomial SE, its success on the planner-feasible episodes, and its paired difference
-to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
+each policy's success ± binomial SE, its success on the planner-feasible episodes, its ratio to the oracle's
+success (± the paired delta-method SE), and its paired difference to the oracle (:func:`gripper_twin.env.compare.paired_difference`), as the README's table.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import numpy as np
 
 from .compare import paired_difference
 
-POLICIES = ("oracle", "trained", "scripted", "slip")
+POLICIES = ("oracle", "shipped", "trained", "scripted", "slip")
 
 
 def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = False, seed: int = 1_000_000,
@@ -39,8 +39,69 @@ def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = 
             res = evaluate(load_policy(name), episodes=n, seed=s0, env_kwargs=kw,
                            label="planner" if name == "oracle" else "coulomb")
             tmp = f.with_name(f.name + ".tmp")
-            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real}))
+            extra = {"reach_checked": True, "witness_checked": True} if name == "oracle" else {}
+            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real, **extra}))
             os.replace(tmp, f)
+
+
+def relabel_witness(out, witnesses=("shipped", "scripted")) -> int:
+    """Oracle chunks written before the planner's closed-loop witnesses (:class:`~.oracle.OracleController`
+    ``witnesses``): their undecided episodes on which one of those policies succeeded in its own chunk become
+    feasible, and the oracle's success there True. The same as a fresh run: the planner runs the witnesses from
+    the reset state, where each sees the observation the evaluation's reset returned, so its run is the
+    evaluated episode, and the oracle executes the first successful one. Needs the policies' chunks; returns
+    the number of relabelled episodes."""
+    out, n = Path(out), 0
+    for f in sorted(out.glob("oracle_*.json")):
+        d = json.loads(f.read_text())
+        if d.get("witness_checked"):
+            continue
+        s0 = f.stem.split("_")[-1]
+        wf = [out / f"{w}_{s0}.json" for w in witnesses]
+        if not all(x.exists() for x in wf):
+            continue
+        ws = [json.loads(x.read_text()) for x in wf]
+        for i, (s, lab) in enumerate(zip(d["seed"], d["label"])):
+            if lab == "undecided" and any(w["seed"][i] == s and w["success"][i] for w in ws):
+                d["label"][i], d["success"][i] = "feasible", True
+                n += 1
+        d["witness_checked"] = True
+        tmp = f.with_name(f.name + ".tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, f)
+    return n
+
+
+def relabel_reach(out, sim_to_real: bool = False) -> int:
+    """Oracle chunks written before the reach condition (:func:`gripper_twin.env.oracle.reach_ok`) existed: its
+    one rollout on their undecided episodes, relabelled infeasible where it fails. The result equals a fresh run
+    (the condition is checked only where the planner found nothing, and an episode out of reach has no
+    witness). Returns the number of relabelled episodes."""
+    import gymnasium as gym
+
+    from . import register_envs
+    from .grasp import SIM_TO_REAL
+    from .oracle import reach_ok
+
+    register_envs()
+    env = gym.make("GripperTwin/Grasp-v0", randomize=True, **(dict(randomization=SIM_TO_REAL) if sim_to_real else {}))
+    n = 0
+    for f in sorted(Path(out).glob("oracle_*.json")):
+        d = json.loads(f.read_text())
+        if d.get("reach_checked"):
+            continue
+        for i, (s, lab) in enumerate(zip(d["seed"], d["label"])):
+            if lab == "undecided":
+                env.reset(seed=s)
+                if not reach_ok(env):
+                    d["label"][i] = "infeasible"
+                    n += 1
+        d["reach_checked"] = True
+        tmp = f.with_name(f.name + ".tmp")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, f)
+    env.close()
+    return n
 
 
 def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
@@ -73,8 +134,12 @@ def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
         a = np.array(per[n]["success"], bool)
         p, pf = float(a.mean()), float(a[feas].mean()) if feas.any() else float("nan")
         d = paired_difference(a, o)
+        po = float(o.mean())
+        ratio = p / po if po > 0 else float("nan")
+        # delta method, paired: R − R̂ ≈ mean(a_i − R̂ o_i) / p_o, so SE(R̂) = std(a_i − R̂ o_i) / (√N p_o)
+        ratio_se = float(np.std(a - ratio * o) / (np.sqrt(N) * po)) if po > 0 else float("nan")
         res[n] = {"success": p, "se": se(p, N), "success_feasible": pf, "se_feasible": se(pf, int(feas.sum())),
-                  "ratio_to_oracle": p / float(o.mean()) if o.any() else float("nan"),
+                  "ratio_to_oracle": ratio, "ratio_se": ratio_se,
                   "paired_minus_oracle": d.difference, "paired_se": d.standard_error}
     return res
 
@@ -86,10 +151,19 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--sim-to-real", action="store_true")
     ap.add_argument("--combine-only", action="store_true")
+    ap.add_argument("--relabel-witness", action="store_true",
+                    help="apply the closed-loop witnesses to oracle chunks written before them (needs the "
+                         "shipped and scripted chunks)")
+    ap.add_argument("--relabel-reach", action="store_true",
+                    help="apply the reach condition to oracle chunks written before it (their undecided episodes)")
     ap.add_argument("--from-seed", type=int, default=0, help="combine only the chunks from this seed on")
     ap.add_argument("--policies", default=",".join(POLICIES), help="comma-separated (default: all four)")
     a = ap.parse_args(argv)
     pol = tuple(p.strip() for p in a.policies.split(","))
+    if a.relabel_reach:
+        print(f"relabelled {relabel_reach(a.out, a.sim_to_real)} undecided episodes infeasible (out of reach)")
+    if a.relabel_witness:
+        print(f"relabelled {relabel_witness(a.out)} undecided episodes feasible (a controller's run is a witness)")
     if not a.combine_only:
         run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, policies=pol)
     print(json.dumps(combine(a.out, pol, a.from_seed), indent=1))
