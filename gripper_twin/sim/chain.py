@@ -25,9 +25,20 @@ from scipy.interpolate import CubicSpline
 
 @dataclass(frozen=True)
 class ChainLayout:
+    """Hinges at the material arc lengths ``hinge_s``; ``lengths`` (N values, h) the segments' physical lengths
+    (None: L/N and L/(2N) for the last, the undeformed finger's), see :func:`fitted_lengths`."""
+
     N: int
     length: float     # L / h
     y_axis: float     # neutral axis height / h
+    lengths: tuple | None = None
+
+    def __post_init__(self):
+        if self.lengths is not None:
+            v = tuple(float(x) for x in self.lengths)
+            if len(v) != self.N or not all(x > 0.0 for x in v):
+                raise ValueError(f"ChainLayout lengths: expected {self.N} positive values, got {self.lengths!r}")
+            object.__setattr__(self, "lengths", v)
 
     @property
     def l(self) -> float:
@@ -39,9 +50,14 @@ class ChainLayout:
 
     @property
     def seg_len(self) -> np.ndarray:
+        if self.lengths is not None:
+            return np.array(self.lengths)
         s = np.full(self.N, self.l)
         s[-1] = 0.5 * self.l
         return s
+
+    def with_lengths(self, lengths) -> "ChainLayout":
+        return ChainLayout(self.N, self.length, self.y_axis, None if lengths is None else tuple(lengths))
 
     @property
     def stub_len(self) -> float:
@@ -102,10 +118,34 @@ class CentrelineFit:
             cur = cur + self._lens[j] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
         return np.stack(phis, axis=-1)
 
+    def chord_lengths(self, centreline, tip) -> np.ndarray:
+        """(N,) distances the segments of :meth:`segment_angles` would need to reach the FE's axis points exactly:
+        from the stub's end to hinge 2's point, then between the FE's points (the end face's for the last)."""
+        p = np.asarray(self.axis_points(centreline, tip))
+        lay = self.layout
+        start = np.array([lay.hinge_s[0], lay.y_axis])
+        q = np.vstack([start, p[1:]])
+        return np.linalg.norm(np.diff(q, axis=0), axis=1)
+
     def rest_angles(self, centreline, tip) -> np.ndarray:
         """(..., N) joint angles q_j = φ_j − φ_{j−1} (φ_0 = 0: the clamp stub)."""
         phi = self.segment_angles(centreline, tip)
         return np.diff(phi, axis=-1, prepend=0.0)
+
+
+def fitted_lengths(layout: ChainLayout, centreline_x, centreline, tip) -> ChainLayout:
+    """The layout with its segments as long as the FE's axis chords of one (the programmed, field-off) shape.
+
+    The programmed finger's axis line (y = y_a, in the NiTi) is not the undeformed length: it is stretched by the
+    retained phase strain by 0.15–0.24 % between the hinges and the first chord (from the rigid stub's end to the
+    second hinge's point, which the clamp's deflection lifts 0.035 h) is 1.2 % longer than l, the last one 0.66 %
+    shorter (paper finger, N = 8). With segments of the undeformed lengths the chain's hinges fell 0.015–0.028 h
+    short of the FE's points and its inner tip corner 0.12 mm behind the FE's (≈ 0.05 N, 15 % of the FE contact
+    force over the tip at 22 kA/m, :mod:`gripper_twin.sim.contact_validation`). With these lengths the chain passes
+    through every FE axis point but the first at that shape; at other fields the chords change by < 0.15 %
+    (measured 0 → 178 kA/m), so the same lengths are kept for every field."""
+    fit = CentrelineFit(layout, centreline_x)
+    return layout.with_lengths(fit.chord_lengths(centreline, tip))
 
 
 def kinematics(layout: ChainLayout, q: np.ndarray):

@@ -46,6 +46,8 @@ FIELD_AXIS = np.array([1.0, 0.0, 0.0])        # the closing direction: a field a
 CONTYPE_FINGER, CONAFFINITY_FINGER = 1, 0
 CONTYPE_OBJECT, CONAFFINITY_OBJECT = 0, 1
 TIP_PAD_RADIUS = 0.1   # fingertip pad radius / h
+PAD_INSET = 1.0 / math.sqrt(2.0)  # pad centre inset from the inner corner along each face / radius: on the bisector
+END_FACE_DEPTH = float(__import__("os").environ.get("GT_EF", "0.5"))   # end-face collision box's depth along the finger / h
 OBJECT_CONDIM = 3
 
 
@@ -76,7 +78,8 @@ class Scene:
         return {"design": self.design.to_dict(), "gap_m": self.gap_m, "base_pos": self.base_pos.tolist(),
                 "object_pos": None if self.object_pos is None else self.object_pos.tolist(),
                 "finger_origin": {k: v.tolist() for k, v in self.finger_origin.items()},
-                "layout": {"N": self.layout.N, "length": self.layout.length, "y_axis": self.layout.y_axis},
+                "layout": {"N": self.layout.N, "length": self.layout.length, "y_axis": self.layout.y_axis,
+                           "lengths": None if self.layout.lengths is None else list(self.layout.lengths)},
                 "surrogate_path": self.surrogate_path,
                 "magnetization_sign": MAGNETIZATION_SIGN, "field_axis": FIELD_AXIS.tolist()}
 
@@ -116,7 +119,7 @@ def programmed_corner(layout: ChainLayout, fit, slice_, H: float = 0.0):
 def build_scene(design: GripperDesign | None = None, surrogate=None) -> Scene:
     """Resolve the geometry (gap, object position) with the surrogate's programmed shape, generate the MJCF."""
     from ..surrogate import Surrogate, load
-    from .chain import CentrelineFit
+    from .chain import CentrelineFit, fitted_lengths
 
     design = design or GripperDesign()
     if surrogate is None:
@@ -125,9 +128,10 @@ def build_scene(design: GripperDesign | None = None, surrogate=None) -> Scene:
     check_against_table(design, table)
     fd = table.spec.design
     layout = ChainLayout(design.segments, fd.length, neutral_axis(fd))
+    sl = surrogate.slice(design.H_program, design.retention)
+    layout = fitted_lengths(layout, table.centreline_x, sl.centreline(0.0, clamp=True), sl.tip(0.0, clamp=True))
     fit = CentrelineFit(layout, table.centreline_x)
     h = design.finger.thickness_m
-    sl = surrogate.slice(design.H_program, design.retention)
     corner = programmed_corner(layout, fit, sl, 0.0)         # (x, y) in h, finger frame
     ob = design.object
     if design.gap_m is not None:
@@ -213,8 +217,14 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
             # (MAE-side) edge of the end face; a box corner on a face is fragile in MuJoCo's box-box collider
             # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked)
             r = TIP_PAD_RADIUS * h
+            c = r * PAD_INSET
             out.append(f'{ind2}<geom name="{F}_tip_pad" class="mae" type="capsule" size="{_f([r, w / 2])}" '
-                       f'pos="{_f([lens[j] - r, h - ya - r, 0])}" mass="0"/>')
+                       f'pos="{_f([lens[j] - c, h - ya - c, 0])}" mass="0"/>')
+            if END_FACE_DEPTH > 0:
+                t = min(END_FACE_DEPTH * h, lens[j])
+                top = h - ya - c
+                out.append(f'{ind2}<geom name="{F}_tip_face" class="mae" size="{_f([t / 2, (top + ya) / 2, w / 2])}" '
+                           f'pos="{_f([lens[j] - t / 2, (top - ya) / 2, 0])}" mass="0"/>')
         closes.append(f"{ind}</body>")
         ind = ind2
     out.extend(reversed(closes))
@@ -356,7 +366,8 @@ def load_scene(path) -> Scene:
                              "generate it with gripper_twin.sim.mjcf.build_scene(...).write(path)")
     design = GripperDesign.from_dict(meta["design"])
     lay = meta["layout"]
-    return Scene(xml=xml, design=design, layout=ChainLayout(int(lay["N"]), float(lay["length"]), float(lay["y_axis"])),
+    return Scene(xml=xml, design=design, layout=ChainLayout(int(lay["N"]), float(lay["length"]), float(lay["y_axis"]),
+                                                       lay.get("lengths")),
                  gap_m=float(meta["gap_m"]), base_pos=np.array(meta["base_pos"]),
                  object_pos=None if meta["object_pos"] is None else np.array(meta["object_pos"]),
                  finger_origin={k: np.array(v) for k, v in meta["finger_origin"].items()},
