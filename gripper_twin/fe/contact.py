@@ -51,9 +51,24 @@ LOBATTO = {
 }
 
 
+MAX_POINTS = 33
+
+
+def _lobatto(n: int):
+    """The n-point Gauss–Lobatto rule on [−1, 1]: the ends and the roots of P'_{n−1}, weights 2/(n(n−1)P_{n−1}²)."""
+    if n in LOBATTO:
+        return np.asarray(LOBATTO[n][0]), np.asarray(LOBATTO[n][1])
+    from numpy.polynomial import legendre as leg
+
+    c = np.zeros(n)
+    c[-1] = 1.0                                   # P_{n−1}
+    x = np.concatenate([[-1.0], np.sort(leg.legroots(leg.legder(c)).real), [1.0]])
+    return x, 2.0 / (n * (n - 1) * leg.legval(x, c) ** 2)
+
+
 def lobatto_facet_rule(n: int):
     """(points (1, n), weights (n,)) of the n-point Gauss–Lobatto rule on the reference facet [0, 1]."""
-    x, w = LOBATTO[n]
+    x, w = _lobatto(n)
     return 0.5 * (np.asarray(x)[None, :] + 1.0), 0.5 * np.asarray(w)
 
 
@@ -79,8 +94,8 @@ class ContactSettings:
         check_range("contact tol (penetration, h)", self.tol, 0.0, 1.0, lo_open=True)
         check_range("friction coefficient mu", self.mu, 0.0, 100.0)
         check_range("max_uzawa", self.max_uzawa, 1, 1000)
-        if self.points not in LOBATTO:
-            raise ParameterError(f"contact points per facet = {self.points!r}; allowed: {sorted(LOBATTO)}")
+        if int(self.points) != self.points or not 3 <= self.points <= MAX_POINTS:
+            raise ParameterError(f"contact points per facet = {self.points!r}; allowed: an integer in [3, {MAX_POINTS}]")
         faces = (self.faces,) if isinstance(self.faces, str) else tuple(self.faces)
         if not faces or any(f not in FACES for f in faces):
             raise ParameterError(f"contact faces = {self.faces!r}; allowed: a non-empty subset of {FACES}")

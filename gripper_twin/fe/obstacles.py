@@ -49,13 +49,20 @@ class Circle:
 @dataclass(frozen=True)
 class Rectangle:
     """A box / plate seen end-on: centre (cx, cy), half sizes (a along its own x, b along its own y), rotated by
-    ``angle`` (radians, counter-clockwise) about its centre."""
+    ``angle`` (radians, counter-clockwise) about its centre; ``edge_radius`` rounds its edges (0: sharp).
+
+    A rounded box is the set within ``edge_radius`` of the rectangle shrunk by it (g = g_inner − r), so its normal
+    turns continuously round an edge. A sharp edge is a singular limit for the soft face: frictionless, the
+    corner's normal cone spans 90°, and the face points that dig in take the normal of whichever face their
+    penetration happens to be nearer, so the resultant's direction (and size) is set by the tolerance-scale
+    penetration pattern (:mod:`gripper_twin.sim.contact_validation`: a box edge at mid-finger)."""
 
     cx: float
     cy: float
     a: float
     b: float
     angle: float = 0.0
+    edge_radius: float = 0.0
 
     def __post_init__(self):
         check_range("rectangle half size a", self.a, 0.0, 1e6, lo_open=True)
@@ -63,13 +70,15 @@ class Rectangle:
         check_range("rectangle angle", self.angle, -2 * math.pi, 2 * math.pi, unit="rad")
         for nm in ("cx", "cy"):
             check_range(f"rectangle {nm}", getattr(self, nm), -1e6, 1e6)
+        check_range("rectangle edge radius", self.edge_radius, 0.0, min(self.a, self.b), hi_open=True)
 
     def gap(self, x: np.ndarray):
         c, s = math.cos(self.angle), math.sin(self.angle)
         R = np.array([[c, -s], [s, c]])           # local → frame
         q = (x - np.array([self.cx, self.cy])) @ R  # frame → local: q = Rᵀ (x − c)
         sg = np.where(q >= 0.0, 1.0, -1.0)
-        d = np.abs(q) - np.array([self.a, self.b])  # > 0: outside that slab
+        re = self.edge_radius
+        d = np.abs(q) - np.array([self.a - re, self.b - re])  # > 0: outside that slab (of the inner rectangle)
         dpos = np.maximum(d, 0.0)
         out = np.linalg.norm(dpos, axis=-1)
         outside = out > 0.0
@@ -78,7 +87,7 @@ class Rectangle:
         n_in = np.stack([np.where(face_x, sg[..., 0], 0.0), np.where(face_x, 0.0, sg[..., 1])], axis=-1)
         n_out = sg * dpos / np.maximum(out, 1e-300)[..., None]
         nl = np.where(outside[..., None], n_out, n_in)
-        g = np.where(outside, out, np.maximum(d[..., 0], d[..., 1]))
+        g = np.where(outside, out, np.maximum(d[..., 0], d[..., 1])) - re
         corner = (d[..., 0] > 0.0) & (d[..., 1] > 0.0)
         Hl = np.where(corner[..., None, None],
                       (np.eye(2) - nl[..., :, None] * nl[..., None, :]) / np.maximum(out, 1e-300)[..., None, None], 0.0)

@@ -41,6 +41,10 @@ SHAPES = ("cylinder", "box")
 PLACES = ("tip", "mid")
 DEFAULT_SIZES_MM = (5.0, 10.0, 20.0, 40.0)
 DEFAULT_FIELDS_KA_M = (22.0, 45.0, 90.0, 134.0, 178.0)
+#: the MuJoCo object's mass (gravity off: it sets only how stiff its holding weld is, MuJoCo's constraint impedance
+#: scaling with the body's mass). At 10 g the weld gave way by 1.2 mm under the 5 mm cylinder's end-face push at the
+#: tip (the two fingers' axial pushes add up there instead of cancelling), the FE's obstacle being fixed
+VALIDATION_OBJECT_KG = 1.0
 
 
 @dataclass(frozen=True)
@@ -193,7 +197,7 @@ def mujoco_placement(case: ContactCase, obstacle, design: GripperDesign) -> tupl
     D = case.size_mm * 1e-3
     length = 3.0 * design.finger.width_m           # longer than the finger is wide: a line contact over its width
     size = (D, length) if case.shape == "cylinder" else (D, length, D)
-    return gap, ObjectSpec(shape=case.shape, size_m=size, mass_kg=0.01, friction=0.0, position_m=pos)
+    return gap, ObjectSpec(shape=case.shape, size_m=size, mass_kg=VALIDATION_OBJECT_KG, friction=0.0, position_m=pos)
 
 
 def _contact_s(sim, geom: int, p_world: np.ndarray) -> float:

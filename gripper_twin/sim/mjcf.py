@@ -47,7 +47,7 @@ CONTYPE_FINGER, CONAFFINITY_FINGER = 1, 0
 CONTYPE_OBJECT, CONAFFINITY_OBJECT = 0, 1
 TIP_PAD_RADIUS = 0.1   # fingertip pad radius / h
 PAD_INSET = 1.0 / math.sqrt(2.0)  # pad centre inset from the inner corner along each face / radius: on the bisector
-END_FACE_DEPTH = float(__import__("os").environ.get("GT_EF", "0.5"))   # end-face collision box's depth along the finger / h
+END_FACE_DEPTH = 0.5  # depth (along the finger, / h) of the last segment's end-face collision box
 OBJECT_CONDIM = 3
 
 
@@ -215,7 +215,13 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
             out.append(f'{ind2}<site name="{F}_corner" pos="{_f([lens[j], h - ya, 0])}" size="{_f(h / 20)}" rgba="1 0.8 0 1"/>')
             # fingertip pad: the last segment collides through a capsule along the width that rounds the inner
             # (MAE-side) edge of the end face; a box corner on a face is fragile in MuJoCo's box-box collider
-            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked)
+            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). Its centre lies
+            # on the corner's bisector at r/√2 from both faces, so its surface passes through the FE's sharp
+            # corner where the normal bisects it (the programmed tip face is turned 39°, contact normals 39–47°:
+            # within 0.03 r of the corner). Inset by r from both faces, as before, it rounded the corner off by
+            # r(sin φ + cos φ − 1) ≈ 0.2 mm toward an object over the tip, 8–13 % of the FE's force at 22 kA/m.
+            # Below it an end-face box (NiTi outer face up to the pad's centre, END_FACE_DEPTH deep) makes the end
+            # face collide, as the FE's does; the rest of the last segment collides only through the pad.
             r = TIP_PAD_RADIUS * h
             c = r * PAD_INSET
             out.append(f'{ind2}<geom name="{F}_tip_pad" class="mae" type="capsule" size="{_f([r, w / 2])}" '
