@@ -49,12 +49,15 @@ class ChainLayout:
         return (np.arange(self.N) + 0.5) * self.l
 
     @property
-    def seg_len(self) -> np.ndarray:
-        if self.lengths is not None:
-            return np.array(self.lengths)
+    def nominal_len(self) -> np.ndarray:
+        """(N,) the segments' material lengths (L/N, L/(2N) for the last): what their mass is."""
         s = np.full(self.N, self.l)
         s[-1] = 0.5 * self.l
         return s
+
+    @property
+    def seg_len(self) -> np.ndarray:
+        return self.nominal_len if self.lengths is None else np.array(self.lengths)
 
     def with_lengths(self, lengths) -> "ChainLayout":
         return ChainLayout(self.N, self.length, self.y_axis, None if lengths is None else tuple(lengths))

@@ -45,8 +45,7 @@ FIELD_AXIS = np.array([1.0, 0.0, 0.0])        # the closing direction: a field a
 
 CONTYPE_FINGER, CONAFFINITY_FINGER = 1, 0
 CONTYPE_OBJECT, CONAFFINITY_OBJECT = 0, 1
-TIP_PAD_RADIUS = 0.1   # fingertip pad radius / h
-PAD_INSET = 1.0 / math.sqrt(2.0)  # pad centre inset from the inner corner along each face / radius: on the bisector
+TIP_PAD_RADIUS = 0.03  # fingertip pad radius / h (0.1 before: it rounded the corner off by 0.2 mm, see _finger_xml)
 END_FACE_DEPTH = 0.5  # depth (along the finger, / h) of the last segment's end-face collision box
 OBJECT_CONDIM = 3
 
@@ -184,18 +183,21 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
     out = [f'{indent}<body name="{F}_root" pos="{_f(origin)}" quat="{_quat(FINGER_AXES[F])}">']
     i2 = indent + "  "
 
-    def layers(length, x0, y0, name, collide=True):
+    def layers(length, x0, y0, name, collide=True, material_length=None):
         # boxes of one segment: NiTi from y = 0 to hN, MAE from hN to h (finger frame), y measured from the
-        # segment frame's origin on the neutral axis (y0 = −ya) ...
+        # segment frame's origin on the neutral axis (y0 = −ya) ...; a segment fitted longer than its material
+        # (chain.fitted_lengths: the programmed NiTi is stretched) keeps the material's mass
         g = []
+        ml = length if material_length is None else material_length
         if hN > 0:
             g.append(f'<geom name="{name}_niti" class="niti" size="{_f([length / 2, hN / 2, w / 2])}" '
-                     f'pos="{_f([x0 + length / 2, y0 + hN / 2, 0])}"/>')
+                     f'pos="{_f([x0 + length / 2, y0 + hN / 2, 0])}" mass="{_f(fs.density_niti * ml * hN * w)}"/>')
         nc = "" if collide else ' contype="0" conaffinity="0"'
         g.append(f'<geom name="{name}_mae" class="mae" size="{_f([length / 2, (h - hN) / 2, w / 2])}" '
-                 f'pos="{_f([x0 + length / 2, y0 + (h + hN) / 2, 0])}"{nc}/>')
+                 f'pos="{_f([x0 + length / 2, y0 + (h + hN) / 2, 0])}" mass="{_f(fs.density_mae * ml * (h - hN) * w)}"{nc}/>')
         return g
 
+    mat = lay.nominal_len * h
     for g in layers(stub, 0.0, 0.0, f"{F}_stub"):
         out.append(i2 + g)
     ind = i2
@@ -208,27 +210,27 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
         jattr = "" if jv is None else (f' springref="{_f(jv[0][j])}" stiffness="{_f(jv[1][j])}" '
                                        f'damping="{_f(jv[2][j])}"')
         out.append(f'{ind2}<joint name="{F}_j{j + 1}" class="finger_hinge"{jattr}/>')
-        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1):
+        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1, material_length=mat[j]):
             out.append(ind2 + g)
         if j == lay.N - 1:
             out.append(f'{ind2}<site name="{F}_tip" pos="{_f([lens[j], h / 2 - ya, 0])}" size="{_f(h / 10)}" rgba="0 0.6 1 1"/>')
             out.append(f'{ind2}<site name="{F}_corner" pos="{_f([lens[j], h - ya, 0])}" size="{_f(h / 20)}" rgba="1 0.8 0 1"/>')
             # fingertip pad: the last segment collides through a capsule along the width that rounds the inner
             # (MAE-side) edge of the end face; a box corner on a face is fragile in MuJoCo's box-box collider
-            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). Its centre lies
-            # on the corner's bisector at r/√2 from both faces, so its surface passes through the FE's sharp
-            # corner where the normal bisects it (the programmed tip face is turned 39°, contact normals 39–47°:
-            # within 0.03 r of the corner). Inset by r from both faces, as before, it rounded the corner off by
-            # r(sin φ + cos φ − 1) ≈ 0.2 mm toward an object over the tip, 8–13 % of the FE's force at 22 kA/m.
-            # Below it an end-face box (NiTi outer face up to the pad's centre, END_FACE_DEPTH deep) makes the end
-            # face collide, as the FE's does; the rest of the last segment collides only through the pad.
+            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). A rounding of
+            # radius r loses r(sin φ + cos φ − 1) toward an object over the tip (φ: the tip face's turn, 39° when
+            # programmed): 0.2 mm at r = 0.1 h, 8–16 % of the FE's sharp-corner force at 22 kA/m
+            # (sim.contact_validation); 0.06 mm at r = 0.03 h. (A pad of 0.1 h centred on the corner's bisector,
+            # through the corner, matched the force as well but changed the guarded first contact of
+            # envs/fragile_object.toml: peak 0.318 N over its 0.3 N limit.) Below it an end-face box (the NiTi
+            # outer face up to the pad's centre, END_FACE_DEPTH deep) makes the end face collide, as the FE's
+            # does; the rest of the last segment collides only through the pad.
             r = TIP_PAD_RADIUS * h
-            c = r * PAD_INSET
             out.append(f'{ind2}<geom name="{F}_tip_pad" class="mae" type="capsule" size="{_f([r, w / 2])}" '
-                       f'pos="{_f([lens[j] - c, h - ya - c, 0])}" mass="0"/>')
+                       f'pos="{_f([lens[j] - r, h - ya - r, 0])}" mass="0"/>')
             if END_FACE_DEPTH > 0:
                 t = min(END_FACE_DEPTH * h, lens[j])
-                top = h - ya - c
+                top = h - ya - r
                 out.append(f'{ind2}<geom name="{F}_tip_face" class="mae" size="{_f([t / 2, (top + ya) / 2, w / 2])}" '
                            f'pos="{_f([lens[j] - t / 2, (top - ya) / 2, 0])}" mass="0"/>')
         closes.append(f"{ind}</body>")
