@@ -45,7 +45,8 @@ FIELD_AXIS = np.array([1.0, 0.0, 0.0])        # the closing direction: a field a
 
 CONTYPE_FINGER, CONAFFINITY_FINGER = 1, 0
 CONTYPE_OBJECT, CONAFFINITY_OBJECT = 0, 1
-TIP_PAD_RADIUS = 0.03  # fingertip pad radius / h (0.1 before: it rounded the corner off by 0.2 mm, see _finger_xml)
+TIP_PAD_RADIUS = 0.1   # fingertip pad radius / h
+PAD_INSET = 0.8        # the pad centre's distance from the end face and from the MAE face / its radius (see _finger_xml)
 END_FACE_DEPTH = 0.5  # depth (along the finger, / h) of the last segment's end-face collision box
 OBJECT_CONDIM = 3
 
@@ -217,20 +218,23 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
             out.append(f'{ind2}<site name="{F}_corner" pos="{_f([lens[j], h - ya, 0])}" size="{_f(h / 20)}" rgba="1 0.8 0 1"/>')
             # fingertip pad: the last segment collides through a capsule along the width that rounds the inner
             # (MAE-side) edge of the end face; a box corner on a face is fragile in MuJoCo's box-box collider
-            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). A rounding of
-            # radius r loses r(sin φ + cos φ − 1) toward an object over the tip (φ: the tip face's turn, 39° when
-            # programmed): 0.2 mm at r = 0.1 h, 8–16 % of the FE's sharp-corner force at 22 kA/m
-            # (sim.contact_validation); 0.06 mm at r = 0.03 h. (A pad of 0.1 h centred on the corner's bisector,
-            # through the corner, matched the force as well but changed the guarded first contact of
-            # envs/fragile_object.toml: peak 0.318 N over its 0.3 N limit.) Below it an end-face box (the NiTi
-            # outer face up to the pad's centre, END_FACE_DEPTH deep) makes the end face collide, as the FE's
-            # does; the rest of the last segment collides only through the pad.
+            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). Toward an
+            # object over the tip (the tip face turned by φ, 39° when programmed) a pad inset c from both faces
+            # loses r − c(sin φ + cos φ) against the FE's sharp corner: 0.2 mm for c = r (tangent to both faces,
+            # as before; 8–16 % of the FE force at 22 kA/m, sim.contact_validation), 0.06 mm for c = 0.8 r, which
+            # stands out 0.02 h from both faces. Tried: c = r/√2 (surface through the corner) and c = 0.75 r
+            # matched the force too but changed the guarded first contact of envs/fragile_object.toml (peak 0.318
+            # / 0.307 N over its 0.3 N limit, the sphere dropped); r = 0.03 h (tangent) let the 20 mm cylinder of
+            # tests/test_sim_grasp.py roll out (slip 3–7 mm). Below the pad an end-face box (the NiTi outer face up
+            # to the pad's centre, END_FACE_DEPTH deep) makes the end face collide, as the FE's does; the rest of
+            # the last segment collides only through the pad.
             r = TIP_PAD_RADIUS * h
+            c = PAD_INSET * r
             out.append(f'{ind2}<geom name="{F}_tip_pad" class="mae" type="capsule" size="{_f([r, w / 2])}" '
-                       f'pos="{_f([lens[j] - r, h - ya - r, 0])}" mass="0"/>')
+                       f'pos="{_f([lens[j] - c, h - ya - c, 0])}" mass="0"/>')
             if END_FACE_DEPTH > 0:
                 t = min(END_FACE_DEPTH * h, lens[j])
-                top = h - ya - r
+                top = h - ya - c
                 out.append(f'{ind2}<geom name="{F}_tip_face" class="mae" size="{_f([t / 2, (top + ya) / 2, w / 2])}" '
                            f'pos="{_f([lens[j] - t / 2, (top - ya) / 2, 0])}" mass="0"/>')
         closes.append(f"{ind}</body>")
