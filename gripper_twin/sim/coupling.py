@@ -96,7 +96,7 @@ import warnings
 import numpy as np
 
 from ..errors import ParameterError
-from .chain import (CentrelineFit, stiffness_calibrated,
+from .chain import (CentrelineFit, fitted_lengths, stiffness_calibrated,
                     stiffness_field_response, tip_jacobian_batch)
 from .mjcf import FIELD_AXIS, FINGER_AXES, MAGNETIZATION_SIGN, Scene
 
@@ -133,6 +133,7 @@ class SurrogateCoupling:
         self.fingers = tuple(d.fingers)
         self.jid, self.qadr, self.dadr, self.h_sign = {}, {}, {}, {}
         N = self.layout.N
+        self._length_slots = _length_slots(model, self.fingers, N, d.finger.thickness_m, scene.layout)
         for F in self.fingers:
             ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{F}_j{j + 1}") for j in range(N)]
             if min(ids) < 0:
@@ -168,6 +169,7 @@ class SurrogateCoupling:
         """
         self.slice = self.sur.slice(H_program, retention)
         self.H_program, self.retention = float(H_program), float(retention)
+        self._set_lengths()
         self._ev0 = self.slice.n_evaluations
         self.H = None
         self._omega_ref = None
@@ -184,6 +186,27 @@ class SurrogateCoupling:
             self._rows = np.concatenate([q, k * self.k_scale], axis=1)
             self._ksum = k.sum(axis=1).tolist()
         self.n_evaluations = self.slice.n_evaluations - self._ev0
+
+    def _set_lengths(self):
+        """Segments as long as this programmed state's FE axis chords (:func:`~.chain.fitted_lengths`; the
+        nominal ones for a straight, unprogrammed finger): the chain layout, its fit and the model's segment
+        offsets (``body_pos``) and the last segment's pad, end-face box and tip sites (``geom_pos``, ``site_pos``).
+        The boxes keep the lengths the scene was built with (they differ by < 1.3 %: 0.08 mm)."""
+        sl = self.slice
+        lay = fitted_lengths(self.scene.layout, self.sur.table.centreline_x, sl.centreline(0.0, clamp=True),
+                             sl.tip(0.0, clamp=True))
+        self.layout = lay
+        self.fit = CentrelineFit(lay, self.sur.table.centreline_x)
+        h = self.scene.design.finger.thickness_m
+        lens = lay.seg_len * h
+        m = self.model
+        for bodies, geoms, sites in self._length_slots.values():
+            for j, b in enumerate(bodies):           # seg2..segN: offset along the previous segment
+                m.body_pos[b, 0] = lens[j]
+            for g, dx in geoms:                      # at the end of the last segment (dx from its end)
+                m.geom_pos[g, 0] = lens[-1] + dx
+            for sid, dx in sites:
+                m.site_pos[sid, 0] = lens[-1] + dx
 
     @property
     def field_range(self) -> tuple[float, float]:
@@ -361,6 +384,24 @@ class SurrogateCoupling:
                 "update_time_s": self.update_time_s, "clipped_stiffness_values": self.n_clipped,
                 "calibration_failed_fields": self.n_calibration_failed,
                 "stiffness_mode": self.mode}
+
+
+def _length_slots(model, fingers, N: int, h: float, layout) -> dict:
+    """Per finger: the body ids of seg2..segN, and (id, x offset from the last segment's end in m) of the geoms
+    and sites placed relative to that end (pad, end-face box, tip and corner sites), read from the model."""
+    import mujoco
+
+    end = layout.seg_len[-1] * h
+    out = {}
+    for F in fingers:
+        bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{F}_seg{j + 1}") for j in range(1, N)]
+        geoms = [(g, float(model.geom_pos[g, 0]) - end) for g in
+                 (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{F}_{nm}") for nm in ("tip_pad", "tip_face"))
+                 if g >= 0]
+        sites = [(i, float(model.site_pos[i, 0]) - end) for i in
+                 (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{F}_{nm}") for nm in ("tip", "corner")) if i >= 0]
+        out[F] = ([b for b in bodies if b >= 0], geoms, sites)
+    return out
 
 
 def _as_slice(idx: np.ndarray):
