@@ -36,7 +36,8 @@ def test_circle_gap_normal_curvature():
     assert np.allclose(H[2], (np.eye(2) - np.outer([0.6, 0.8], [0.6, 0.8])) / 5.0)
 
 
-@pytest.mark.parametrize("ob", [Rectangle(0.5, -0.2, 1.0, 0.4, 0.3), Circle(0.1, 0.2, 0.7)])
+@pytest.mark.parametrize("ob", [Rectangle(0.5, -0.2, 1.0, 0.4, 0.3), Circle(0.1, 0.2, 0.7),
+                                Rectangle(0.5, -0.2, 1.0, 0.4, 0.3, edge_radius=0.25)])
 def test_normal_and_curvature_are_gradients(ob):
     rng = np.random.default_rng(1)
     x = rng.uniform(-3, 3, (40, 2))
@@ -70,6 +71,31 @@ def test_box_corner_distance_and_si_constructors():
         circle_mm(-1.0, (0.0, 0.0))
     with pytest.raises(ParameterError, match="friction coefficient mu"):
         ContactSettings(mu=-0.1)
+
+
+def test_rounded_box_is_the_inner_box_grown_by_its_edge_radius():
+    """Closed form: beyond a corner the gap is the distance to the arc's centre minus r, radial normal, curvature
+    1/distance; over a face it is the sharp box's; a radius of half the short side or more is refused."""
+    r = Rectangle(0.0, 0.0, 1.0, 0.5, edge_radius=0.2)
+    g, n, H = r.gap(np.array([[0.8 + 0.6, 0.3 + 0.8], [0.0, 0.7], [1.3, 0.0]]))
+    assert np.allclose(g, [1.0 - 0.2, 0.2, 0.3])
+    assert np.allclose(n, [[0.6, 0.8], [0, 1], [1, 0]])
+    assert np.allclose(H[0], (np.eye(2) - np.outer([0.6, 0.8], [0.6, 0.8])) / 1.0)
+    with pytest.raises(ParameterError, match="edge radius"):
+        Rectangle(0.0, 0.0, 1.0, 0.5, edge_radius=0.5)
+
+
+@pytest.mark.parametrize("n", [3, 5, 6, 9, 17, 33])
+def test_lobatto_rules_of_any_order_are_exact_to_degree_2n_minus_3(n):
+    from gripper_twin.fe.contact import lobatto_facet_rule
+
+    x, w = lobatto_facet_rule(n)
+    x = x[0]
+    assert x[0] == 0.0 and x[-1] == 1.0 and np.all(np.diff(x) > 0)
+    for k in range(2 * n - 2):                       # ∫_0^1 x^k dx = 1/(k + 1)
+        assert (w * x ** k).sum() == pytest.approx(1.0 / (k + 1), rel=1e-12, abs=1e-14)
+    with pytest.raises(ParameterError, match="points per facet"):
+        ContactSettings(points=2)
 
 
 # ---------------------------------------------------------------- consistent tangent

@@ -30,16 +30,19 @@ def fe(sur):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case,fields", [(ContactCase("cylinder", 20.0, "mid"), (22.0, 90.0, 134.0)),
-                                         (ContactCase("box", 20.0, "tip"), (90.0, 134.0))])
+                                         (ContactCase("box", 20.0, "tip"), (22.0, 90.0, 134.0)),
+                                         (ContactCase("cylinder", 10.0, "tip"), (22.0, 45.0))])
 def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case, fields):
     """At mid-finger and 22 kA/m the chain must start from the FE's deflection at its first hinge
     (sim.chain.CentrelineFit.segment_angles): with chords between the FE's axis points MuJoCo's face lay 0.17 mm
-    behind the FE's and the force was 22 % low."""
+    behind the FE's and the force was 22 % low. Over the tip at 22 kA/m the segments must be as long as the
+    programmed FE axis chords (sim.chain.fitted_lengths) and the fingertip pad must not round the corner off by
+    0.2 mm (sim.mjcf): with neither the box and the cylinder read 16 % and 12 % low."""
     rows = validate_contact(sur, GripperDesign(), [case], fields, fe=fe)
     seg = rows[0]["segment_mm"]
     assert seg == pytest.approx(50.0 / 8)
     for r in rows:
-        assert r["fe_N"] > 0.5 and r["fe_penetration_mm"] <= 5e-3 + 1e-9, r   # in contact, tolerance 1e-3 h met
+        assert r["fe_N"] > 0.25 and r["fe_penetration_mm"] <= 5e-3 + 1e-9, r  # in contact, tolerance 1e-3 h met
         assert abs(r["error"]) <= FORCE_TARGET, r
         assert abs(r["ds_mm"]) <= seg, r
         # the two mirror-image fingers push alike, so the weld holding the object carries (almost) nothing

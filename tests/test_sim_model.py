@@ -9,8 +9,8 @@ import pytest
 
 from gripper_twin.errors import ParameterError
 from gripper_twin.sim import FingerSpec, GripperDesign, ObjectSpec
-from gripper_twin.sim.chain import (ChainLayout, CentrelineFit, compliance, kinematics, stiffness_calibrated,
-                                   stiffness_tip_rotation, tip_jacobian, tip_jacobian_batch)
+from gripper_twin.sim.chain import (ChainLayout, CentrelineFit, compliance, fitted_lengths, kinematics,
+                                   stiffness_calibrated, stiffness_tip_rotation, tip_jacobian, tip_jacobian_batch)
 from gripper_twin.sim.mjcf import FINGER_AXES, MAGNETIZATION_SIGN, build_scene, load_scene
 from sim_support import tiny_sur  # noqa: F401  (fixture: tiny FE surrogate, built once)
 
@@ -112,6 +112,35 @@ def test_chain_fits_a_circular_arc_and_has_exact_rotational_compliance():
     # straight chain, midpoint hinges: C_yy = L³/(3EI)(1 − 1/(4N²)) with EI = L/C_θθ
     EI = L / 3.0
     assert C[1, 1] == pytest.approx(L ** 3 / (3 * EI) * (1 - 1 / (4 * N * N)), rel=1e-12)
+
+
+def test_fitted_lengths_put_every_hinge_but_the_first_on_the_fe_axis():
+    """chain.fitted_lengths: with segments as long as the FE's axis chords (aimed from the chain's own hinges), the
+    chain's hinges 2..N and its end reach the FE's axis points exactly (axis_points, independent of the lengths);
+    a straight finger keeps the nominal lengths; a stretched axis (uniform strain ε) gives lengths (1 + ε)·l."""
+    L, N, ya = 10.0, 8, 0.05
+    lay = ChainLayout(N, L, ya)
+    xc = np.linspace(0, L, 41)
+    kappa, eps = 0.08, 0.002
+    s = xc * (1 + eps)                                   # the axis line stretched by ε, bent into a circle
+    ax = np.stack([np.sin(kappa * s) / kappa, ya + (1 - np.cos(kappa * s)) / kappa], 1)
+    th = kappa * s
+    mid = ax + np.stack([-np.sin(th), np.cos(th)], 1) * (0.5 - ya)
+    cl = mid - np.stack([xc, np.full_like(xc, 0.5)], 1)
+    tip = np.array([cl[-1, 0], cl[-1, 1], th[-1]])
+    fl = fitted_lengths(lay, xc, cl, tip)
+    fit = CentrelineFit(fl, xc)
+    p = fit.axis_points(cl, tip)
+    hinges, _, phi = kinematics(fl, fit.rest_angles(cl, tip))
+    end = hinges[-1] + fl.seg_len[-1] * np.array([np.cos(phi), np.sin(phi)])
+    assert np.allclose(np.vstack([hinges[1:], end]), p[1:], atol=1e-12)
+    # chords of a circle: 2 sin(κ l'/2)/κ for the stretched arc l' (the first from the stub's end, which is off it)
+    lp = lay.nominal_len[1:] * (1 + eps)
+    assert np.allclose(fl.seg_len[1:], 2 * np.sin(kappa * lp / 2) / kappa, rtol=2e-3)
+    straight = fitted_lengths(lay, xc, np.zeros((xc.size, 2)), np.zeros(3))
+    assert np.allclose(straight.seg_len, lay.nominal_len, rtol=1e-12)
+    with pytest.raises(ValueError, match="lengths"):
+        ChainLayout(N, L, ya, (1.0,) * (N - 1))
 
 
 def test_calibrated_stiffness_recovers_an_end_load_profile():
