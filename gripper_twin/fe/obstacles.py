@@ -98,7 +98,8 @@ class Rectangle:
     def describe(self, scales: Scales = PAPER_SCALES) -> str:
         return (f"box {scales.length_to_mm(2 * self.a):.3g} x {scales.length_to_mm(2 * self.b):.3g} mm at "
                 f"({scales.length_to_mm(self.cx):.3g}, {scales.length_to_mm(self.cy):.3g}) mm, "
-                f"angle {math.degrees(self.angle):.3g} deg")
+                f"angle {math.degrees(self.angle):.3g} deg"
+                + (f", edges rounded to {scales.length_to_mm(self.edge_radius):.3g} mm" if self.edge_radius else ""))
 
 
 def circle_mm(diameter_mm: float, at_mm: tuple[float, float], scales: Scales = PAPER_SCALES) -> Circle:
