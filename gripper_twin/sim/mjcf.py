@@ -46,6 +46,8 @@ FIELD_AXIS = np.array([1.0, 0.0, 0.0])        # the closing direction: a field a
 CONTYPE_FINGER, CONAFFINITY_FINGER = 1, 0
 CONTYPE_OBJECT, CONAFFINITY_OBJECT = 0, 1
 TIP_PAD_RADIUS = 0.1   # fingertip pad radius / h
+PAD_INSET = 0.8        # the pad centre's distance from the end face and from the MAE face / its radius (see _finger_xml)
+END_FACE_DEPTH = 0.5  # depth (along the finger, / h) of the last segment's end-face collision box
 OBJECT_CONDIM = 3
 
 
@@ -76,7 +78,8 @@ class Scene:
         return {"design": self.design.to_dict(), "gap_m": self.gap_m, "base_pos": self.base_pos.tolist(),
                 "object_pos": None if self.object_pos is None else self.object_pos.tolist(),
                 "finger_origin": {k: v.tolist() for k, v in self.finger_origin.items()},
-                "layout": {"N": self.layout.N, "length": self.layout.length, "y_axis": self.layout.y_axis},
+                "layout": {"N": self.layout.N, "length": self.layout.length, "y_axis": self.layout.y_axis,
+                           "lengths": None if self.layout.lengths is None else list(self.layout.lengths)},
                 "surrogate_path": self.surrogate_path,
                 "magnetization_sign": MAGNETIZATION_SIGN, "field_axis": FIELD_AXIS.tolist()}
 
@@ -116,7 +119,7 @@ def programmed_corner(layout: ChainLayout, fit, slice_, H: float = 0.0):
 def build_scene(design: GripperDesign | None = None, surrogate=None) -> Scene:
     """Resolve the geometry (gap, object position) with the surrogate's programmed shape, generate the MJCF."""
     from ..surrogate import Surrogate, load
-    from .chain import CentrelineFit
+    from .chain import CentrelineFit, fitted_lengths
 
     design = design or GripperDesign()
     if surrogate is None:
@@ -125,9 +128,10 @@ def build_scene(design: GripperDesign | None = None, surrogate=None) -> Scene:
     check_against_table(design, table)
     fd = table.spec.design
     layout = ChainLayout(design.segments, fd.length, neutral_axis(fd))
+    sl = surrogate.slice(design.H_program, design.retention)
+    layout = fitted_lengths(layout, table.centreline_x, sl.centreline(0.0, clamp=True), sl.tip(0.0, clamp=True))
     fit = CentrelineFit(layout, table.centreline_x)
     h = design.finger.thickness_m
-    sl = surrogate.slice(design.H_program, design.retention)
     corner = programmed_corner(layout, fit, sl, 0.0)         # (x, y) in h, finger frame
     ob = design.object
     if design.gap_m is not None:
@@ -180,18 +184,21 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
     out = [f'{indent}<body name="{F}_root" pos="{_f(origin)}" quat="{_quat(FINGER_AXES[F])}">']
     i2 = indent + "  "
 
-    def layers(length, x0, y0, name, collide=True):
+    def layers(length, x0, y0, name, collide=True, material_length=None):
         # boxes of one segment: NiTi from y = 0 to hN, MAE from hN to h (finger frame), y measured from the
-        # segment frame's origin on the neutral axis (y0 = −ya) ...
+        # segment frame's origin on the neutral axis (y0 = −ya) ...; a segment fitted longer than its material
+        # (chain.fitted_lengths: the programmed NiTi is stretched) keeps the material's mass
         g = []
+        ml = length if material_length is None else material_length
         if hN > 0:
             g.append(f'<geom name="{name}_niti" class="niti" size="{_f([length / 2, hN / 2, w / 2])}" '
-                     f'pos="{_f([x0 + length / 2, y0 + hN / 2, 0])}"/>')
+                     f'pos="{_f([x0 + length / 2, y0 + hN / 2, 0])}" mass="{_f(fs.density_niti * ml * hN * w)}"/>')
         nc = "" if collide else ' contype="0" conaffinity="0"'
         g.append(f'<geom name="{name}_mae" class="mae" size="{_f([length / 2, (h - hN) / 2, w / 2])}" '
-                 f'pos="{_f([x0 + length / 2, y0 + (h + hN) / 2, 0])}"{nc}/>')
+                 f'pos="{_f([x0 + length / 2, y0 + (h + hN) / 2, 0])}" mass="{_f(fs.density_mae * ml * (h - hN) * w)}"{nc}/>')
         return g
 
+    mat = lay.nominal_len * h
     for g in layers(stub, 0.0, 0.0, f"{F}_stub"):
         out.append(i2 + g)
     ind = i2
@@ -204,17 +211,32 @@ def _finger_xml(scene: Scene, F: str, indent: str) -> str:
         jattr = "" if jv is None else (f' springref="{_f(jv[0][j])}" stiffness="{_f(jv[1][j])}" '
                                        f'damping="{_f(jv[2][j])}"')
         out.append(f'{ind2}<joint name="{F}_j{j + 1}" class="finger_hinge"{jattr}/>')
-        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1):
+        for g in layers(lens[j], 0.0, -ya, f"{F}_seg{j + 1}", collide=j < lay.N - 1, material_length=mat[j]):
             out.append(ind2 + g)
         if j == lay.N - 1:
             out.append(f'{ind2}<site name="{F}_tip" pos="{_f([lens[j], h / 2 - ya, 0])}" size="{_f(h / 10)}" rgba="0 0.6 1 1"/>')
             out.append(f'{ind2}<site name="{F}_corner" pos="{_f([lens[j], h - ya, 0])}" size="{_f(h / 20)}" rgba="1 0.8 0 1"/>')
             # fingertip pad: the last segment collides through a capsule along the width that rounds the inner
             # (MAE-side) edge of the end face; a box corner on a face is fragile in MuJoCo's box-box collider
-            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked)
+            # (the contact is lost for a step, then found 0.5 mm deep, and the object is kicked). Toward an
+            # object over the tip (the tip face turned by φ, 39° when programmed) a pad inset c from both faces
+            # loses r − c(sin φ + cos φ) against the FE's sharp corner: 0.2 mm for c = r (tangent to both faces,
+            # as before; 8–16 % of the FE force at 22 kA/m, sim.contact_validation), 0.06 mm for c = 0.8 r, which
+            # stands out 0.02 h from both faces. Tried: c = r/√2 (surface through the corner) and c = 0.75 r
+            # matched the force too but changed the guarded first contact of envs/fragile_object.toml (peak 0.318
+            # / 0.307 N over its 0.3 N limit, the sphere dropped); r = 0.03 h (tangent) let the 20 mm cylinder of
+            # tests/test_sim_grasp.py roll out (slip 3–7 mm). Below the pad an end-face box (the NiTi outer face up
+            # to the pad's centre, END_FACE_DEPTH deep) makes the end face collide, as the FE's does; the rest of
+            # the last segment collides only through the pad.
             r = TIP_PAD_RADIUS * h
+            c = PAD_INSET * r
             out.append(f'{ind2}<geom name="{F}_tip_pad" class="mae" type="capsule" size="{_f([r, w / 2])}" '
-                       f'pos="{_f([lens[j] - r, h - ya - r, 0])}" mass="0"/>')
+                       f'pos="{_f([lens[j] - c, h - ya - c, 0])}" mass="0"/>')
+            if END_FACE_DEPTH > 0:
+                t = min(END_FACE_DEPTH * h, lens[j])
+                top = h - ya - c
+                out.append(f'{ind2}<geom name="{F}_tip_face" class="mae" size="{_f([t / 2, (top + ya) / 2, w / 2])}" '
+                           f'pos="{_f([lens[j] - t / 2, (top - ya) / 2, 0])}" mass="0"/>')
         closes.append(f"{ind}</body>")
         ind = ind2
     out.extend(reversed(closes))
@@ -356,7 +378,8 @@ def load_scene(path) -> Scene:
                              "generate it with gripper_twin.sim.mjcf.build_scene(...).write(path)")
     design = GripperDesign.from_dict(meta["design"])
     lay = meta["layout"]
-    return Scene(xml=xml, design=design, layout=ChainLayout(int(lay["N"]), float(lay["length"]), float(lay["y_axis"])),
+    return Scene(xml=xml, design=design, layout=ChainLayout(int(lay["N"]), float(lay["length"]), float(lay["y_axis"]),
+                                                       lay.get("lengths")),
                  gap_m=float(meta["gap_m"]), base_pos=np.array(meta["base_pos"]),
                  object_pos=None if meta["object_pos"] is None else np.array(meta["object_pos"]),
                  finger_origin={k: np.array(v) for k, v in meta["finger_origin"].items()},
