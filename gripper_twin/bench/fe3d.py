@@ -20,19 +20,17 @@ All with one BLAS thread (SolverSettings.threads = 1). Timings depend on the mac
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
-import os
 import time
 
-import numpy as np
 
 from ..fe import Cantilever, Geometry, MAEParams, Model, Program, Segment, SolverSettings, paper_program
 from ..fe.analytic import mae_young_poisson
 from ..fe.finger3d import Finger3D
 from ..fe.program import LoadState
+from .parts import run_part
 
 
 def _paper(mesh, element="hex2", steps=10, field_steps=2, width=2.0, side_uz=False):
@@ -267,19 +265,7 @@ PARTS = {"paper": paper, "elements": elements, "elements_reduced": lambda log=pr
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d")
-    p.add_argument("part", choices=sorted(PARTS))
-    p.add_argument("--json")
-    a = p.parse_args(argv)
-    t0 = time.perf_counter()
-    out = PARTS[a.part](log=lambda *x: print(*x, flush=True))
-    out["total_wall_s"] = time.perf_counter() - t0
-    out["load_average"] = os.getloadavg()
-    if a.json:
-        from pathlib import Path
-
-        from ..io import atomic_write_text, json_default
-        atomic_write_text(Path(a.json), json.dumps(out, indent=1, default=json_default))
+    out = run_part("python -m gripper_twin.bench.fe3d", PARTS, argv)
     print(json.dumps({k: v for k, v in out.items() if k != "rows"}, default=str)[:2000])
 
 

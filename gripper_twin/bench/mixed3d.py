@@ -14,9 +14,6 @@ Both formulations of a part run back to back in one process, one BLAS thread: co
 """
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import time
 
 import numpy as np
@@ -26,6 +23,7 @@ from ..fe.analytic import mae_young_poisson
 from ..fe.finger3d import Finger3D
 from ..fe.program import LoadState
 from .fe3d import REFERENCE_PAPER_W2, sweep
+from .parts import run_part
 
 LAM = 1000.0
 
@@ -94,19 +92,7 @@ PARTS = {"beam": beam, "pressure": pressure, "svk": svk}
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.mixed3d")
-    p.add_argument("part", choices=sorted(PARTS))
-    p.add_argument("--json")
-    a = p.parse_args(argv)
-    t0 = time.perf_counter()
-    out = PARTS[a.part](log=lambda *x: print(*x, flush=True))
-    out["total_wall_s"] = time.perf_counter() - t0
-    out["load_average"] = os.getloadavg()
-    if a.json:
-        from pathlib import Path
-
-        from ..io import atomic_write_text, json_default
-        atomic_write_text(Path(a.json), json.dumps(out, indent=1, default=json_default))
+    run_part("python -m gripper_twin.bench.mixed3d", PARTS, argv)
 
 
 if __name__ == "__main__":

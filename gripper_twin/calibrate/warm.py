@@ -113,6 +113,13 @@ def step_states(result: ProgramResult) -> list[np.ndarray] | None:
     return [st.u for st in result.states]
 
 
+def _start(solver, program: Program):
+    """(wall clock, counter snapshot, initial state at the program's initial load) of a run."""
+    state = solver.initial_state()
+    state.load = program.initial
+    return time.perf_counter(), solver.counters.snapshot(), state
+
+
 def run_stepwise(solver, program: Program, guesses: list[np.ndarray]) -> ProgramResult | None:
     """Run ``program`` through its nominal load steps, each Newton started from ``guesses`` (one full dof vector
     per step, the previous parameter set's, :func:`step_states`); the states are kept. None if Newton fails at a
@@ -120,10 +127,7 @@ def run_stepwise(solver, program: Program, guesses: list[np.ndarray]) -> Program
     if len(guesses) != sum(seg.steps for seg in program.segments):
         raise ValueError(f"{len(guesses)} warm-start vectors for {sum(s.steps for s in program.segments)} steps")
     with thread_limit(solver.model.solver.threads):
-        t0 = time.perf_counter()
-        c0 = solver.counters.snapshot()
-        state = solver.initial_state()
-        state.load = program.initial
+        t0, c0, state = _start(solver, program)
         history, stages, states, reactions = [], {}, [], {}
         it = iter(guesses)
         for seg in program.segments:
@@ -164,10 +168,7 @@ def run_warm(solver, program: Program, guesses: list[np.ndarray]) -> tuple[Progr
     if len(guesses) != len(program.segments):
         raise ValueError(f"{len(guesses)} warm-start vectors for {len(program.segments)} segments")
     with thread_limit(solver.model.solver.threads):
-        t0 = time.perf_counter()
-        c0 = solver.counters.snapshot()
-        state = solver.initial_state()
-        state.load = program.initial
+        t0, c0, state = _start(solver, program)
         history, stages, states, reactions = [], {}, [], {}
         fallbacks = 0
         for seg, guess in zip(program.segments, guesses):
