@@ -64,7 +64,7 @@ class Finger3D(Cantilever):
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
                  side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None):
         self.model = model = model or Model()
-        s, geo, mae_p = model.solver, model.geometry, model.mae
+        s, geo = model.solver, model.geometry
         if geo.width is None:
             raise ParameterError("the 3-D finger needs a width: Geometry.width (in h) must be a number > 0 "
                                  "(None means plane strain: use the 2-D Cantilever, dimension = 2)")
@@ -207,11 +207,16 @@ class Finger3D(Cantilever):
         if self.g_niti.n_elements:
             laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
         if self.g_mae.n_elements:
-            law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
+            law = self.mae_elastic_law()
             magnet = (polar3d.PolarMagnet3(forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3),
                                            np.array([load.Hx, load.Hy, 0.0])) if mae_p.magnetization == "polar" else None)
             laws.append((self.g_mae, self.mixed or law, magnet))
         return laws
+
+    def mae_elastic_law(self):
+        """The MAE's hyperelastic law (displacement form): SVK or neo-Hooke of ``model.mae``."""
+        mae_p = self.model.mae
+        return forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
 
     def magnetic_force(self, load: LoadState) -> np.ndarray:
         """The dead magnetic load (``linear`` or ``zhao``) for the field of ``load``, per unit width."""
@@ -257,7 +262,6 @@ class Finger3D(Cantilever):
     # ------------------------------------------------------------------ stresses and fields
     def stress_fields(self, state: SolverState):
         out = {}
-        mae_p = self.model.mae
         if self.g_niti.n_elements:
             lam, G = niti.reuss_moduli(self.model.niti, state.niti.phi)
             Ee = self.niti_strain(state.u) - state.niti.e_ph
@@ -266,7 +270,7 @@ class Finger3D(Cantilever):
             out["niti_e_xx"] = state.niti.e_ph[..., 0]
         if self.g_mae.n_elements:
             k = forms3d.group_kinematics3(self.g_mae, state.u)
-            law = forms3d.Hooke3(mae_p.lam, mae_p.G) if mae_p.law == "svk" else forms3d.NeoHooke3(mae_p.lam, mae_p.G)
+            law = self.mae_elastic_law()
             S = self.mixed.second_piola(self.g_mae, k.F, k.detF) if self.mixed else forms3d.second_piola3(law, k)
             out["mae_sigma_i"] = niti.stress_intensity(to6(S))
         return out

@@ -539,6 +539,7 @@ class Cantilever:
         u[c.fixed] = (c.values + s * c.increment)[c.fixed]
         solver = self.linear_solver(c)
         complete = self.rotation_corrector(c)
+        complete = None if complete is None else self._timed_completion(complete)
         retract = None
         if predictor is None and st.predictor == "tangent" and self._converged_tangent.get(c.key):
             t1 = time.perf_counter()
@@ -546,9 +547,7 @@ class Cantilever:
             self.counters.timing["solve"] += time.perf_counter() - t1   # (its residual is timed as assembly)
             if up is not None:
                 if complete is not None:
-                    t1 = time.perf_counter()
                     cu = complete(u, up - u)
-                    self.counters.timing["rotation"] += time.perf_counter() - t1
                     if np.all(np.isfinite(cu)):
                         retract = cu[free]
                         u_plain = up.copy()
@@ -562,7 +561,7 @@ class Cantilever:
             lambda v, Kp: self.residual_and_tangent(v, laws, f_ext, None, True, noise_tangent=(Kp, scatter)))
         try:
             u, info = newton(u, free, assemble, solver, st, f_scale, upper=scatter.upper, counters=self.counters,
-                             complete=None if complete is None else self._timed_completion(complete), retract=retract,
+                             complete=complete, retract=retract,
                              residual_only=residual_only)
         except StepFailure:
             if complete is None:
