@@ -32,6 +32,7 @@ and what is allowed; unknown keys are refused with the nearest valid one; a quan
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import math
 import tomllib
@@ -516,4 +517,28 @@ def write_model_file(path, model: Model, scales: Scales, **kw) -> Path:
 
 
 __all__ = ["ModelFile", "load_model_file", "model_from_tables", "apply_overrides", "model_to_tables",
-           "model_file_text", "write_model_file", "niti_to_si", "PAPER_NITI_SI", "MODEL_KEYS", "NUMERIC_KEYS", "SCHEMA", "si_values"]
+           "model_file_text", "write_model_file", "niti_to_si", "PAPER_NITI_SI", "MODEL_KEYS", "NUMERIC_KEYS", "SCHEMA", "si_values",
+           "finger_mismatch"]
+
+
+# dimensionless model field -> the model-file key it comes from (for mismatch messages)
+_FILE_KEYS = {"geometry.length": "geometry.length_mm", "geometry.h_N": "geometry.niti_thickness_mm",
+              "mae.lam": "mae.lame_kPa", "mae.G": "mae.shear_modulus_kPa", "mae.Mr": "mae.remanent_magnetization_kA_m",
+              "mae.Mr_angle": "mae.magnetization_angle_deg", "mae.law": "mae.law",
+              "mae.magnetization": "mae.magnetization"}
+
+
+def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-6) -> str | None:
+    """The first model-file key where ``model`` (dimensionless) differs from a finger built for (h_N, length,
+    niti, mae) — e.g. a surrogate table's design — as ``"key (file a, built for b)"``; None if they agree."""
+    niti_keys = {f: k for k, (f, _, _) in _NITI.items()}
+    pairs = [("geometry.length", model.geometry.length, length), ("geometry.h_N", model.geometry.h_N, h_N)]
+    pairs += [(f"mae.{f.name}", getattr(model.mae, f.name), getattr(mae, f.name)) for f in dataclasses.fields(mae)]
+    pairs += [(f"niti.{f.name}", getattr(model.niti, f.name), getattr(niti, f.name)) for f in dataclasses.fields(niti)]
+    for k, a, b in pairs:
+        same = (math.isclose(a, b, rel_tol=rtol, abs_tol=1e-12) if isinstance(a, (int, float)) and isinstance(b, (int, float))
+                else a == b)
+        if not same:
+            key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
+            return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"
+    return None

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from gripper_twin.cli import build_parser, main
-from gripper_twin.cli.common import finger_mismatch, model_file_from_args
+from gripper_twin.cli.common import model_file_from_args
+from gripper_twin.model_file import finger_mismatch
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = str(REPO / "models" / "paper_finger" / "model.toml")

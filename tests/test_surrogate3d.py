@@ -85,7 +85,7 @@ def test_shipped_3d_table_is_the_model_files_finger_with_provenance(sur3):
     assert sur3.dimension == 3 and sur3.stiffness_basis == "total" and t.meta["stiffness_basis"] == "total"
     assert d.width == mf.model.geometry.width == pytest.approx(2.0)          # 10 mm = 2 h
     assert "K = K_per_width·w" in t.meta["units"]
-    from gripper_twin.cli.common import finger_mismatch
+    from gripper_twin.model_file import finger_mismatch
 
     assert finger_mismatch(mf.model, d.h_N, d.length, d.niti, d.mae) is None
     assert (d.mesh, d.steps, d.field_steps) == (mf.model.solver.mesh, mf.steps, mf.field_steps)

@@ -190,34 +190,6 @@ def finger_solver(model):
     return make(model)
 
 
-# dimensionless model field -> the model-file key it comes from (for mismatch messages)
-_FILE_KEYS = {"geometry.length": "geometry.length_mm", "geometry.h_N": "geometry.niti_thickness_mm",
-              "mae.lam": "mae.lame_kPa", "mae.G": "mae.shear_modulus_kPa", "mae.Mr": "mae.remanent_magnetization_kA_m",
-              "mae.Mr_angle": "mae.magnetization_angle_deg", "mae.law": "mae.law",
-              "mae.magnetization": "mae.magnetization"}
-
-
-def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-6) -> str | None:
-    """The first model-file key where ``model`` (dimensionless) differs from a finger built for (h_N, length,
-    niti, mae) — e.g. a surrogate table's design — as ``"key (file a, built for b)"``; None if they agree."""
-    import dataclasses
-    import math
-
-    from ..model_file import _NITI
-
-    niti_keys = {f: k for k, (f, _, _) in _NITI.items()}
-    pairs = [("geometry.length", model.geometry.length, length), ("geometry.h_N", model.geometry.h_N, h_N)]
-    pairs += [(f"mae.{f.name}", getattr(model.mae, f.name), getattr(mae, f.name)) for f in dataclasses.fields(mae)]
-    pairs += [(f"niti.{f.name}", getattr(model.niti, f.name), getattr(niti, f.name)) for f in dataclasses.fields(niti)]
-    for k, a, b in pairs:
-        same = (math.isclose(a, b, rel_tol=rtol, abs_tol=1e-12) if isinstance(a, (int, float)) and isinstance(b, (int, float))
-                else a == b)
-        if not same:
-            key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
-            return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"
-    return None
-
-
 def add_model_file_arg(p, what: str) -> None:
     """``--model FILE`` alone, for the stages built on a table or design made for one finger (``what``)."""
     p.add_argument("--model", default=None, metavar="FILE",
@@ -226,6 +198,8 @@ def add_model_file_arg(p, what: str) -> None:
 
 def table_mismatch(mf, design) -> str | None:
     """Where the model file ``mf`` differs from a surrogate table's finger ``design`` (a ``FingerDesign``), or None."""
+    from ..model_file import finger_mismatch
+
     return finger_mismatch(mf.model, design.h_N, design.length, design.niti, design.mae)
 
 

@@ -99,7 +99,8 @@ def _finger(args) -> dict:
                mesh=None, order=None, steps=None, field_steps=None, dimension=2)
     if args.model:
         from ..fe.params import MAEParams, NiTiParams
-        from .common import finger_mismatch, model_file_from_args
+        from ..model_file import finger_mismatch
+        from .common import model_file_from_args
 
         clash = [o for o, a in (("--thickness-mm", "thickness_mm"), ("--G-MPa", "G_MPa")) if getattr(args, a) is not None]
         if clash:

@@ -11,27 +11,22 @@ gripper without the CLI (the gymnasium env: ``gym.make("GripperTwin/Grasp-v0", m
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 from ..errors import ParameterError
 
 
 def _mismatch(model, table_design) -> str | None:
-    """The first dimensionless quantity where ``model`` is not the table's finger ``table_design``, or None."""
+    """The first quantity where ``model`` is not the table's finger ``table_design`` (its dimension, the width of a
+    3-D table, then :func:`gripper_twin.model_file.finger_mismatch`), or None."""
+    from ..model_file import finger_mismatch
+
     d = table_design
-    pairs = [("solver.dimension", model.solver.dimension, d.dimension),
-             ("geometry.length (l/h)", model.geometry.length, d.length), ("geometry.h_N", model.geometry.h_N, d.h_N)]
-    if d.dimension == 3:
-        pairs.append(("geometry.width (w/h)", model.geometry.width, d.width))
-    for rec, name in ((model.mae, "mae"), (model.niti, "niti")):
-        other = getattr(d, name)
-        pairs += [(f"{name}.{f.name}", getattr(rec, f.name), getattr(other, f.name)) for f in dataclasses.fields(rec)]
-    for key, a, b in pairs:
-        num = isinstance(a, (int, float)) and isinstance(b, (int, float))
-        if not (math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-12) if num else a == b):
-            return f"{key} (model file {a!r}, table {b!r})"
-    return None
+    if model.solver.dimension != d.dimension:
+        return f"solver.dimension (model file {model.solver.dimension!r}, table {d.dimension!r})"
+    if d.dimension == 3 and not math.isclose(model.geometry.width, d.width, rel_tol=1e-6, abs_tol=1e-12):
+        return f"geometry.width (w/h) (model file {model.geometry.width!r}, table {d.width!r})"
+    return finger_mismatch(model, d.h_N, d.length, d.niti, d.mae)
 
 
 def design_for_model_file(design, model_file):
