@@ -230,6 +230,7 @@ class OracleController:
         self.release_offsets = tuple(int(o) for o in release_offsets)
         self.refine, self.exhaustive = int(refine), bool(exhaustive)
         self.witnesses = tuple(witnesses)
+        self._witness_cache = None   # [(name, policy)], loaded at the first witness search
         self.discrete = False
         self.rollouts = 0
         self.found = False
@@ -335,13 +336,13 @@ class OracleController:
         return self._actions(u, 0.5, 0), False
 
     def _witness_policies(self):
-        """The closed-loop controllers tried after the open-loop families (``witnesses``): name, policy."""
-        out = []
-        for name in self.witnesses:
+        """The closed-loop controllers tried after the open-loop families (``witnesses``): name, policy (loaded
+        once per oracle; each rollout resets its policy)."""
+        if self._witness_cache is None:
             from .baselines import load_policy
 
-            out.append((name, load_policy(name)))
-        return out
+            self._witness_cache = [(name, load_policy(name)) for name in self.witnesses]
+        return self._witness_cache
 
     def _policy_rollout(self, env, policy):
         """Run an observation-only policy from the env's state (it sees :attr:`GraspEnv.last_obs` first); its
