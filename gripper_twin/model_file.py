@@ -518,7 +518,7 @@ def write_model_file(path, model: Model, scales: Scales, **kw) -> Path:
 
 __all__ = ["ModelFile", "load_model_file", "model_from_tables", "apply_overrides", "model_to_tables",
            "model_file_text", "write_model_file", "niti_to_si", "PAPER_NITI_SI", "MODEL_KEYS", "NUMERIC_KEYS", "SCHEMA", "si_values",
-           "finger_mismatch"]
+           "finger_mismatch", "field_differences"]
 
 
 # dimensionless model field -> the model-file key it comes from (for mismatch messages)
@@ -528,17 +528,30 @@ _FILE_KEYS = {"geometry.length": "geometry.length_mm", "geometry.h_N": "geometry
               "mae.magnetization": "mae.magnetization"}
 
 
+def field_differences(a, b, prefix: str, rtol: float = 1e-6, skip=()) -> list[tuple[str, object, object]]:
+    """(``prefix.field``, value of ``a``, value of ``b``) for every field of the dataclass ``a`` (not in ``skip``)
+    where ``b`` differs: numbers beyond ``rtol`` (absolute 1e-12), other values by equality."""
+    out = []
+    for f in dataclasses.fields(a):
+        if f.name in skip:
+            continue
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        num = isinstance(va, (int, float)) and isinstance(vb, (int, float))
+        if not (math.isclose(va, vb, rel_tol=rtol, abs_tol=1e-12) if num else va == vb):
+            out.append((f"{prefix}.{f.name}", va, vb))
+    return out
+
+
 def finger_mismatch(model, h_N: float, length: float, niti, mae, rtol: float = 1e-6) -> str | None:
     """The first model-file key where ``model`` (dimensionless) differs from a finger built for (h_N, length,
     niti, mae) — e.g. a surrogate table's design — as ``"key (file a, built for b)"``; None if they agree."""
     niti_keys = {f: k for k, (f, _, _) in _NITI.items()}
-    pairs = [("geometry.length", model.geometry.length, length), ("geometry.h_N", model.geometry.h_N, h_N)]
-    pairs += [(f"mae.{f.name}", getattr(model.mae, f.name), getattr(mae, f.name)) for f in dataclasses.fields(mae)]
-    pairs += [(f"niti.{f.name}", getattr(model.niti, f.name), getattr(niti, f.name)) for f in dataclasses.fields(niti)]
-    for k, a, b in pairs:
-        same = (math.isclose(a, b, rel_tol=rtol, abs_tol=1e-12) if isinstance(a, (int, float)) and isinstance(b, (int, float))
-                else a == b)
-        if not same:
-            key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
-            return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"
-    return None
+    diff = [(k, a, b) for k, a, b in (("geometry.length", model.geometry.length, length),
+                                      ("geometry.h_N", model.geometry.h_N, h_N))
+            if not math.isclose(a, b, rel_tol=rtol, abs_tol=1e-12)]
+    diff += field_differences(model.mae, mae, "mae", rtol) + field_differences(model.niti, niti, "niti", rtol)
+    if not diff:
+        return None
+    k, a, b = diff[0]
+    key = _FILE_KEYS.get(k) or (f"niti.{niti_keys[k[5:]]}" if k.startswith("niti.") and k[5:] in niti_keys else k)
+    return f"{key} (dimensionless {k}: model file {a!r}, built for {b!r})"

@@ -18,12 +18,10 @@ refusal is counted and its reason kept in :attr:`SurrogateForward.refusals`).
 """
 from __future__ import annotations
 
-import dataclasses
-import math
-
 import numpy as np
 
 from ..fe.program import THETA_HOT
+from ..model_file import field_differences
 from .forward import FD_STEP, ForwardModel, _values
 from .sensitivity import KINEMATIC
 
@@ -31,16 +29,8 @@ REL = 1e-6   # relative tolerance of "the same parameter as the table's"
 
 
 def _differences(a, b, prefix: str, skip=()) -> list[str]:
-    out = []
-    for f in dataclasses.fields(a):
-        if f.name in skip:
-            continue
-        va, vb = getattr(a, f.name), getattr(b, f.name)
-        same = (math.isclose(va, vb, rel_tol=REL, abs_tol=1e-12) if isinstance(va, float) and isinstance(vb, float)
-                else va == vb)
-        if not same:
-            out.append(f"{prefix}.{f.name} = {va!r} (table {vb!r})")
-    return out
+    """``"prefix.field = a (table b)"`` for each field of ``a`` that is not the table's ``b``."""
+    return [f"{k} = {va!r} (table {vb!r})" for k, va, vb in field_differences(a, b, prefix, REL, skip)]
 
 
 class SurrogateForward:
