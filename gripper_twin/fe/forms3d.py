@@ -57,6 +57,11 @@ def _dNW_cols(g: ElementGroup) -> np.ndarray:
     return _cached(g, "dNW_cols3", make)
 
 
+def _dNW_cols_abs(g: ElementGroup) -> np.ndarray:
+    """|W ∂_J N_a| (:func:`_dNW_cols`): the right factor of the residual's |terms|."""
+    return _cached(g, "dNW_cols3_abs", lambda: np.abs(_dNW_cols(g)))
+
+
 def _dNt(g: ElementGroup) -> np.ndarray:
     """(ne, nq, 3, nb): ∂_J N_a with the derivative index first (left-multiplied by F or F⁻ᵀ gives w, v)."""
     return _cached(g, "dNt3", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
@@ -229,7 +234,7 @@ def element_residual_tangent3(g: ElementGroup, k: Kinematics3, law, want_tangent
     re_abs = None
     if want_abs:
         Pabs = np.matmul(np.abs(k.F), np.abs(S))
-        cols_abs = _cached(g, "dNW_cols3_abs", lambda: np.abs(_dNW_cols(g)))
+        cols_abs = _dNW_cols_abs(g)
         re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m) * abs(scale)
     if not want_tangent:
         return (re, re_abs), None

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assembly import ElementGroup
+from .forms3d import _dNt, _dNW_cols, _dNW_cols_abs, _rows   # the residual's shared element factors
 from .kinematics import SYM6, green_lagrange3
 
 #: pressure spaces per element: discontinuous linear or constant
@@ -69,12 +70,6 @@ def pressure_shape(X: np.ndarray, space: str, simplex: bool = False) -> np.ndarr
     return np.hstack([one, lin])
 
 
-def _rows(P: np.ndarray) -> np.ndarray:
-    """(ne, nq, 3, 3) → (ne, 3, nq·3): rows i, columns (q, J)."""
-    ne, nq = P.shape[:2]
-    return P.transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3)
-
-
 def _cached(g: ElementGroup, name: str, make):
     key = "mixed3d:" + name
     if key not in g._cache:
@@ -82,24 +77,11 @@ def _cached(g: ElementGroup, name: str, make):
     return g._cache[key]
 
 
-def _dNW_cols(g):
-    """(ne, nq·3, nb): W ∂_J N_a, rows (q, J)."""
-    def make():
-        ne, nq, nb, d = g.dN.shape
-        return np.ascontiguousarray((g.dN * g.W[:, :, None, None]).transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
-    return _cached(g, "dNW_cols", make)
-
-
 def _dN_cols(g):
     def make():
         ne, nq, nb, d = g.dN.shape
         return np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
     return _cached(g, "dN_cols", make)
-
-
-def _dNt(g):
-    """(ne, nq, 3, nb): ∂_J N_a, derivative index first."""
-    return _cached(g, "dNt", lambda: np.ascontiguousarray(np.swapaxes(g.dN, -1, -2)))
 
 
 def _scalar_block(g, A):
@@ -219,7 +201,7 @@ class MixedNeoHooke3(MixedLaw):
         re_abs = None
         if want_abs:
             Pabs = G * np.abs(F) + (np.abs(phq) + G)[..., None, None] * np.abs(FinvT)
-            cols_abs = _cached(g, "dNW_cols_abs", lambda: np.abs(_dNW_cols(g)))
+            cols_abs = _dNW_cols_abs(g)
             re_abs = np.matmul(_rows(Pabs), cols_abs).reshape(ne, m)
         if not want_tangent:
             return (re, re_abs), None
@@ -280,7 +262,7 @@ class MixedSVK3(MixedLaw):
         re = np.matmul(_rows(np.matmul(F, S)), _dNW_cols(g)).reshape(ne, m)
         re_abs = None
         if want_abs:
-            cols_abs = _cached(g, "dNW_cols_abs", lambda: np.abs(_dNW_cols(g)))
+            cols_abs = _dNW_cols_abs(g)
             re_abs = np.matmul(_rows(np.matmul(np.abs(F), np.abs(S))), cols_abs).reshape(ne, m)
         if not want_tangent:
             return (re, re_abs), None
