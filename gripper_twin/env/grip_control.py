@@ -40,6 +40,7 @@ from ..errors import ParameterError, check_range
 
 OBS_NORMAL = slice(4, 6)
 OBS_OBJECT_Z, OBS_OBJECT_VZ, OBS_FIELD, OBS_BASE, OBS_TIME, OBS_LIMIT = 8, 11, 12, 13, 14, 15
+_MAX_DELAY = 10      # steps: a longer action delay is taken as 10 in the release timing
 
 
 @dataclass(frozen=True)
@@ -61,11 +62,13 @@ class GripParams:
     contact_N: float = 0.05         # force that marks first contact (N)
     release_command: float = -0.3
     touchdown_m: float = 3e-3
+    release_slew: float = 2.0       # field change per step assumed at release while no slew limit was seen
+    release_open: float = 1.0       # the grip counts as open below release_open × the command at first contact
 
     RANGES = {"fraction": (0.05, 0.95), "preclose": (0.0, 0.5), "approach_rate": (0.1, 50.0), "gain": (0.0, 100.0),
               "slip_gain": (0.0, 1e4), "s0": (0.0, 0.01), "smooth": (0.01, 1.0), "guard": (0.1, 1.0),
               "guard_gain": (0.0, 10.0), "ceiling": (0.1, 5.0), "max_boost": (0.0, 1.0), "contact_N": (0.0, 1.0), "lifted_m": (0.0, 0.03), "release_command": (-1.0, 0.0),
-              "touchdown_m": (0.0, 0.01)}
+              "touchdown_m": (0.0, 0.01), "release_slew": (0.01, 2.0), "release_open": (0.0, 1.5)}
 
     def check(self) -> "GripParams":
         for f in fields(self):
@@ -99,6 +102,35 @@ class GripController:
         self.u, self.slip = 0.0, 0.0
         self.u_contact, self.u_max, self.F_close, self.u_close = None, 1.0, 0.0, 0.0
         self.closing, self.s_peak = True, 0.0
+        self.duration, self.n_steps = sch.duration, max(1, int(round(sch.duration / self.dt)))
+        self.height = sch.height
+        self.sent = []                   # commands sent, per step
+        self.delay, self.slew = None, None   # estimated action delay (steps), field slew limit (per step)
+        self.a_prev = 0.0                # applied field command of the step before the last (entry 12)
+
+    def _identify(self, a: float) -> None:
+        """Action delay and slew limit from the applied command ``a`` (entry 12, exact) of the last step."""
+        k = len(self.sent) - 1           # a was applied in step k
+        if k < 0:
+            return
+        if self.delay is None:           # the first command is > 0: the applied one stays 0 for `delay` steps
+            if abs(a) > 1e-7 or k >= _MAX_DELAY:
+                self.delay = k
+        if self.delay is not None and k - self.delay >= 0:
+            target, step = self.sent[k - self.delay], abs(a - self.a_prev)
+            if abs(target - self.a_prev) > step + 1e-4 and step > 1e-4:     # the driver could not follow
+                self.slew = step if self.slew is None else max(self.slew, step)
+        self.a_prev = a
+
+    def _release_now(self, t: float, a: float, lag: float) -> bool:
+        """Lowering: release when the object is predicted within ``touchdown_m`` of the table by the time the
+        applied field (delayed, slew-limited) falls from ``a`` to ``release_open`` × the contact command."""
+        p = self.p
+        u_open = p.release_open * (self.u_contact if self.u_contact is not None else 0.0)
+        rate = self.slew if self.slew is not None else p.release_slew
+        n = (self.delay or 0) + int(np.ceil(max(a - u_open, 0.0) / rate - 1e-9))
+        k = int(round(t * self.n_steps))
+        return self.height((k + n) * self.dt) - lag < p.touchdown_m
 
     def __call__(self, obs):
         p = self.p
@@ -107,7 +139,10 @@ class GripController:
         t = float(obs[OBS_TIME])
         z_next = float(obs[OBS_OBJECT_Z]) + 1.5 * float(obs[OBS_OBJECT_VZ]) * self.dt
         base = float(obs[OBS_BASE])
-        if t >= self.t_release - 1e-6 or (t >= self.t_lower and z_next < p.touchdown_m):
+        a = float(obs[OBS_FIELD])
+        self._identify(a)
+        if t >= self.t_release - 1e-6 or (t >= self.t_lower and (
+                z_next < p.touchdown_m or self._release_now(t, a, base - float(obs[OBS_OBJECT_Z])))):
             self.u = p.release_command
         elif t < self.t_lift - 1e-6 or base <= p.lifted_m:
             if self.u_contact is None and F >= p.contact_N:
@@ -134,6 +169,7 @@ class GripController:
                 self.u -= p.guard_gain * (r - p.guard)
             self.u = min(self.u, self.u_max)
         self.u = float(np.clip(self.u, -1.0, 1.0))
+        self.sent.append(self.u)
         return np.array([self.u], dtype=np.float32)
 
 

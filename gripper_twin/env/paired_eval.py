@@ -150,6 +150,8 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=1000)
     ap.add_argument("--chunk", type=int, default=100)
     ap.add_argument("--sim-to-real", action="store_true")
+    ap.add_argument("--seed", type=int, default=1_000_000,
+                    help="first seed (default 10⁶: the held-out seeds; training seeds are < 10⁶)")
     ap.add_argument("--combine-only", action="store_true")
     ap.add_argument("--relabel-witness", action="store_true",
                     help="apply the closed-loop witnesses to oracle chunks written before them (needs the "
@@ -165,7 +167,7 @@ def main(argv=None) -> int:
     if a.relabel_witness:
         print(f"relabelled {relabel_witness(a.out)} undecided episodes feasible (a controller's run is a witness)")
     if not a.combine_only:
-        run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, policies=pol)
+        run_chunks(a.out, a.episodes, a.chunk, a.sim_to_real, seed=a.seed, policies=pol)
     print(json.dumps(combine(a.out, pol, a.from_seed), indent=1))
     return 0
 
