@@ -19,9 +19,10 @@ def fake_env(discrete=False):
     return env
 
 
-def obs(t_s, F=(0.0, 0.0), base=0.0, z=0.0, vz=0.0, limit=1.0):
+def obs(t_s, F=(0.0, 0.0), base=0.0, z=0.0, vz=0.0, limit=1.0, field=0.0):
     o = np.zeros(16)
     o[4:6] = F
+    o[12] = field
     o[8], o[11], o[13], o[14], o[15] = z, vz, base, t_s / SCH.duration, limit
     return o
 
@@ -77,6 +78,37 @@ def test_release_at_the_release_phase_and_before_touchdown():
     assert float(c(obs(SCH.edges[2] + 0.1, F=(0.5, 0.5), base=5e-3, z=2.5e-3))[0]) == pytest.approx(-0.3)
     c.reset(fake_env())
     assert float(c(obs(SCH.edges[2] + 0.1, F=(0.5, 0.5), base=9e-3, z=8e-3))[0]) > 0.0
+
+
+@pytest.mark.parametrize("delay, slew", [(0, None), (2, 0.1), (1, 0.05)])
+def test_action_delay_and_slew_limit_are_identified_from_the_applied_command(delay, slew):
+    """A driver that applies the command of `delay` steps ago, at most `slew` per step (the env's rule), in
+    front of a fast approach (0.2 per step, no contact): the controller recovers both from entry 12."""
+    c = GripController(approach_rate=10.0)
+    c.reset(fake_env())
+    sent, applied = [], 0.0
+    for k in range(12):
+        sent.append(float(c(obs(k * DT, field=applied))[0]))
+        target = sent[k - delay] if k >= delay else 0.0
+        applied = target if slew is None else min(max(target, applied - slew), applied + slew)
+    assert c.delay == delay
+    assert (c.slew is None) if slew is None else c.slew == pytest.approx(slew)
+
+
+def test_release_leads_touchdown_by_the_delay_plus_the_slew_limited_fall():
+    """Delay 2 steps, slew 0.1 per step, applied field 0.8, contact at 0.3: the field needs 2 + 5 = 7 steps to
+    open, so the release comes at the first lowering step k with h((k + 7) dt) < 3 mm, h the cosine profile
+    h(t) = (L/2)(1 − cos(π (1 − (t − t₃)/T_lower))) (closed form, not the env's function)."""
+    t3, T, L = SCH.edges[2], SCH.lower_s, SCH.lift_m
+    h = lambda t: L / 2 * (1 - np.cos(np.pi * (1 - (t - t3) / T))) if t < t3 + T else 0.0  # noqa: E731
+    n_steps = round(SCH.duration / DT)
+    k_rel = next(k for k in range(round(t3 / DT), n_steps) if h((k + 7) * DT) < 3e-3)
+    for k, released in ((k_rel - 1, False), (k_rel, True)):
+        c = GripController()
+        c.reset(fake_env())
+        c.delay, c.slew, c.u_contact, c.u = 2, 0.1, 0.3, 0.8
+        u = float(c(obs(k * DT, F=(0.5, 0.5), base=h(k * DT), z=h(k * DT), field=0.8))[0])
+        assert (u == pytest.approx(-0.3)) is released, (k, u)
 
 
 def test_refusals_are_one_line(tmp_path):

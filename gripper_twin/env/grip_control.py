@@ -22,7 +22,14 @@ than a ratcheted force target reaches the field through an integral force loop. 
      command beyond contact) extrapolated to ``ceiling`` × the limit;
 
 3. *releases* (reversed field ``release_command``) at the release phase, or during lowering once the object
-   is predicted within ``touchdown_m`` of its rest height 1.5 steps ahead (as the scripted controller).
+   is predicted within ``touchdown_m`` of its rest height 1.5 steps ahead (as the scripted controller), or
+   earlier by the time the field needs to open: n = d + ⌈(a − ``release_open``·u_c)/r⌉ steps, a the applied
+   command (entry 12), d the action delay and r the field's slew limit per step, both identified online
+   from entry 12 (d: the steps before the first command shows; r: the largest step the driver made while
+   the command asked for more; ``release_slew`` while no limit was seen). It releases when the base,
+   n steps ahead on the rig's schedule, minus the current lag is below ``touchdown_m``. Without this, a
+   delayed, slew-limited field was still gripping when the object met the table, and the base pushing it
+   down crushed it (the sim-to-real crushes in lowering of the README).
 
 Its constants were chosen by hand on training seeds (< 10⁶), nominal and with the sim-to-real options on
 (``models/grasp_grip``, provenance in its README); :func:`load_grip_controller` reads them.
