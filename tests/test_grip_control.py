@@ -37,6 +37,17 @@ def test_closing_rises_at_the_approach_rate_then_regulates_the_force():
     assert u1 - u == pytest.approx(6.0 * (0.55 - 0.3) * DT)
 
 
+@pytest.mark.parametrize("limit, target", [(1.0, 0.6), (3.0, 1.7)])
+def test_closing_target_with_an_absolute_offset_and_a_cap(limit, target):
+    """target = min(fraction·limit + offset_N, cap·limit): 0.5 + 0.2 capped at 0.6 N, or 1.5 + 0.2 < 1.8 N."""
+    c = GripController(fraction=0.5, offset_N=0.2, cap=0.6)
+    c.reset(fake_env())
+    c(obs(0.0))
+    u = c.u
+    c(obs(DT, F=(0.3, 0.1), limit=limit))
+    assert c.u - u == pytest.approx(6.0 * (target - 0.3) * DT)
+
+
 def test_slip_raises_the_field_once_per_new_maximum_and_the_guard_lowers_it():
     c = GripController(ceiling=5.0)     # a ceiling far above: it does not bind here
     c.reset(fake_env())

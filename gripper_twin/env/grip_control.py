@@ -9,7 +9,8 @@ than a ratcheted force target reaches the field through an integral force loop. 
 
 1. *closes* (wait phase) as the scripted one: the command rises at ``approach_rate`` (from ``preclose``)
    until contact, then integral force regulation to ``fraction`` × the force limit, F the larger normal force
-   (entries 4, 5). It notes the command u_c at first contact (F ≥ ``contact_N``) and (u_w, F_w) at the end
+   (entries 4, 5; with ``offset_N`` > 0 the target is min(``fraction``·F_lim + ``offset_N``, ``cap``·F_lim):
+   the grip an object needs, m g/(2μ), is absolute, the crush margin relative). It notes the command u_c at first contact (F ≥ ``contact_N``) and (u_w, F_w) at the end
    of the wait phase;
 2. from the lift on (base above ``lifted_m``), *holds the field* and reacts to two events only:
 
@@ -71,11 +72,14 @@ class GripParams:
     touchdown_m: float = 3e-3
     release_slew: float = 2.0       # field change per step assumed at release while no slew limit was seen
     release_open: float = 1.0       # the grip counts as open below release_open × the command at first contact
+    offset_N: float = 0.0           # closing force target min(fraction × limit + offset_N, cap × limit) (N)
+    cap: float = 0.95               # × the force limit
 
     RANGES = {"fraction": (0.05, 0.95), "preclose": (0.0, 0.5), "approach_rate": (0.1, 50.0), "gain": (0.0, 100.0),
               "slip_gain": (0.0, 1e4), "s0": (0.0, 0.01), "smooth": (0.01, 1.0), "guard": (0.1, 1.0),
               "guard_gain": (0.0, 10.0), "ceiling": (0.1, 5.0), "max_boost": (0.0, 1.0), "contact_N": (0.0, 1.0), "lifted_m": (0.0, 0.03), "release_command": (-1.0, 0.0),
-              "touchdown_m": (0.0, 0.01), "release_slew": (0.01, 2.0), "release_open": (0.0, 1.5)}
+              "touchdown_m": (0.0, 0.01), "release_slew": (0.01, 2.0), "release_open": (0.0, 1.5),
+              "offset_N": (0.0, 2.0), "cap": (0.05, 0.95)}
 
     def check(self) -> "GripParams":
         for f in fields(self):
@@ -157,7 +161,7 @@ class GripController:
             if F < 0.02:
                 self.u = max(self.u + p.approach_rate * self.dt, p.preclose)
             else:
-                self.u += p.gain * (p.fraction * limit - F) * self.dt
+                self.u += p.gain * (min(p.fraction * limit + p.offset_N, p.cap * limit) - F) * self.dt
             if t < self.t_lift - 1e-6:
                 self.F_close, self.u_close = F, self.u
         else:
