@@ -164,3 +164,32 @@ def test_accepted_iterate_assembles_no_tangent():
                      residual_only=residual_only)
     assert np.abs(u - 1.0).max() < 1e-12
     assert counts["tangent"] == info["iterations"] and counts["residual"] >= 1
+
+
+@pytest.mark.parametrize("chord_max", [None, 1e-1])
+def test_chord_iterations_reach_the_same_root_with_fewer_factorisations(chord_max):
+    """newton(chord_max=...): once an increment is below chord_max·(1 + |u|), the next correction reuses the
+    last factorisation (no tangent assembly); the iteration still stops at the root of r(u) = u³ + u − 2 per
+    dof (u = 1) within the increment tolerance utol·(1 + |u|), with fewer factorisations than iterations;
+    without chord_max one per iteration."""
+    from gripper_twin.fe.linsolve import make_solver
+    from gripper_twin.fe.solver import Counters, newton
+    import scipy.sparse as sp
+
+    n = 3
+    counts = {"tangent": 0}
+    diag = {"noise": 0.0, "min_detF": 1.0, "min_stretch_mae": 1.0, "where": None}
+
+    def assemble(u, want_noise):
+        counts["tangent"] += 1
+        return u ** 3 + u - 2.0, sp.csr_matrix(sp.diags(3.0 * u ** 2 + 1.0)), diag
+
+    counters = Counters()
+    u, info = newton(np.full(n, 0.5), np.arange(n), assemble, make_solver("superlu"), SolverSettings(), 2.0,
+                     counters=counters, residual_only=lambda u, K: (u ** 3 + u - 2.0, None, diag), chord_max=chord_max)
+    assert np.abs(u - 1.0).max() <= SolverSettings().utol * 2.0
+    assert counters.factorizations == counts["tangent"]      # every assembled tangent is factorised
+    if chord_max is None:
+        assert counters.factorizations == info["iterations"]
+    else:
+        assert counters.factorizations < info["iterations"]

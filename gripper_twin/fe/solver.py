@@ -50,6 +50,15 @@ NOISE_FACTOR = 10.0  # residuals below NOISE_FACTOR·eps·(size of the summed te
 # is O(|du|²), below Newton's own next error there (measured: the same iteration counts as completing every
 # increment, paper program at the default preset and at --mesh 100,4,8 --steps 20, half the completions)
 COMPLETE_MIN = 1e-4
+# Chord iterations (``newton(chord_max=...)``): after an increment below CHORD_MAX·(1 + max|u|) the next
+# correction reuses the last factorisation (and skips the tangent's assembly): its error is
+# O(|du_prev|·|du|), below Newton's next correction there, and the stopping test is unchanged. Measured
+# (paper program, CPU time, same stage tips to 1e-9): default preset 53 iterations both, 47 instead of 53
+# factorisations; --mesh 100,4,8 --steps 20: 146 iterations both, 136 instead of 146. A larger bound
+# (1e-4) saves more factorisations (43, 114) but leaves the next step's predictor an older factorisation:
+# 184 instead of 146 iterations at 20 steps per stage, 3 % less CPU.
+CHORD_MAX = 1e-5
+CHORD_THETA_MAX = 0.1   # a chord correction that contracted less than this is followed by a new tangent
 
 
 class StepFailure(Exception):
@@ -107,7 +116,8 @@ def converged(residual: float, reference: float, noise: float, small_increment: 
 
 
 def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale: float, upper: bool = False,
-           counters: Counters | None = None, complete=None, residual_only=None, retract=None):
+           counters: Counters | None = None, complete=None, residual_only=None, retract=None,
+           chord_max: float | None = None):
     """Newton's method on the dofs ``free`` of ``u`` (full vector, fixed dofs already at their values).
 
     ``assemble(u, want_noise) -> (r, K, diag)``: full residual r = f_int − f_ext, the tangent K on the free
@@ -124,6 +134,11 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     the residual and diagnostics without the tangent, its round-off floor taken with the last tangent K; once
     the increment is small Newton first tests convergence with it and assembles the tangent only when the
     iterate is not accepted (so a converged step does not assemble a tangent it never factorises).
+    ``chord_max`` (optional, with ``residual_only``): after an increment max|du| ≤ chord_max·(1 + max|u|)
+    the next correction is a chord step, the last factorisation applied to the residual (no tangent
+    assembly, no factorisation), as long as chord corrections contract by at least ``CHORD_THETA_MAX``;
+    the error of a chord correction is O(|du_prev|·|du|) against Newton's O(|du|²), and the convergence
+    test is the same (``counters.factorizations`` counts only the factorisations).
     Geometry-free: the 3-D solver can call it with its own ``assemble``.
 
     Returns (u, info), u updated in place; info: iterations, residual (final ‖r_free‖), reference, noise,
@@ -137,15 +152,17 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
     min_stretch = np.inf
     small_du = False
     K = None
+    chord_ok = False   # the last factorisation may serve the next correction (chord_max)
     for it in range(settings.max_newton + 1):
         deferred = small_du and residual_only is not None and K is not None
-        r, K_new, diag = residual_only(u, K) if deferred else assemble(u, small_du)
+        chord = chord_ok and not small_du
+        r, K_new, diag = residual_only(u, K) if deferred or chord else assemble(u, small_du)
         if r is None and retract is not None:   # the completion inverted an element: the plain update instead
             u[free] -= retract
             deferred = False
             r, K_new, diag = assemble(u, small_du)
         retract = None
-        if not deferred:
+        if not (deferred or chord):
             K = K_new
         if r is None:
             raise StepFailure("inverted element (det F <= 0)", history, diag["where"],
@@ -170,12 +187,13 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
             rf = r[free]
         t1 = time.perf_counter()
         try:
-            solver.factor(K, upper=upper)
+            if not chord:
+                solver.factor(K, upper=upper)
             du = solver.solve(-rf)
         except LinearSolveError as e:
             raise StepFailure(f"singular tangent: {e}", history, min_stretch=min_stretch) from None
         if counters is not None:
-            counters.factorizations += 1
+            counters.factorizations += 0 if chord else 1
             counters.timing["solve"] += time.perf_counter() - t1
         if not np.all(np.isfinite(du)):
             raise StepFailure("non-finite Newton increment", history, min_stretch=min_stretch)
@@ -194,9 +212,11 @@ def newton(u: np.ndarray, free: np.ndarray, assemble, solver, settings, f_scale:
         # quadratically this accepts the iterate one factorisation earlier
         u_tol = settings.utol * (1.0 + np.abs(u).max())
         small_du = du_norm <= u_tol
-        if not small_du and len(du_history) >= 2 and du_history[-2] > 0.0:
-            theta = du_norm / du_history[-2]
+        theta = du_norm / du_history[-2] if len(du_history) >= 2 and du_history[-2] > 0.0 else np.inf
+        if not small_du and np.isfinite(theta):
             small_du = theta < 0.5 and theta / (1.0 - theta) * du_norm <= u_tol
+        chord_ok = (chord_max is not None and residual_only is not None and du_norm <= chord_max * (1.0 + np.abs(u).max())
+                    and (not chord or theta <= CHORD_THETA_MAX))
         if counters is not None:
             counters.newton += 1
     info = {"iterations": len(history) - 1, "residual": history[-1], "reference": ref, "noise": diag["noise"],
@@ -313,7 +333,7 @@ class Cantilever:
         self.tip_dofs = _vector_dofs(np.flatnonzero(np.isclose(sdofs[0], L)))
         eps = 1e-10  # probe points nudged inside: the element finder may miss points exactly on the boundary
         #: probe matrix (3 × scalar dofs) of the end-face midpoint, bottom and top corners (x = l, y = ½, 0, 1)
-        self.tip_probe = self.basis.probes(np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]])).tocsr()
+        self.tip_probe = probe_matrix(self.basis, np.array([[L - eps] * 3, [0.5, eps, 1.0 - eps]]))
         self._init_solver_caches()
 
     def _init_solver_caches(self):
@@ -562,13 +582,13 @@ class Cantilever:
         try:
             u, info = newton(u, free, assemble, solver, st, f_scale, upper=scatter.upper, counters=self.counters,
                              complete=complete, retract=retract,
-                             residual_only=residual_only)
+                             residual_only=residual_only, chord_max=CHORD_MAX)
         except StepFailure:
             if complete is None:
                 raise
             self.counters.plain_retries += 1
             u, info = newton(u_plain, free, assemble, solver, st, f_scale, upper=scatter.upper, counters=self.counters,
-                             residual_only=residual_only)
+                             residual_only=residual_only, chord_max=CHORD_MAX)
         self._converged_tangent[c.key] = True   # the solver holds K near the converged u: the next predictor's
         t0 = time.perf_counter()
         new_niti = a.niti
@@ -728,6 +748,28 @@ def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cu
         f"{'; '.join(reasons)}; last residual "
         f"history {['%.3e' % v for v in last.history]}.{hint}",
         stage=seg.name, step=step, load=load.to_dict(), residual_history=last.history, reason=last.reason, where=where)
+
+
+def probe_matrix(basis, x: np.ndarray):
+    """``basis.probes(x)`` (CSR, points × scalar dofs: the values of a field at the points ``x`` (2, n)) of a
+    triangle basis, the elements found by testing all of them (vectorised). scikit-fem's element finder builds
+    a KD-tree (scipy.spatial, whose import pulls scipy.special: 0.2–0.4 s per process) for the few probes
+    here; this gives the same matrix."""
+    import scipy.sparse as sp
+
+    mapping, elem = basis.mapping, basis.elem
+    X = mapping.invF(x[:, None, :], tind=np.arange(basis.mesh.t.shape[1]))        # (2, elements, points)
+    eps = 2.0 * np.finfo(float).eps
+    inside = (X[0] >= -eps) & (X[1] >= -eps) & (1.0 - X[0] - X[1] >= -eps)
+    if not inside.any(axis=0).all():
+        raise ParameterError("probe point outside the mesh")
+    cells = inside.argmax(axis=0)
+    pts = mapping.invF(x[:, :, None], tind=cells)
+    phis = np.array([elem.gbasis(mapping, pts, k, tind=cells)[0] for k in range(basis.Nbfun)]).reshape(basis.Nbfun, -1)
+    n = x.shape[1]
+    rows = np.tile(np.arange(n), basis.Nbfun)
+    cols = basis.element_dofs[:, cells].ravel()
+    return sp.csr_matrix((phis.ravel(), (rows, cols)), shape=(n, basis.N))
 
 
 def _vector_dofs(scalar_dofs: np.ndarray) -> np.ndarray:
