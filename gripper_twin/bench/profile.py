@@ -14,6 +14,8 @@ alike), the pieces of one Newton iteration at that state:
   Newton applies it to increments above ``COMPLETE_MIN``, so the last one or two of a step skip it)
 * ``iteration``: one full Newton iteration as :func:`~gripper_twin.fe.solver.newton` does it
   (``Cantilever.residual_and_tangent`` + factor + solve + update); ``overhead`` = iteration − the parts.
+* ``chord``: one chord iteration (``newton(chord_max=...)``, after an increment below
+  :data:`~gripper_twin.fe.solver.CHORD_MAX`): residual only + solve with the last factorisation + update.
 
 Times in seconds: the minimum over the repeats (the least disturbed by other processes on a shared
 machine), and under ``"median"`` the medians.
@@ -82,6 +84,11 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
                 d += complete(v, d)
             v += d
 
+        def chord():
+            v = u.copy()
+            r, _, _ = cant.residual_and_tangent(v, laws, f_ext, None, want_noise=False)
+            v[sc.free] += solver.solve(-r[sc.free])
+
         parts = {
             "constitutive": lambda: niti.step_coefficients(model.niti, state.niti, load.Theta, model.solver.integrator),
             "kinematics": lambda: [forms.group_kinematics(g, u) for g, _, _ in laws],
@@ -93,6 +100,7 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
             "solve": lambda: solver.solve(b),
             "rotation": (lambda: complete(u, du)) if complete is not None else (lambda: None),
             "iteration": iteration,
+            "chord": chord,
         }
         samples = {k: [] for k in parts}
         for _ in range(repeats):
@@ -115,7 +123,8 @@ def profile_iteration(mesh=(100, 4, 8), order: int = 2, linear_solver: str = "au
 
 
 def format_profile(p: dict) -> str:
-    keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "rotation", "overhead", "iteration")
+    keys = ("constitutive", "kinematics", "element", "scatter", "factor", "solve", "rotation", "overhead", "iteration",
+            "chord")
     head = f"{p['dofs']} dofs ({p['linear_solver']} {p['factorisation']}, {p.get('clock', 'wall')} time, min / median of {p['repeats']}): "
     tail = (f"; factor: {p['nnz_L']} nonzeros in L, {p['mflop']} Mflop, {p['gflops']:.2f} Gflop/s (at the minimum)"
             if "nnz_L" in p else "")
