@@ -23,8 +23,8 @@ max|du| ≤ utol·(1 + max|u|) (or Hairer & Wanner's estimate θ/(1 − θ)·max
 *and* the residual of the free dofs is below rtol × the step's reference force (the larger of the first
 residual and ‖f_ext‖) or below its round-off floor (``diag["noise"]``, 10·eps·(‖Σ|r_e|‖ + ‖f_ext‖ +
 ‖|K||u|‖)). Both tolerances act: a tighter rtol gives a smaller residual unless round-off is reached.
-Once an increment is below ``CHORD_MAX``·(1 + max|u|), the next correction of the plain 2-D Cantilever reuses the last factorisation
-(a chord step, no tangent assembly); the test above still decides convergence.
+In the plain 2-D Cantilever, once an increment is below ``CHORD_MAX``·(1 + max|u|), the next correction
+reuses the last factorisation (a chord step, no tangent assembly); the test above still decides convergence.
 """
 from __future__ import annotations
 
