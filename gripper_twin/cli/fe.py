@@ -61,9 +61,11 @@ def add_grip_force_args(p) -> None:
     p.add_argument("--steps", type=int, default=None, help="load steps per stage (default from --accuracy)")
     c = p.add_argument_group("contact with a rigid object (FE contact instead of a held patch)")
     c.add_argument("--contact", action="store_true", help="grip a rigid object by FE contact (top face and end face)")
-    c.add_argument("--object", default="cylinder", choices=("cylinder", "box"), help="object shape (default cylinder)")
+    c.add_argument("--object", default="cylinder", choices=("cylinder", "box", "sphere"),
+                   help="object shape (default cylinder; sphere: --dimension 3 only, centred on mid-width)")
     c.add_argument("--object-size-mm", default="10", help="D[,L]: cylinder diameter or box side, and its length "
-                                                           "along the finger's width (default 10)")
+                                                           "along the finger's width (default 10; 3-D: no L = it spans "
+                                                           "the width, L = centred on mid-width)")
     c.add_argument("--object-at-mm", default=None, help="X,Y: object centre in the finger frame (x along the finger "
                                                         "from the clamp, y toward the MAE side); required with --contact")
     c.add_argument("--friction", type=float, default=0.0, help="Coulomb friction coefficient (default 0)")
@@ -95,14 +97,17 @@ def run_contact_grip(args, sc, width_m: float, H_grip: float, H_prog: float) -> 
         raise ParameterError("--object-at-mm X,Y is required with --contact")
     size = _floats("--object-size-mm", args.object_size_mm, (1, 2))
     at = _floats("--object-at-mm", args.object_at_mm, (2,))
-    ob, length_mm = obstacle_from_spec(args.object, size, at, sc)
     mu = check_range("friction", args.friction, 0.0, 100.0)
+    model = model_from_args(args)
+    if model.solver.dimension == 3:
+        return _run_contact_grip3d(args, sc, model, size, at, mu, H_grip, H_prog)
+    ob, length_mm = obstacle_from_spec(args.object, size, at, sc)
     w = width_m if length_mm is None else min(width_m, length_mm * 1e-3)
     steps = steps_from_args(args)[0]
     gap = None
     if args.object_gap_mm is not None:
         gap = sc.length_from_mm(check_range("object_gap_mm", args.object_gap_mm, -1.0, 1e4, unit="mm"))
-    r = contact_grip(model_from_args(args), ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
+    r = contact_grip(model, ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
                      settings=ContactSettings(mu=mu), gap=gap, width_m=w, scales=sc)
     patch = "none" if r.patch_mm is None else f"{r.patch_mm[0]:.2f}-{r.patch_mm[1]:.2f} mm along the face"
     print(f"contact grip force: {r.force_N:.3f} N normal, {r.tangential_N:.3f} N tangential on the {r.obstacle} "
@@ -113,17 +118,39 @@ def run_contact_grip(args, sc, width_m: float, H_grip: float, H_prog: float) -> 
     return 0
 
 
+def _run_contact_grip3d(args, sc, model, size, at, mu, H_grip, H_prog) -> int:
+    """``grip-force --contact --dimension 3``: thin adapter over :func:`gripper_twin.fe.grip_contact3d.contact_grip3d`
+    (the whole finger's force, half model)."""
+    from ..errors import check_range
+    from ..fe.contact import ContactSettings
+    from ..fe.grip_contact3d import contact_grip3d
+    from ..fe.obstacles3d import obstacle3d_from_spec
+
+    ob = obstacle3d_from_spec(args.object, size if len(size) > 1 else size[0], at, sc)
+    steps = steps_from_args(args)[0]
+    gap = None
+    if args.object_gap_mm is not None:
+        gap = sc.length_from_mm(check_range("object_gap_mm", args.object_gap_mm, -1.0, 1e4, unit="mm"))
+    r = contact_grip3d(model, ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
+                       settings=ContactSettings(mu=mu), gap=gap, scales=sc)
+    patch = "none" if r.patch_mm is None else (f"{r.patch_mm[0]:.2f}-{r.patch_mm[1]:.2f} mm along the face, "
+                                              f"z = {r.patch_z_mm[0]:.2f}-{r.patch_z_mm[1]:.2f} mm from mid-width")
+    print(f"contact grip force (3-D): {r.force_N:.3f} N normal, {r.tangential_N:.3f} N tangential on the {r.obstacle} "
+          f"for the whole {r.width_mm:g} mm wide finger (H = {args.H_kA_m:g} kA/m, programmed at H = {H_prog:.4f}); "
+          f"patch {patch}; {r.dofs} dofs, {r.newton_iterations} Newton iterations, {r.cuts} step cuts, {r.wall_s:.1f} s")
+    if args.json:
+        write_json(args.json, dict(r.to_dict(), H_kA_m=args.H_kA_m, H_program=H_prog, friction=mu))
+    return 0
+
+
 def run_grip_force(args) -> int:
     from ..errors import ParameterError
     from ..fe.grip import grip_force
-    from .common import check_dimension
 
     mf = model_file_from_args(args)
     sc, model = mf.scales, mf.model
     if model.solver.dimension == 3:   # grip_force runs the 3-D finger (make_finger); refuse if there is none
         finger_solver(model)
-        if args.contact:
-            check_dimension(model, "grip-force --contact")
     if mf.width_m is not None:
         width_m = mf.width_m
     elif args.model:

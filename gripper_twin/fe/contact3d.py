@@ -150,7 +150,11 @@ class FaceContact3D(FaceContact):
             else:
                 Dt = dmag[..., None, None] * ee + ratio[..., None, None] * (P - ee)
             D = D + (st.eps_t * S.modulus)[..., None, None] * Dt
-        ke = np.einsum("fqa,fqb,fqij->faibj", NW, S.N, D).reshape(nf, 3 * nb, 3 * nb)
+        ke = np.zeros((nf, 3 * nb, 3 * nb))
+        on = np.flatnonzero(np.any(D != 0.0, axis=(1, 2, 3)))     # faces with a point in (or near) contact
+        if on.size:
+            A = NW[on][..., :, None] * S.N[on][..., None, :]      # (f, q, a, b)
+            ke[on] = np.einsum("fqab,fqij->faibj", A, D[on], optimize=True).reshape(on.size, 3 * nb, 3 * nb)
         return re, re_abs, ke
 
     # ------------------------------------------------------------------ outputs

@@ -48,16 +48,17 @@ def place_at_gap3d(c: ContactFinger3D, obstacle, u: np.ndarray, gap: float):
         return float(obstacle.moved(0.0, shift).gap(x)[0].min())
 
     lo, hi = -1.0, 1.0
-    for _ in range(60):
+    for _ in range(12):          # shifts up to ±4096 h
         if min_gap(lo) < gap:
             break
         lo *= 2.0
-    for _ in range(60):
+    for _ in range(12):
         if min_gap(hi) > gap:
             break
         hi *= 2.0
     if not (min_gap(lo) <= gap <= min_gap(hi)):
-        raise ParameterError(f"cannot place the object at gap {gap:.3g} h by moving it along y")
+        raise ParameterError(f"cannot place the {obstacle.describe()} at gap {gap:.3g} h by moving it along y: "
+                             "it does not come over the programmed finger's contact faces (move it in x)")
     for _ in range(80):
         mid = 0.5 * (lo + hi)
         if min_gap(mid) < gap:
@@ -127,4 +128,4 @@ def contact_grip3d(model: Model, obstacle, H_grip: float = 0.1, H_program: float
                          wall_s=time.perf_counter() - t0,
                          newton_iterations=res0.newton_iterations + res.newton_iterations, cuts=res0.cuts + res.cuts,
                          force_per_width=(fn, ft),
-                         patch_z_mm=None if pz is None else tuple(scales.length_to_mm(v) for v in pz), dofs=c.ndof)
+                         patch_z_mm=None if pz is None else tuple(scales.length_to_mm(v) for v in pz), dofs=int(c.ndof))

@@ -9,8 +9,7 @@ the MAE side, z across the width with z = 0 at mid-width): for points x (..., 3)
   finger's width). A finite prism is the intersection of the extrusion and the slab; its signed distance is
   g = |max(d, 0)| + min(max(d_s, d_z), 0) with d = (d_s, d_z), d_s the section's gap and d_z = |z| − half_length
   (exact outside, a lower bound inside — what a penalty needs). Beyond the rim (d_s, d_z > 0) the normal turns
-  round the edge, Hn = (I − n⊗n)/g there (the section's own curvature along the rim is left out: an approximate
-  tangent on the rim only).
+  round the edge: n = (d_s n_s + d_z e_z)/g, Hn = (n_s⊗n_s + e_z⊗e_z − n⊗n + d_s ∇n_s)/g there.
 * :class:`Sphere`: centre (cx, cy, cz), radius r: g = |x − c| − r, n radial, Hn = (I − n⊗n)/|x − c|.
 
 Obstacles symmetric about mid-width (every Prism; a Sphere with cz = 0) work in the half model of
@@ -76,7 +75,9 @@ class Prism:
         ez = np.zeros(n.shape)
         ez[..., 2] = sz
         n = np.where(rim[..., None], nr, np.where(cap[..., None], ez, n))
-        Hr = (np.eye(3) - _outer(nr)) / rho[..., None, None]
+        ns3 = np.concatenate([ns, np.zeros(gs.shape + (1,))], axis=-1)
+        span = _outer(ns3) + _outer(ez)             # the plane of the section normal and e_z
+        Hr = (span - _outer(nr) + gs[..., None, None] * H) / rho[..., None, None]
         H = np.where(rim[..., None, None], Hr, np.where(cap[..., None, None], 0.0, H))
         return g, n, H
 
