@@ -207,7 +207,7 @@ def paper3d(mesh="coarse"):
 
 def test_bonded_end_face_reproduces_the_held_end_face_force_and_the_face_pulls():
     """A box tied to the whole end face (bilateral, no slip in all three directions) gives the §4 held-end-face
-    force of grip.py's 3-D run (fixed dofs there) within 2 % (measured 0.05 %); the tie's normal pressure takes
+    force of grip.py's 3-D run (fixed dofs there) within 2 % (measured −0.17 %); the tie's normal pressure takes
     both signs (the held face pulls on part of the object), so no unilateral contact can reproduce it."""
     from gripper_twin.fe.grip import grip_force
     from gripper_twin.fe.grip_contact3d import contact_grip3d, end_face_box3d
