@@ -268,7 +268,15 @@ def run_sim(args) -> int:
         from ..sim.contact_validation import cases_from_text, format_rows, validate_contact
 
         cases, fields = cases_from_text(args.shapes, args.places, args.sizes_mm, args.fields_kA_m)
-        rows = validate_contact(sur, design, cases, fields, log=print)
+        if sur.dimension == 3:   # the FE reference on the 3-D finger (gripper_twin/sim/contact_validation3d.py)
+            from ..sim.contact_validation3d import FEContactReference3D, validate_contact3d
+
+            print("FE: programming the table's 3-D finger ...")
+            fe = FEContactReference3D(sur.table, design.H_program, design.retention)
+            print(f"  done in {fe.program_s:.1f} s")
+            rows = validate_contact3d(sur, design, cases, fields, fe, log=print)
+        else:
+            rows = validate_contact(sur, design, cases, fields, log=print)
         print(format_rows(rows))
         if args.json:
             write_json(args.json, {"rows": rows, "design": design.to_dict()})
