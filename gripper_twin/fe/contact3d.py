@@ -8,13 +8,14 @@ and ∇n. With the multipliers held per solve and updated between solves (Uzawa,
 
     p = max(0, λ_N − ε_N g)                                                      (1) normal pressure
     τ_trial = λ_T − ε_T P (x − x_prev),  P = I − n⊗n,
-    τ = μ λ_N tanh(|τ_trial| / (μ λ_N)) τ_trial / |τ_trial|                       (2) tangential traction (vector)
+    τ = μ λ_N tanh(|τ_trial| / (μ λ_N)) τ_trial / |τ_trial|           (2) tangential traction (vector)
 
 (2) is the 2-D smooth return map applied to the magnitude of the tangential trial traction, in its direction:
 the slip bound μλ_N of the previous augmentation (Tresca per solve; the Uzawa fixed point is Coulomb's law).
 The traction on the finger p n + τ enters the residual as −∫ N (p n + τ) dA / w_m (w_m: the modelled width,
 the 3-D residual is per unit width, :mod:`.finger3d`) and the tangent as ∫ N N D dA / w_m with
-D = ε_N n⊗n − p ∇n + ε_T [τ' e⊗e + (|τ|/|τ_trial|)(P − e⊗e)] (e = τ_trial/|τ_trial|, τ' = dτ/d|τ_trial|;
+D = ε_N n⊗n − p ∇n + ε_T [τ' e⊗e + (|τ|/|τ_trial|)(P − e⊗e)]
+(e = τ_trial/|τ_trial|, τ' = dτ/d|τ_trial|;
 exact for the normal part, for friction exact on flat obstacles: the derivative of P is left out).
 ``bonded``: a tie (g = g_0, P (x − x_placement) = 0: all three components held, bilateral), the held-patch limit.
 Penalties ε = ``penalty``·G_cell (shear modulus of the cell under the point) per h, tolerance and the
@@ -31,7 +32,7 @@ import numpy as np
 from skfem import FacetBasis
 
 from ..errors import ParameterError
-from .contact import FACES, ContactHistory, ContactPoints, ContactSettings, FaceContact, lobatto_facet_rule
+from .contact import FACES, ContactHistory, ContactPoints, FaceContact, lobatto_facet_rule
 
 
 def lobatto_face_rule(n: int):
@@ -81,7 +82,8 @@ class ContactSurface3D:
 
     def initial_history(self) -> ContactHistory:
         z = np.zeros(self.W.shape)
-        return ContactHistory(z.copy(), np.zeros(self.W.shape + (3,)), self.X.copy(), np.zeros(self.W.shape, dtype=bool))
+        return ContactHistory(z.copy(), np.zeros(self.W.shape + (3,)), self.X.copy(),
+                              np.zeros(self.W.shape, dtype=bool))
 
 
 class FaceContact3D(FaceContact):

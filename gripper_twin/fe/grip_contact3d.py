@@ -91,7 +91,8 @@ def end_face_box3d(c: ContactFinger3D, u: np.ndarray, depth: float = 5.0, along:
 def contact_grip3d(model: Model, obstacle, H_grip: float = 0.1, H_program: float = 0.1, steps: int = 10,
                    grip_steps: int = 10, hold_steps: int = 0, settings: ContactSettings | None = None,
                    gap: float | None = None, program: Program | None = None, scales: Scales = PAPER_SCALES,
-                   extra: tuple[Segment, ...] = (), finger: ContactFinger3D | None = None, **finger_kw) -> ContactGrip3D:
+                   extra: tuple[Segment, ...] = (), finger: ContactFinger3D | None = None,
+                   **finger_kw) -> ContactGrip3D:
     """:func:`~.grip_contact.contact_grip` for the 3-D finger (``model.geometry.width`` required; ``finger_kw``:
     Finger3D's options, or a ready ``finger``). ``obstacle``: a :mod:`.obstacles3d` shape or a function
     (finger, programmed u) → shape (e.g. :func:`end_face_box3d`). force_N: the whole finger's normal resultant
