@@ -11,7 +11,8 @@ plane-strain limit against 2-D, and the cost of a contact grip against the held 
   box over the tip by contact, against the held-patch :func:`~..fe.grip.grip_force` (patch = "contact",
   l_c = h) at the same mesh and steps (time ratio).
 
-Run: ``python -m gripper_twin.bench.contact3d [mesh] [tol] [penalty] [speed]`` (JSON on stdout). Timings depend on
+Run: ``python -m gripper_twin.bench.contact3d [mesh] [tol] [penalty] [speed] [mesh=LEVEL]`` (JSON on stdout;
+``mesh=`` the 3-D mesh level of ``speed``, default draft). Timings depend on
 the machine and its load.
 """
 from __future__ import annotations
@@ -124,7 +125,9 @@ def speed(mesh="draft", steps=10) -> dict:
 if __name__ == "__main__":
     import sys
 
-    what = sys.argv[1:] or ["mesh", "tol", "penalty", "speed"]
+    args = sys.argv[1:]
+    what = [a for a in args if "=" not in a] or ["mesh", "tol", "penalty", "speed"]
+    opts = dict(a.split("=", 1) for a in args if "=" in a)      # speed: mesh=LEVEL (default draft)
     out = {}
     if "mesh" in what:
         out["mesh"] = mesh_convergence()
@@ -133,5 +136,5 @@ if __name__ == "__main__":
     if "penalty" in what:
         out["penalty"] = penalty_convergence()
     if "speed" in what:
-        out["speed"] = speed()
+        out["speed"] = speed(opts.get("mesh", "draft"))
     print(json.dumps(out, indent=1, default=str))
