@@ -39,6 +39,13 @@ ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": Element
 #: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
 LINEAR_MODES = ("direct", "krylov")
 
+#: Finger3D(clamp_integration=...): the quadrature of the MAE's first element column at the clamp for "hex20r"
+CLAMP_INTEGRATIONS = ("auto", "reduced", "full")
+#: "auto" integrates that column fully (3×3×3, as "hex20") when its cells are thinner than this (in h): the
+#: compressed clamped corner then inverts a reduced-integration cell (README "The 3-D finger", clamped corner);
+#: every mesh level's clamp cell is thicker (xxfine: 0.074 h), so the levels keep 2×2×2 points everywhere
+FULL_CLAMP_BELOW = 0.07
+
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
     return np.stack([3 * scalar_dofs, 3 * scalar_dofs + 1, 3 * scalar_dofs + 2], axis=1).ravel()
@@ -62,7 +69,8 @@ class Finger3D(Cantilever):
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None):
+                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None,
+                 clamp_integration: str = "auto"):
         self.model = model = model or Model()
         s, geo = model.solver, model.geometry
         if geo.width is None:
@@ -74,6 +82,9 @@ class Finger3D(Cantilever):
             raise ParameterError(f"linear = {linear!r}; allowed: {', '.join(map(repr, LINEAR_MODES))}")
         if inertia not in ("step", "lazy"):
             raise ParameterError(f"inertia = {inertia!r}; allowed: 'step', 'lazy'")
+        if clamp_integration not in CLAMP_INTEGRATIONS:
+            raise ParameterError(f"clamp_integration = {clamp_integration!r}; allowed: "
+                                 f"{', '.join(map(repr, CLAMP_INTEGRATIONS))}")
         self.element, self.half, self.side_uz = element, half, side_uz
         self.linear, self.inertia_check = linear, inertia
         self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
@@ -83,13 +94,18 @@ class Finger3D(Cantilever):
         is_niti = niti_elements(self.mesh, geo.h_N)
         # element groups in the component-major layout of the 3-D forms (forms3d.make_group3)
         self.g_niti = forms3d.make_group3(self.basis, np.flatnonzero(is_niti))
-        self.g_mae = forms3d.make_group3(self.basis, np.flatnonzero(~is_niti))
-        self.groups = [g for g in (self.g_niti, self.g_mae) if g.n_elements]
+        mae = np.flatnonzero(~is_niti)
+        self.formulation = mixed3d.resolved_formulation(model)
+        clamp = self._full_clamp_column(mae, element, clamp_integration)
+        #: the MAE's first column at the clamp, fully integrated (None: in g_mae; see CLAMP_INTEGRATIONS)
+        self.g_mae_clamp = None if clamp is None else forms3d.make_group3(
+            CellBasis(self.mesh, el, intorder=INTORDER["hex20"]), mae[clamp])
+        self.g_mae = forms3d.make_group3(self.basis, mae if clamp is None else mae[~clamp])
+        self.groups = [g for g in (self.g_niti, self.g_mae, self.g_mae_clamp) if g is not None and g.n_elements]
         self.nq = self.basis.X.shape[1]
         self.mixed = mixed3d.for_finger(model, self.g_mae, self.basis.X, element, pressure)  # None: displacement
-        self.formulation = mixed3d.resolved_formulation(model)
-        self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, self.g_mae.elements), self.ndof)
-                                 if self.g_mae.n_elements else None)   # (interleaved layout)
+        self.gradient_vectors = (forms.dead_gradient_vectors(make_group(self.basis, mae), self.ndof)
+                                 if mae.size else None)   # (interleaved layout; all MAE cells, exact either way)
         L, w = geo.length, geo.width
         self.width_modelled = 0.5 * w if half else w
         tip_facets = self.mesh.facets_satisfying(lambda x: np.isclose(x[0], L))
@@ -127,6 +143,20 @@ class Finger3D(Cantilever):
         self.tip_probe = self.basis.probes(pts).tocsr()
         self._init_solver_caches()
         self._last_tangent = None   # the tangent of the last assembly (at a converged u after newton())
+
+    def _full_clamp_column(self, mae: np.ndarray, element: str, mode: str):
+        """Mask over ``mae`` of the cells in the first column at the clamp to integrate fully, or None: "hex20r"
+        in the displacement formulation, ``mode`` "full", or "auto" with the clamp cell thinner than
+        :data:`FULL_CLAMP_BELOW`. Measured (README): at the end of cooling the SVK MAE at the clamped top corner
+        is compressed to principal stretches 0.3–0.5 in that cell; with 2×2×2 points such a thin cell inverts
+        (cooling fails), with 3×3×3 the same mesh converges with a positive definite tangent."""
+        if element != "hex20r" or self.formulation != "displacement" or mode == "reduced" or not mae.size:
+            return None
+        x = self.mesh.p[0]
+        first = float(np.unique(x)[1])
+        if mode == "auto" and first >= FULL_CLAMP_BELOW:
+            return None
+        return x[self.mesh.t[:, mae]].min(axis=0) < 0.5 * first
 
     # ------------------------------------------------------------------ dof sets and outputs
     def contact_dofs(self, contact_length: float) -> np.ndarray:
@@ -173,6 +203,9 @@ class Finger3D(Cantilever):
         r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
         if K is not None:
             self._last_tangent = K
+        if self.g_mae_clamp is not None:   # the MAE's smallest stretch includes its clamp column
+            F = forms3d.group_kinematics3(self.g_mae_clamp, u).F
+            diag["min_stretch_mae"] = min(diag["min_stretch_mae"], float(principal_stretch_min3(F).min()))
         return r, K, diag
 
     def solve_step(self, a, load, c, s, predictor=None):
@@ -206,11 +239,13 @@ class Finger3D(Cantilever):
         laws = []
         if self.g_niti.n_elements:
             laws.append((self.g_niti, forms3d.Hooke3(coeffs.lam, coeffs.G, from6(coeffs.T0)), None))
+        law = self.mae_elastic_law()
+        magnet = (polar3d.PolarMagnet3(forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3),
+                                       np.array([load.Hx, load.Hy, 0.0])) if mae_p.magnetization == "polar" else None)
         if self.g_mae.n_elements:
-            law = self.mae_elastic_law()
-            magnet = (polar3d.PolarMagnet3(forms.magnetization_vector(mae_p.Mr, mae_p.Mr_angle, 3),
-                                           np.array([load.Hx, load.Hy, 0.0])) if mae_p.magnetization == "polar" else None)
             laws.append((self.g_mae, self.mixed or law, magnet))
+        if self.g_mae_clamp is not None and self.g_mae_clamp.n_elements:
+            laws.append((self.g_mae_clamp, law, magnet))
         return laws
 
     def mae_elastic_law(self):
@@ -273,6 +308,9 @@ class Finger3D(Cantilever):
             law = self.mae_elastic_law()
             S = self.mixed.second_piola(self.g_mae, k.F, k.detF) if self.mixed else forms3d.second_piola3(law, k)
             out["mae_sigma_i"] = niti.stress_intensity(to6(S))
+        if self.g_mae_clamp is not None:
+            k = forms3d.group_kinematics3(self.g_mae_clamp, state.u)
+            out["mae_clamp_sigma_i"] = niti.stress_intensity(to6(forms3d.second_piola3(self.mae_elastic_law(), k)))
         return out
 
     def nodal_fields(self, state: SolverState) -> NodalFields:
@@ -293,6 +331,8 @@ class Finger3D(Cantilever):
             exx[self.g_niti.elements] = sf["niti_e_xx"].mean(axis=1)
         if self.g_mae.n_elements:
             si[self.g_mae.elements] = sf["mae_sigma_i"].mean(axis=1)
+        if self.g_mae_clamp is not None:
+            si[self.g_mae_clamp.elements] = sf["mae_clamp_sigma_i"].mean(axis=1)
         nv = m.p.shape[1]
         cnt = np.maximum(np.bincount(m.t.ravel(), minlength=nv), 1)
         nvert = m.t.shape[0]

@@ -1,0 +1,60 @@
+"""The 3-D finger's clamped corner on fine meshes (README "The 3-D finger", clamped corner).
+
+At the end of the paper's cooling the SVK MAE at the clamped top corner is compressed to principal stretches of
+0.3–0.5 in the first cell column. A thin column of 20-node cells with 2×2×2 Gauss points ("hex20r") inverts
+there (measured on the 50k mesh (67, 4, 6, 5), clamp cell 0.044 h, and on (16, 1, 3, 1) with the same clamp cell),
+while 3×3×3 points on the same mesh converge with a positive definite tangent. Finger3D therefore integrates that
+column fully when its cells are thinner than FULL_CLAMP_BELOW; the mesh levels (thicker clamp cells) are unchanged.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gripper_twin.errors import ParameterError
+from gripper_twin.fe.finger3d import FULL_CLAMP_BELOW, Finger3D
+from gripper_twin.fe.mesh3d import MESH_LEVELS_3D, MeshSpec3D, make_mesh3d
+from gripper_twin.fe.params import Geometry, Model, SolverSettings
+from gripper_twin.fe.program import paper_program
+
+# the 50k mesh's clamp cell (0.044 h) on the default level's cross-section: clamp grading 53.79 on nx = 16
+THIN_CLAMP = MeshSpec3D(16, 1, 3, 1, clamp_grading=53.79)
+
+
+def _model(mesh) -> Model:
+    return Model(geometry=Geometry(width=2.0), solver=SolverSettings(dimension=3, mesh=mesh))
+
+
+def test_every_mesh_level_keeps_reduced_integration_at_the_clamp():
+    for level in MESH_LEVELS_3D:
+        mesh, _ = make_mesh3d(Geometry(width=2.0), level)
+        assert np.unique(mesh.p[0])[1] >= FULL_CLAMP_BELOW, level
+    f = Finger3D(_model("medium"))
+    assert f.g_mae_clamp is None and f.g_mae.W.shape[1] == 8
+
+
+def test_a_thin_clamp_cell_gets_a_fully_integrated_mae_column():
+    f = Finger3D(_model(THIN_CLAMP))
+    x = f.mesh.p[0]
+    assert np.unique(x)[1] == pytest.approx(0.044, abs=5e-4)
+    g = f.g_mae_clamp
+    assert g.n_elements == 3 and g.W.shape[1] == 27 and f.g_mae.W.shape[1] == 8      # nM · nz cells, 3×3×3 points
+    assert np.all(x[f.mesh.t[:, g.elements]].min(axis=0) == 0.0)                      # all on the clamp
+    assert f.g_mae.n_elements + g.n_elements == 16 * 3                                # every MAE cell once
+    assert Finger3D(_model(THIN_CLAMP), clamp_integration="reduced").g_mae_clamp is None
+    assert Finger3D(_model("medium"), clamp_integration="full").g_mae_clamp.n_elements == 3
+    with pytest.raises(ParameterError, match="clamp_integration"):
+        Finger3D(_model("medium"), clamp_integration="gauss")
+
+
+def test_the_paper_program_runs_on_a_thin_clamp_cell_and_agrees_with_the_mesh_limit():
+    # hex20r with 2×2×2 points everywhere refuses this program at cooling step 10 (inverted cell at the corner)
+    r = Finger3D(_model(THIN_CLAMP)).run(paper_program(steps=5, field_steps=1))
+    # Richardson mesh limit of `bench accuracy --dim 3 --quick` (5 cooling + 2 field steps; README): 6.2406 / 5.3164 h
+    # measured +0.64 % / +0.88 % (this mesh is coarse away from the clamp)
+    assert r.stages["cooled"].tip_uy == pytest.approx(6.2406, rel=0.012)
+    assert r.stages["field_off"].tip_uy == pytest.approx(5.3164, rel=0.012)
+    assert r.stages["cooled"].min_stretch_mae < 0.8                     # the corner is compressed, and resolved
+    assert all(rec.negative_pivots == 0 for rec in r.history)
