@@ -50,7 +50,8 @@ def test_a_thin_clamp_cell_gets_a_fully_integrated_mae_column():
 
 
 def test_the_paper_program_runs_on_a_thin_clamp_cell_and_agrees_with_the_mesh_limit():
-    # hex20r with 2×2×2 points everywhere refuses this program at cooling step 10 (inverted cell at the corner)
+    # with 2×2×2 points everywhere (clamp_integration="reduced") this program is refused at cooling step 5
+    # (inverted cell at (0.035, 0.881, 0.211) h, 30 s of step cuts), the same at step 10 of 10 cooling steps
     r = Finger3D(_model(THIN_CLAMP)).run(paper_program(steps=5, field_steps=1))
     # Richardson mesh limit of `bench accuracy --dim 3 --quick` (5 cooling + 2 field steps; README): 6.2406 / 5.3164 h
     # measured +0.64 % / +0.88 % (this mesh is coarse away from the clamp)

@@ -39,11 +39,11 @@ ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": Element
 #: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
 LINEAR_MODES = ("direct", "krylov")
 
-#: Finger3D(clamp_integration=...): the quadrature of the MAE's first element column at the clamp for "hex20r"
+#: Finger3D(clamp_integration=...): the quadrature of the MAE's thin cells at the clamp for "hex20r"
 CLAMP_INTEGRATIONS = ("auto", "reduced", "full")
-#: "auto" integrates that column fully (3×3×3, as "hex20") when its cells are thinner than this (in h): the
-#: compressed clamped corner then inverts a reduced-integration cell (README "The 3-D finger", clamped corner);
-#: every mesh level's clamp cell is thicker (xxfine: 0.074 h), so the levels keep 2×2×2 points everywhere
+#: "auto" integrates the MAE cells shorter along x than this (in h) fully (3×3×3, as "hex20"): under the compressed
+#: clamped corner such cells invert with 2×2×2 points (README "The 3-D finger", clamped corner); every mesh
+#: level's cells are longer (xxfine's clamp cell: 0.074 h), so the levels keep 2×2×2 points everywhere
 FULL_CLAMP_BELOW = 0.07
 
 
@@ -97,7 +97,7 @@ class Finger3D(Cantilever):
         mae = np.flatnonzero(~is_niti)
         self.formulation = mixed3d.resolved_formulation(model)
         clamp = self._full_clamp_column(mae, element, clamp_integration)
-        #: the MAE's first column at the clamp, fully integrated (None: in g_mae; see CLAMP_INTEGRATIONS)
+        #: the MAE's thin cells at the clamp, fully integrated (None: all in g_mae; see CLAMP_INTEGRATIONS)
         self.g_mae_clamp = None if clamp is None else forms3d.make_group3(
             CellBasis(self.mesh, el, intorder=INTORDER["hex20"]), mae[clamp])
         self.g_mae = forms3d.make_group3(self.basis, mae if clamp is None else mae[~clamp])
@@ -145,18 +145,19 @@ class Finger3D(Cantilever):
         self._last_tangent = None   # the tangent of the last assembly (at a converged u after newton())
 
     def _full_clamp_column(self, mae: np.ndarray, element: str, mode: str):
-        """Mask over ``mae`` of the cells in the first column at the clamp to integrate fully, or None: "hex20r"
-        in the displacement formulation, ``mode`` "full", or "auto" with the clamp cell thinner than
-        :data:`FULL_CLAMP_BELOW`. Measured (README): at the end of cooling the SVK MAE at the clamped top corner
-        is compressed to principal stretches 0.3–0.5 in that cell; with 2×2×2 points such a thin cell inverts
-        (cooling fails), with 3×3×3 the same mesh converges with a positive definite tangent."""
+        """Mask over ``mae`` of the cells to integrate fully (3×3×3), or None. Only "hex20r" in the displacement
+        formulation: "auto" takes the MAE cells shorter along x than :data:`FULL_CLAMP_BELOW` (the graded mesh's
+        columns nearest the clamp; none on the mesh levels), "full" those and at least the first column.
+        Measured (README): at the end of cooling the SVK MAE at the clamped top corner is compressed to principal
+        stretches 0.3–0.5; with 2×2×2 points such thin cells there invert (cooling fails), with 3×3×3 the same
+        meshes converge with a positive definite tangent."""
         if element != "hex20r" or self.formulation != "displacement" or mode == "reduced" or not mae.size:
             return None
-        x = self.mesh.p[0]
-        first = float(np.unique(x)[1])
-        if mode == "auto" and first >= FULL_CLAMP_BELOW:
-            return None
-        return x[self.mesh.t[:, mae]].min(axis=0) < 0.5 * first
+        xe = self.mesh.p[0, self.mesh.t[:, mae]]
+        thin = xe.max(axis=0) - xe.min(axis=0) < FULL_CLAMP_BELOW
+        if mode == "full":
+            thin |= xe.min(axis=0) == 0.0
+        return thin if thin.any() else None
 
     # ------------------------------------------------------------------ dof sets and outputs
     def contact_dofs(self, contact_length: float) -> np.ndarray:
