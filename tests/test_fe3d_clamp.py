@@ -1,10 +1,10 @@
 """The 3-D finger's clamped corner on fine meshes (README "The 3-D finger", clamped corner).
 
 At the end of the paper's cooling the SVK MAE at the clamped top corner is compressed to principal stretches of
-0.3–0.5 in the first cell column. A thin column of 20-node cells with 2×2×2 Gauss points ("hex20r") inverts
-there (measured on the 50k mesh (67, 4, 6, 5), clamp cell 0.044 h, and on (16, 1, 3, 1) with the same clamp cell),
-while 3×3×3 points on the same mesh converge with a positive definite tangent. Finger3D therefore integrates that
-column fully when its cells are thinner than FULL_CLAMP_BELOW; the mesh levels (thicker clamp cells) are unchanged.
+0.3–0.5 in the cells nearest the clamp. Thin 20-node cells with 2×2×2 Gauss points ("hex20r") invert there
+(measured on the 50k mesh (67, 4, 6, 5), clamp cell 0.044 h, and on (16, 1, 3, 1) with the same clamp cell),
+while 3×3×3 points on the same mesh converge with a positive definite tangent. Finger3D therefore integrates the
+MAE cells shorter than FULL_CLAMP_BELOW along x fully; the mesh levels (longer cells) are unchanged.
 """
 from __future__ import annotations
 
@@ -40,8 +40,11 @@ def test_a_thin_clamp_cell_gets_a_fully_integrated_mae_column():
     x = f.mesh.p[0]
     assert np.unique(x)[1] == pytest.approx(0.044, abs=5e-4)
     g = f.g_mae_clamp
-    assert g.n_elements == 3 and g.W.shape[1] == 27 and f.g_mae.W.shape[1] == 8      # nM · nz cells, 3×3×3 points
-    assert np.all(x[f.mesh.t[:, g.elements]].min(axis=0) == 0.0)                      # all on the clamp
+    xs = np.unique(x)
+    thin = int(np.sum(np.diff(xs) < FULL_CLAMP_BELOW))                                # 2 columns: 0.044, 0.057 h
+    assert thin == 2 and np.all(np.diff(xs)[:thin] < FULL_CLAMP_BELOW)               # the ones at the clamp
+    assert g.n_elements == 3 * thin and g.W.shape[1] == 27 and f.g_mae.W.shape[1] == 8  # nM · nz per column
+    assert np.all(x[f.mesh.t[:, g.elements]].max(axis=0) <= xs[thin])
     assert f.g_mae.n_elements + g.n_elements == 16 * 3                                # every MAE cell once
     assert Finger3D(_model(THIN_CLAMP), clamp_integration="reduced").g_mae_clamp is None
     assert Finger3D(_model("medium"), clamp_integration="full").g_mae_clamp.n_elements == 3
@@ -59,3 +62,20 @@ def test_the_paper_program_runs_on_a_thin_clamp_cell_and_agrees_with_the_mesh_li
     assert r.stages["field_off"].tip_uy == pytest.approx(5.3164, rel=0.012)
     assert r.stages["cooled"].min_stretch_mae < 0.8                     # the corner is compressed, and resolved
     assert all(rec.negative_pivots == 0 for rec in r.history)
+
+
+def test_a_finer_mesh_does_not_refine_the_clamp_cell_below_the_floor():
+    from gripper_twin.fe.mesh import graded_coordinates
+    from gripper_twin.fe.mesh3d import MIN_CLAMP_CELL
+
+    geo = Geometry(width=2.0)
+    for level in ("medium", "xxfine", (67, 4, 6, 5)):        # above the floor: the grading as asked (8)
+        mesh, spec = make_mesh3d(geo, level)
+        assert spec.clamp_grading == 8.0
+        assert np.unique(mesh.p[0])[1] == pytest.approx(graded_coordinates(10.0, spec.nx, 8.0)[1], rel=1e-12)
+    mesh, spec = make_mesh3d(geo, (100, 6, 9, 7))            # 8 would give 0.029 h: graded to the floor instead
+    x = np.unique(mesh.p[0])
+    assert x.size == 101 and x[1] == pytest.approx(MIN_CLAMP_CELL, rel=1e-9) and 1.0 < spec.clamp_grading < 8.0
+    assert np.all(np.diff(np.diff(x)) > 0)                    # still graded toward the clamp
+    mesh, _ = make_mesh3d(geo, MeshSpec3D(100, 6, 9, 7, min_clamp_cell=0.0))
+    assert np.unique(mesh.p[0])[1] < 0.03                     # the floor can be switched off

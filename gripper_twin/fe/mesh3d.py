@@ -36,6 +36,13 @@ MESH_LEVELS_3D: dict[str, tuple[int, int, int, int]] = {
 
 ELEMENTS_3D = ("hex20", "hex20r", "hex2", "tet2")
 
+#: shortest cell along x at the clamp (in h) that make_mesh3d grades to (MeshSpec3D.min_clamp_cell; 0: none).
+#: The SVK MAE's compressive stretch at the clamped top corner falls as that cell shrinks (the corner is
+#: singular; README "The 3-D finger", clamped corner): every measured run with a clamp cell of 0.044 h or more
+#: converged (2-D P2, 3-D with the thin cells fully integrated), runs at 0.030–0.043 h were refused in cooling.
+#: Only meshes finer than the levels reach it (xxfine's clamp cell: 0.074 h, the 50k mesh (67, 4, 6, 5): 0.044 h).
+MIN_CLAMP_CELL = 0.04
+
 
 @dataclass(frozen=True)
 class MeshSpec3D:
@@ -47,6 +54,7 @@ class MeshSpec3D:
     clamp_grading: float = 8.0   # along x: largest / smallest cell length (2-D: 2; 3-D clamp layer, see README)
     edge_grading: float = 2.0    # across the width: cell at mid-width / cell at the side face
     scale_nz: bool = False       # nz is for a half-width of 1 h: grow it with the width (levels, 3-tuples)
+    min_clamp_cell: float = MIN_CLAMP_CELL   # in h: the clamp grading is lowered so the first cell is no shorter
 
     @classmethod
     def from_level(cls, level) -> "MeshSpec3D":
@@ -103,8 +111,25 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20r", ha
     if spec.scale_nz and geometry.width > 2.0:   # a level's nz is for a half-width up to 1 h
         nz = min(4 * spec.nz, int(math.ceil(spec.nz * math.sqrt(0.5 * geometry.width))))
         spec = dataclasses.replace(spec, nz=nz)
+    spec = _clamp_floor(geometry.length, spec)
     x = graded_coordinates(geometry.length, spec.nx, spec.clamp_grading)
     y = y_coordinates(geometry.h_N, spec.plane())
     z = z_coordinates(geometry.width, spec, half)
     cls = MeshTet if element == "tet2" else MeshHex
     return cls.init_tensor(x, y, z), spec
+
+
+def _clamp_floor(length: float, spec: MeshSpec3D) -> MeshSpec3D:
+    """``spec`` with its clamp grading lowered (toward uniform) so that the first cell along x is at least
+    ``spec.min_clamp_cell`` (unchanged if it already is, or if even uniform cells are shorter)."""
+    floor = spec.min_clamp_cell
+    first = lambda ratio: graded_coordinates(length, spec.nx, ratio)[1]  # noqa: E731  (falls as the ratio grows)
+    if floor <= 0.0 or spec.nx == 1 or first(spec.clamp_grading) >= floor:
+        return spec
+    if first(1.0) <= floor:
+        return dataclasses.replace(spec, clamp_grading=1.0)
+    lo, hi = 1.0, spec.clamp_grading
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if first(mid) >= floor else (lo, mid)
+    return dataclasses.replace(spec, clamp_grading=lo)
