@@ -57,9 +57,9 @@ def test_the_paper_program_runs_on_a_thin_clamp_cell_and_agrees_with_the_mesh_li
     # (inverted cell at (0.035, 0.881, 0.211) h, 30 s of step cuts), the same at step 10 of 10 cooling steps
     r = Finger3D(_model(THIN_CLAMP)).run(paper_program(steps=5, field_steps=1))
     # Richardson mesh limit of `bench accuracy --dim 3 --quick` (5 cooling + 2 field steps; README): 6.2406 / 5.3164 h
-    # measured +0.64 % / +0.88 % (this mesh is coarse away from the clamp)
-    assert r.stages["cooled"].tip_uy == pytest.approx(6.2406, rel=0.012)
-    assert r.stages["field_off"].tip_uy == pytest.approx(5.3164, rel=0.012)
+    # measured +0.37 % / +0.57 % (6.2639 / 5.3466 h; this mesh is coarse away from the clamp)
+    assert r.stages["cooled"].tip_uy == pytest.approx(6.2406, rel=0.01)
+    assert r.stages["field_off"].tip_uy == pytest.approx(5.3164, rel=0.01)
     assert r.stages["cooled"].min_stretch_mae < 0.8                     # the corner is compressed, and resolved
     assert all(rec.negative_pivots == 0 for rec in r.history)
 

@@ -7,7 +7,10 @@ every load step vs the clamp cell, in 2-D and 3-D; not tests, they take minutes 
 * ``grading2d``: 2-D mesh (60, 3, 8) with the clamp grading 1, 4, 8, 16 (only the clamp cell changes);
 * ``grading3d``: 3-D (16, 1, 3, 1) with clamp cells 0.074, 0.044, 0.030, 0.020 h, hex20r with 2×2×2 points
   everywhere (``clamp_integration="reduced"``) and with the thin cells at the clamp fully integrated ("auto");
-* ``fine3d``: the 50k mesh (67, 4, 6, 5), the default ("auto"): the whole program (≈ 5 min of CPU).
+* ``fine3d``: the 50k mesh (67, 4, 6, 5), the default ("auto"): the whole program (≈ 5 min of CPU);
+* ``williams``: the singular exponent of a clamped–free elastic wedge (plane strain, Williams 1952): the
+  smallest root λ in (0, 1) of the 4 × 4 determinant of the Kolosov–Muskhelishvili eigenfunctions
+  φ = A z^λ, ψ = B z^λ (u = 0 on θ = 0, traction-free θ = α); strains ~ r^(λ − 1).
 
 Each row: mesh, clamp cell dx0 and top cell dy (in h), the smallest MAE principal stretch (quadrature point, its
 position) at the end of ``field_on`` and over the program, the stage tips, Newton iterations, or the refusal.
@@ -96,7 +99,39 @@ def fine3d(log=print) -> dict:
     return {"rows": [run_case(MeshSpec3D(67, 4, 6, 5), 3, log)]}
 
 
-PARTS = {"levels2d": levels2d, "grading2d": grading2d, "grading3d": grading3d, "fine3d": fine3d}
+def williams_exponent(nu: float, angle: float = 0.5 * np.pi) -> float:
+    """Smallest real λ in (0, 1.5) of the clamped–free wedge of opening ``angle`` (rad), plane strain with
+    Poisson's ratio ``nu`` (κ = 3 − 4ν); 2μ = 1. Displacement 2μ(u_x + i u_y) = κφ − z conj(φ') − conj(ψ),
+    traction on a ray σ_θθ + iσ_rθ = φ' + conj(φ') + e^{2iθ}(conj(z) φ'' + ψ')."""
+    from scipy.optimize import brentq
+
+    kappa = 3.0 - 4.0 * nu
+
+    def det(lam):
+        cols = []
+        for A, B in ((1, 0), (1j, 0), (0, 1), (0, 1j)):
+            u = kappa * A - np.conj(A * lam) - np.conj(B)                       # at z = 1 (θ = 0)
+            z = np.exp(1j * angle)
+            d1, d2, p1 = A * lam * z ** (lam - 1), A * lam * (lam - 1) * z ** (lam - 2), B * lam * z ** (lam - 1)
+            t = d1 + np.conj(d1) + np.exp(2j * angle) * (np.conj(z) * d2 + p1)
+            cols.append([u.real, u.imag, t.real, t.imag])
+        return np.linalg.det(np.array(cols).T)
+
+    ls = np.linspace(0.05, 1.5, 1500)
+    d = [det(v) for v in ls]
+    for a, b, da, db in zip(ls[:-1], ls[1:], d[:-1], d[1:]):
+        if da * db < 0:
+            return float(brentq(det, a, b))
+    raise ValueError("no real root in (0.05, 1.5)")
+
+
+def williams(log=print) -> dict:
+    out = {f"nu={nu}": williams_exponent(nu) for nu in (0.3, 0.45, 0.495, 0.4999)}
+    log(out)
+    return out
+
+
+PARTS = {"williams": williams, "levels2d": levels2d, "grading2d": grading2d, "grading3d": grading3d, "fine3d": fine3d}
 
 
 def main(argv=None):

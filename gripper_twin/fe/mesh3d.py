@@ -121,7 +121,7 @@ def make_mesh3d(geometry: Geometry, level="default", element: str = "hex20r", ha
 
 def _clamp_floor(length: float, spec: MeshSpec3D) -> MeshSpec3D:
     """``spec`` with its clamp grading lowered (toward uniform) so that the first cell along x is at least
-    ``spec.min_clamp_cell`` (unchanged if it already is, or if even uniform cells are shorter)."""
+    ``spec.min_clamp_cell`` (unchanged if it already is; uniform if even uniform cells are shorter)."""
     floor = spec.min_clamp_cell
     first = lambda ratio: graded_coordinates(length, spec.nx, ratio)[1]  # noqa: E731  (falls as the ratio grows)
     if floor <= 0.0 or spec.nx == 1 or first(spec.clamp_grading) >= floor:
