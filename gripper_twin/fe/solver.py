@@ -719,9 +719,14 @@ def _refusal_message(model, seg, step, s_next, load, attempts, why: str = "", cu
     where = inverted[0].where if inverted else last.where
     hint = ""
     if model.mae.law == "svk" and (inverted or min_stretch < SVK_LIMIT_STRETCH):
-        hint = (f" The smallest MAE principal stretch reached was {min_stretch:.3f}; the St Venant–Kirchhoff MAE "
-                f"loses stability in compression below 1/sqrt(3) = {SVK_LIMIT_STRETCH:.3f}: try the neo-Hookean MAE "
-                "(MAEParams(law='neohooke'), CLI --mae-law neohooke) or a coarser mesh at the clamped corner.")
+        # the clamped top corner (x = 0, y = h) is singular: its compression grows without bound as the mesh is
+        # refined there (README "The 3-D finger", clamped corner)
+        corner = (" at the clamped top corner" if where is not None and where[0] < 0.2 and where[1] > 0.5 else "")
+        hint = (f" The smallest MAE principal stretch reached was {min_stretch:.3f}{corner}; the St Venant–Kirchhoff "
+                f"MAE loses stability in uniaxial compression below 1/sqrt(3) = {SVK_LIMIT_STRETCH:.3f} (its nominal "
+                "stress peaks there): try the neo-Hookean MAE (MAEParams(law='neohooke'), CLI --mae-law neohooke) or "
+                "a coarser mesh at the clamped corner (a smaller clamp grading; 3-D: clamp cells of at least "
+                "MeshSpec3D.min_clamp_cell = 0.04 h by default).")
     return ConvergenceError(
         f"Newton failed in segment {seg.name!r}, step {step + 1} (fraction {s_next:.4g}), load H = {load.H:.4g}, "
         f"Theta = {load.Theta:.4g} K, after {cuts} step cuts{f' ({why})' if why else ''}: "
