@@ -117,7 +117,7 @@ def williams_exponent(nu: float, angle: float = 0.5 * np.pi) -> float:
             cols.append([u.real, u.imag, t.real, t.imag])
         return np.linalg.det(np.array(cols).T)
 
-    ls = np.linspace(0.05, 1.5, 1500)
+    ls = np.linspace(0.05, 1.5, 146)
     d = [det(v) for v in ls]
     for a, b, da, db in zip(ls[:-1], ls[1:], d[:-1], d[1:]):
         if da * db < 0:
