@@ -98,15 +98,15 @@ def run_contact_grip(args, sc, width_m: float, H_grip: float, H_prog: float) -> 
     size = _floats("--object-size-mm", args.object_size_mm, (1, 2))
     at = _floats("--object-at-mm", args.object_at_mm, (2,))
     mu = check_range("friction", args.friction, 0.0, 100.0)
-    model = model_from_args(args)
-    if model.solver.dimension == 3:
-        return _run_contact_grip3d(args, sc, model, size, at, mu, H_grip, H_prog)
-    ob, length_mm = obstacle_from_spec(args.object, size, at, sc)
-    w = width_m if length_mm is None else min(width_m, length_mm * 1e-3)
     steps = steps_from_args(args)[0]
     gap = None
     if args.object_gap_mm is not None:
         gap = sc.length_from_mm(check_range("object_gap_mm", args.object_gap_mm, -1.0, 1e4, unit="mm"))
+    model = model_from_args(args)
+    if model.solver.dimension == 3:
+        return _run_contact_grip3d(args, sc, model, size, at, mu, steps, gap, H_grip, H_prog)
+    ob, length_mm = obstacle_from_spec(args.object, size, at, sc)
+    w = width_m if length_mm is None else min(width_m, length_mm * 1e-3)
     r = contact_grip(model, ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
                      settings=ContactSettings(mu=mu), gap=gap, width_m=w, scales=sc)
     patch = "none" if r.patch_mm is None else f"{r.patch_mm[0]:.2f}-{r.patch_mm[1]:.2f} mm along the face"
@@ -118,19 +118,14 @@ def run_contact_grip(args, sc, width_m: float, H_grip: float, H_prog: float) -> 
     return 0
 
 
-def _run_contact_grip3d(args, sc, model, size, at, mu, H_grip, H_prog) -> int:
+def _run_contact_grip3d(args, sc, model, size, at, mu, steps, gap, H_grip, H_prog) -> int:
     """``grip-force --contact --dimension 3``: thin adapter over :func:`gripper_twin.fe.grip_contact3d.contact_grip3d`
-    (the whole finger's force, half model)."""
-    from ..errors import check_range
+    (the whole finger's force, half model; ``gap`` in h, parsed by :func:`run_contact_grip`)."""
     from ..fe.contact import ContactSettings
     from ..fe.grip_contact3d import contact_grip3d
     from ..fe.obstacles3d import obstacle3d_from_spec
 
     ob = obstacle3d_from_spec(args.object, size if len(size) > 1 else size[0], at, sc)
-    steps = steps_from_args(args)[0]
-    gap = None
-    if args.object_gap_mm is not None:
-        gap = sc.length_from_mm(check_range("object_gap_mm", args.object_gap_mm, -1.0, 1e4, unit="mm"))
     r = contact_grip3d(model, ob, H_grip=H_grip, H_program=H_prog, steps=steps, grip_steps=steps,
                        settings=ContactSettings(mu=mu), gap=gap, scales=sc)
     patch = "none" if r.patch_mm is None else (f"{r.patch_mm[0]:.2f}-{r.patch_mm[1]:.2f} mm along the face, "
