@@ -279,8 +279,8 @@ def test_cli_grip_force_contact_in_3d_writes_the_whole_fingers_force(tmp_path, c
     capsys.readouterr()
     assert main(["grip-force", "--contact", "--object", "sphere", "--object-at-mm", "45,10"]) == 2
     assert "object = 'sphere'; allowed: cylinder, box" in capsys.readouterr().err
-    from gripper_twin.fe.grip_contact3d import place_at_gap3d
+    from gripper_twin.fe.placement import place_at_gap
 
     c = ContactFinger3D(beam3d((4, 1, 1, 1), 1.0, 4.0))
     with pytest.raises(ParameterError, match="cannot place the cylinder D = 10 mm at .* it does not come over"):
-        place_at_gap3d(c, obstacle3d_from_spec("cylinder", 10.0, (200.0, 10.0)), np.zeros(c.ndof), 0.0)
+        place_at_gap(c, obstacle3d_from_spec("cylinder", 10.0, (200.0, 10.0)), np.zeros(c.ndof), 0.0)

@@ -18,11 +18,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import ParameterError, check_range
+from ..errors import check_range
 from ..units import PAPER_SCALES, Scales
 from .contact import ContactSettings
 from .contact_solver import ContactCantilever
 from .params import Model
+from .placement import place_at_gap  # noqa: F401  (shared with 3-D; re-exported)
 from .program import Program, Segment, paper_program
 
 
@@ -81,37 +82,6 @@ class ContactGrip:
                 "programmed_tip_uy_mm": self.programmed_tip_uy_mm, "wall_s": self.wall_s,
                 "newton_iterations": self.newton_iterations, "cuts": self.cuts,
                 "history": [h.to_dict() for h in self.history]}
-
-
-def place_at_gap(c: ContactCantilever, obstacle, u: np.ndarray, gap: float, direction=(0.0, 1.0)):
-    """The obstacle translated along ``direction`` so that its smallest gap to the contact faces of the finger
-    at displacement ``u`` is ``gap`` (h; 0: touching). Bisection on the shift (the gap is monotone in it
-    for an obstacle on the far side of the faces along ``direction``)."""
-    d = np.asarray(direction, float) / np.linalg.norm(direction)
-    x = c.contact.surface.positions(u)
-
-    def min_gap(shift):
-        ob = replace(obstacle, cx=obstacle.cx + shift * d[0], cy=obstacle.cy + shift * d[1])
-        return float(ob.gap(x)[0].min())
-
-    lo, hi = -1.0, 1.0
-    for _ in range(60):
-        if min_gap(lo) < gap:
-            break
-        lo *= 2.0
-    for _ in range(60):
-        if min_gap(hi) > gap:
-            break
-        hi *= 2.0
-    if not (min_gap(lo) <= gap <= min_gap(hi)):
-        raise ParameterError(f"cannot place the object at gap {gap:.3g} h by moving it along {tuple(d)}")
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        if min_gap(mid) < gap:
-            lo = mid
-        else:
-            hi = mid
-    return replace(obstacle, cx=obstacle.cx + hi * d[0], cy=obstacle.cy + hi * d[1])
 
 
 def contact_grip(model: Model | None, obstacle, H_grip: float = 0.1, H_program: float = 0.1, steps: int = 10,

@@ -13,13 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, check_range
+from ..errors import check_range
 from ..units import PAPER_SCALES, Scales
 from .contact import ContactSettings
 from .contact_solver3d import ContactFinger3D
 from .grip_contact import ContactGrip, _si_step
 from .obstacles import Rectangle
 from .obstacles3d import Prism
+from .placement import place_at_gap
 from .params import Model
 from .program import Program, Segment, paper_program
 
@@ -37,35 +38,6 @@ class ContactGrip3D(ContactGrip):
         d["units"] = "N (whole finger of width_mm), mm, kA/m, kPa (nominal: per reference area)"
         d.update(dimension=3, dofs=self.dofs, patch_z_mm=None if self.patch_z_mm is None else list(self.patch_z_mm))
         return d
-
-
-def place_at_gap3d(c: ContactFinger3D, obstacle, u: np.ndarray, gap: float):
-    """The obstacle moved along y so that its smallest gap to the contact faces at displacement ``u`` is ``gap``
-    (h; 0: touching). Bisection on the shift (the gap is monotone in it for an obstacle above the faces)."""
-    x = c.contact.surface.positions(u)
-
-    def min_gap(shift):
-        return float(obstacle.moved(0.0, shift).gap(x)[0].min())
-
-    lo, hi = -1.0, 1.0
-    for _ in range(12):          # shifts up to ±4096 h
-        if min_gap(lo) < gap:
-            break
-        lo *= 2.0
-    for _ in range(12):
-        if min_gap(hi) > gap:
-            break
-        hi *= 2.0
-    if not (min_gap(lo) <= gap <= min_gap(hi)):
-        raise ParameterError(f"cannot place the {obstacle.describe()} at gap {gap:.3g} h by moving it along y: "
-                             "it does not come over the programmed finger's contact faces (move it in x)")
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        if min_gap(mid) < gap:
-            lo = mid
-        else:
-            hi = mid
-    return obstacle.moved(0.0, hi)
 
 
 def end_face_box3d(c: ContactFinger3D, u: np.ndarray, depth: float = 5.0, along: float = 5.0) -> Prism:
@@ -110,7 +82,7 @@ def contact_grip3d(model: Model, obstacle, H_grip: float = 0.1, H_program: float
         obstacle = obstacle(c, programmed.u)
     if gap is not None:
         check_range("gap", gap, -0.5, 1e4)
-        obstacle = place_at_gap3d(c, obstacle, programmed.u, gap)
+        obstacle = place_at_gap(c, obstacle, programmed.u, gap, scales=scales)
     c.set_obstacle(obstacle)
     c.contact_log.clear()
     segs = [Segment("grip", grip_steps, H=H_grip)]

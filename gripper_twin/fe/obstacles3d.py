@@ -13,8 +13,8 @@ the MAE side, z across the width with z = 0 at mid-width): for points x (..., 3)
 * :class:`Sphere`: centre (cx, cy, cz), radius r: g = |x − c| − r, n radial, Hn = (I − n⊗n)/|x − c|.
 
 Obstacles symmetric about mid-width (every Prism; a Sphere with cz = 0) work in the half model of
-:class:`~.finger3d.Finger3D`. Each has ``cx``, ``cy`` (used to place it at a gap by translation, :func:`.grip_contact.
-place_at_gap`) and ``describe``.
+:class:`~.finger3d.Finger3D`. Each has ``cx``, ``cy``, ``moved(dx, dy)`` (used to place it at a gap by translation,
+:func:`.placement.place_at_gap`) and ``describe``.
 """
 from __future__ import annotations
 
