@@ -98,7 +98,8 @@ class FaceContact3D(FaceContact):
         if st.bonded:
             g = g - hist.g0
         P = np.eye(3) - n[..., :, None] * n[..., None, :]
-        eps_n = st.penalty * S.modulus
+        scale = getattr(hist, "eps_scale", 1.0)    # per-point penalty factor of the 2-D solver's history, if it has one
+        eps_n = st.penalty * S.modulus * scale
         eps_t = st.eps_t * S.modulus
         p_trial = lam_n - eps_n * g
         active = p_trial > 0.0 if not st.bonded else np.ones(g.shape, dtype=bool)
@@ -130,6 +131,7 @@ class FaceContact3D(FaceContact):
             tau, stick, dmag, ratio = np.zeros(x.shape), np.zeros_like(active), zero, zero
         cp = ContactPoints(x=x, g=g, n=n, t=e, p=p, tau=tau, active=active, stick=stick, Hn=Hn, near=near,
                            dtau=(dmag, ratio, P))
+        cp.eps_scale = scale                       # the tangent's ε_N uses the same factor
         return cp
 
     def element_terms(self, cp: ContactPoints, want_tangent: bool):
@@ -142,7 +144,7 @@ class FaceContact3D(FaceContact):
         if not want_tangent:
             return re, re_abs, None
         nn = cp.n[..., :, None] * cp.n[..., None, :]
-        eps_n = (st.penalty * S.modulus)[..., None, None]
+        eps_n = (st.penalty * S.modulus * getattr(cp, "eps_scale", 1.0))[..., None, None]
         D = np.where(cp.near[..., None, None], eps_n * nn - cp.p[..., None, None] * cp.Hn, 0.0)
         if st.mu > 0.0 or st.bonded:
             dmag, ratio, P = cp.dtau
