@@ -12,25 +12,17 @@ import numpy as np
 import pytest
 
 from gripper_twin.bench.clamp_corner import williams_exponent
-from gripper_twin.fe.mesh import MeshSpec, graded_coordinates
+from gripper_twin.fe.mesh import MeshSpec, grading_for_first_cell
 from gripper_twin.fe.params import Geometry, MAEParams, Model, SolverSettings
 from gripper_twin.fe.program import LoadState, Program, Segment
 from gripper_twin.fe.solver import Cantilever
-
-
-def _grading_for(nx: int, first: float, length: float = 10.0) -> float:
-    lo, hi = 1.0, 1e4                      # the first cell falls as the grading grows
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if graded_coordinates(length, nx, mid)[1] > first else (lo, mid)
-    return lo
 
 
 def _corner_strain(n: int, lam: float) -> tuple[float, float]:
     """|E| at the quadrature point nearest the top clamped corner of a pure-MAE finger with square corner cells of
     side 1/n (n uniform rows, clamp grading chosen for dx0 = 1/n), under a small field (linear regime); and that
     point's distance from the corner / the cell side."""
-    spec = MeshSpec(40, 1, n - 1, size_ratio=1.0, clamp_grading=_grading_for(40, 1.0 / n))
+    spec = MeshSpec(40, 1, n - 1, size_ratio=1.0, clamp_grading=grading_for_first_cell(10.0, 40, 1.0 / n))
     model = Model(geometry=Geometry(h_N=0.0), mae=dataclasses.replace(MAEParams(), lam=lam),
                   solver=SolverSettings(mesh=spec))
     f = Cantilever(model)

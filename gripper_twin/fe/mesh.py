@@ -78,6 +78,19 @@ def graded_coordinates(length: float, n: int, ratio: float) -> np.ndarray:
     return x
 
 
+def grading_for_first_cell(length: float, n: int, first: float, max_ratio: float = 1e4) -> float:
+    """The largest ratio in [1, ``max_ratio``] whose :func:`graded_coordinates` first cell is at least ``first``
+    (1: even uniform cells are shorter; bisection, the first cell falls as the ratio grows)."""
+    cell = lambda ratio: graded_coordinates(length, n, ratio)[1]  # noqa: E731
+    if n == 1 or cell(1.0) <= first:
+        return 1.0
+    lo, hi = 1.0, max_ratio
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if cell(mid) >= first else (lo, mid)
+    return lo
+
+
 def y_coordinates(h_N: float, spec: MeshSpec) -> np.ndarray:
     """Through-thickness node coordinates: uniform in the NiTi, geometric in the MAE."""
     if h_N == 0.0:

@@ -16,7 +16,7 @@ import numpy as np
 from skfem import MeshHex, MeshTet
 
 from ..errors import ParameterError
-from .mesh import MIN_NITI_THICKNESS, MeshSpec, graded_coordinates, y_coordinates
+from .mesh import MIN_NITI_THICKNESS, MeshSpec, graded_coordinates, grading_for_first_cell, y_coordinates
 from .params import Geometry
 
 # name: (nx, nN, nM, nz) = cells along the length, through the NiTi, through the MAE, across the half-width
@@ -123,13 +123,6 @@ def _clamp_floor(length: float, spec: MeshSpec3D) -> MeshSpec3D:
     """``spec`` with its clamp grading lowered (toward uniform) so that the first cell along x is at least
     ``spec.min_clamp_cell`` (unchanged if it already is; uniform if even uniform cells are shorter)."""
     floor = spec.min_clamp_cell
-    first = lambda ratio: graded_coordinates(length, spec.nx, ratio)[1]  # noqa: E731  (falls as the ratio grows)
-    if floor <= 0.0 or spec.nx == 1 or first(spec.clamp_grading) >= floor:
+    if floor <= 0.0 or spec.nx == 1 or graded_coordinates(length, spec.nx, spec.clamp_grading)[1] >= floor:
         return spec
-    if first(1.0) <= floor:
-        return dataclasses.replace(spec, clamp_grading=1.0)
-    lo, hi = 1.0, spec.clamp_grading
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if first(mid) >= floor else (lo, mid)
-    return dataclasses.replace(spec, clamp_grading=lo)
+    return dataclasses.replace(spec, clamp_grading=grading_for_first_cell(length, spec.nx, floor, spec.clamp_grading))
