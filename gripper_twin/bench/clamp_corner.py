@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ConvergenceError
 from ..fe import Geometry, Model, SolverSettings, paper_program
 from ..fe.finger3d import make_finger
-from ..fe.mesh import MeshSpec, graded_coordinates, y_coordinates
+from ..fe.mesh import MeshSpec
 from ..fe.mesh3d import MeshSpec3D
 from .parts import run_part
 
@@ -47,8 +47,8 @@ def run_case(spec, dimension: int, log=print, steps: int = 10, field_steps: int 
     """The paper's program on one mesh spec (2-D MeshSpec or 3-D MeshSpec3D, w = 2 h in 3-D)."""
     geo = Geometry(width=2.0) if dimension == 3 else Geometry()
     f = make_finger(Model(geometry=geo, solver=SolverSettings(dimension=dimension, mesh=spec)), **finger_kw)
-    plane = spec if dimension == 2 else spec.plane()
-    x, y = graded_coordinates(geo.length, spec.nx, spec.clamp_grading), y_coordinates(geo.h_N, plane)
+    spec = getattr(f, "mesh_spec", spec)   # as meshed: make_mesh3d may lower the grading to the clamp-cell floor
+    x, y = np.unique(f.mesh.p[0]), np.unique(f.mesh.p[1])
     rows = []
 
     def on_step(state, info):
