@@ -27,19 +27,9 @@ from ..fe.obstacles import Circle, Rectangle
 from ..fe.obstacles3d import Prism
 from ..fe.params import Geometry, Model, SolverSettings
 from ..fe.program import LoadState, Program, Segment
-from .contact import observed_order
+from .contact import MR, L, _eb, observed_order   # the 2-D benchmark's beam (l = 20 h) and its Euler–Bernoulli load
 
-L = 20.0
-MR = 0.275
 MESHES_3D = ((5, 1, 1, 1), (10, 1, 2, 1), (20, 1, 4, 1), (40, 1, 8, 1))
-
-
-def _eb():
-    Ep = 4.0 * 101.0 / 102.0
-    k = 3.0 * Ep / 12.0 / L ** 3
-    P = k            # free tip deflection 1 h
-    delta = 0.25
-    return k, P, delta, P - k * delta
 
 
 def _cylinder():
