@@ -6,7 +6,9 @@ reference on :class:`~gripper_twin.fe.contact_solver3d.ContactFinger3D` of the 3
 (:class:`~gripper_twin.fe.obstacles3d.Prism`, spanning it, as MuJoCo's object is longer than the finger is
 wide), placed touching the programmed 3-D finger's contact faces anywhere across the width (their points
 projected on the x–y plane). The FE force is the whole finger's: per unit width × the design's width.
-Use: ``validate_contact(sur3d, design, cases, fields, fe=FEContactReference3D(sur3d.table, ...))``.
+Use: ``validate_contact3d(sur3d, design, cases, fields, FEContactReference3D(sur3d.table, ...))`` (as
+``sim validate-contact`` on a 3-D table does: the rows of an FE refusal say so), or
+``validate_contact(..., fe=FEContactReference3D(...))`` of the 2-D module directly.
 """
 from __future__ import annotations
 
