@@ -96,8 +96,7 @@ class FEContactReference3D(FEContactReference):
         finally:
             self.c = view
         for r in rows:
-            if r.force is not None:   # None: a field without an FE state (the 2-D reference's refusal rows)
-                r.force = np.asarray(r.force[:2], float)
+            r.force = np.asarray(r.force[:2], float)
         return rows
 
 
