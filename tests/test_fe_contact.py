@@ -228,6 +228,27 @@ def test_finger_slides_off_a_cylinder_or_refuses_clearly():
     assert f.max() > 0.0 and f[-1] == 0.0  # touched, then slid off
 
 
+def test_pressed_points_touch_and_the_slide_off_does_not_depend_on_the_load_steps():
+    """The cylinder of the slide-off case with 4 and 8 load steps. Every accepted step meets the complementarity
+    g·p = 0 within the tolerance (no point pushes from more than tol away: before this check the held multiplier
+    pushed from 2.2·10⁻³ h at 8 steps), and the release is a detected contact jump, cut to 1/32 of the nominal step,
+    so that the field where the tip slides off is the same for both step counts (to that resolution), where before
+    the force was lost one step earlier with 4 steps than with 8."""
+    H_max = 4.0 * K_EB / MR
+    release = []
+    for n in (4, 8):
+        c = ContactCantilever(mae_beam(), Circle(L + 0.48, 1.3, 0.5), ContactSettings())
+        sep = []
+        c.run(Program((Segment("grip", n, H=H_max),), LoadState(H=0.0)),
+              on_step=lambda st, info: sep.append(float(np.max(st.points.g[st.points.p > 0.0], initial=0.0))))
+        assert max(sep) <= c.contact_settings.tol
+        jumps = [j for e in c.contact_log for j in e["jumps"]]
+        assert len(jumps) == 1 and "all contact lost" in jumps[0]
+        release.append(float(jumps[0].split(":")[0].split("=")[1]))
+        assert c.contact_log[-1]["patch"] is None
+    assert release[0] == pytest.approx(release[1], abs=H_max / 4 / 32)
+
+
 def test_contact_force_converges_with_the_mesh_toward_beam_theory():
     """Refining the mesh by 2 brings the flat-at-the-tip force closer to Euler–Bernoulli (measured order ≈ 1.6,
     gripper_twin/bench/contact.py), and the coarse mesh is already within 3 %."""

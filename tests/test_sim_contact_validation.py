@@ -54,6 +54,30 @@ def test_mujoco_normal_force_within_10_percent_of_fe_contact(sur, fe, case, fiel
     assert abs(rows[0]["fe_s_mm"] - want) < 2.0
 
 
+@pytest.mark.slow
+def test_fe_reference_does_not_depend_on_the_load_steps(sur, fe):
+    """The 5 mm cylinder over the tip: 2 and 4 load steps per field give the same FE force at 22 / 45 / 90 kA/m
+    (before the contact-jump control and the complementarity check, 2 steps tunnelled onto the end face in the
+    first step, 13.0 N at 22 kA/m against 0.34 N, and 4 steps read 2.48 N at 90 kA/m against 1.62 N)."""
+    from gripper_twin.sim.contact_validation import place_object
+    from gripper_twin.units import Scales
+
+    d = GripperDesign()
+    sc = Scales(G_MAE_Pa=d.finger.G_MAE_Pa, h_m=d.finger.thickness_m)
+    Hs = [sc.field_from_kA_m(f) for f in (22.0, 45.0, 90.0)]
+    ob = place_object(fe.c, fe.programmed.u, ContactCase("cylinder", 5.0, "tip"), sc)
+    forces = []
+    for n in (2, 4):
+        fe.steps_per_field = n
+        try:
+            forces.append([float(np.linalg.norm(r.force)) for r in fe.run(ob, Hs)])
+        finally:
+            fe.steps_per_field = 2
+    assert np.allclose(forces[0], forces[1], rtol=0.01), forces
+    N_per = d.finger.G_MAE_Pa * d.finger.thickness_m * d.finger.width_m
+    assert forces[0][0] * N_per < 1.0  # on the corner branch (≈ 0.34 N), not pushed by the end face (13 N)
+
+
 def test_bad_cases_are_refused_naming_the_parameter():
     with pytest.raises(ParameterError, match="shape"):
         ContactCase("sphere", 10.0, "tip")

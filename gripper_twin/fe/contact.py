@@ -21,9 +21,15 @@ points) + ε_T (dτ/dτ_trial) t⊗t: exact for the normal part, for the tangent
 (the derivative of t on a curved obstacle is left out). Friction uses the slip bound μ λ_N of the previous
 Uzawa iterate (a Tresca problem per solve, with a symmetric tangent); the Uzawa fixed point is Coulomb's law.
 
-A step is accepted when the largest penetration max(−g) over the active points is ≤ ``tol`` (stated in h)
+A step is accepted when the largest penetration max(−g) over the active points is ≤ ``tol`` (stated in h),
+no point that carries pressure stands more than ``tol`` off the obstacle (max g over p > 0: the complementarity
+g·p = 0 of the converged multipliers; without this check a held multiplier pushed a face point that had slid
+0.05 h away from a cylinder, and the force of the grip depended on the load steps)
 (bonded: |g − g_0| and the slip from the placement ≤ ``tol``) and, with friction, the multipliers have
 settled (μ|Δλ_N| and |Δλ_T| ≤ 10⁻³ of the largest pressure).
+Path following (:mod:`.contact_solver`): a step whose contact status jumps (all contact lost, or the force
+centroid moving along the face by more than ``jump_s``) is cut until it is 2^−``jump_cuts`` of the nominal step;
+a jump that survives that is a snap of the quasi-static path (a limit point), accepted and counted.
 Chatter: p in (1) is a continuous, piecewise-linear function of u, so a point leaving the patch takes its
 force to zero continuously (semi-smooth Newton) instead of switching a constraint; the multipliers change
 only between converged solves, so one solve cannot cycle between active sets. At the kink p_trial = 0 either
@@ -86,6 +92,8 @@ class ContactSettings:
     faces: tuple[str, ...] = FACES
     bonded: bool = False             # tied (bilateral, no slip): the held-patch limit of grip.py, for checks
     points: int = 5                  # Gauss–Lobatto points per facet (the ends included)
+    jump_s: float = 0.5              # h: a force-centroid move along the face per step above this is a jump
+    jump_cuts: int = 5               # a jump is cut until the step is 2^-jump_cuts of the nominal one (0: off)
 
     def __post_init__(self):
         check_range("contact penalty", self.penalty, 0.0, 1e9, lo_open=True)
@@ -94,6 +102,9 @@ class ContactSettings:
         check_range("contact tol (penetration, h)", self.tol, 0.0, 1.0, lo_open=True)
         check_range("friction coefficient mu", self.mu, 0.0, 100.0)
         check_range("max_uzawa", self.max_uzawa, 1, 1000)
+        check_range("contact jump_s (h)", self.jump_s, 0.0, 1e6, lo_open=True)
+        if int(self.jump_cuts) != self.jump_cuts or not 0 <= self.jump_cuts <= 10:
+            raise ParameterError(f"contact jump_cuts = {self.jump_cuts!r}; allowed: an integer in [0, 10]")
         if int(self.points) != self.points or not 3 <= self.points <= MAX_POINTS:
             raise ParameterError(f"contact points per facet = {self.points!r}; allowed: an integer in [3, {MAX_POINTS}]")
         faces = (self.faces,) if isinstance(self.faces, str) else tuple(self.faces)
@@ -116,10 +127,12 @@ class ContactHistory:
     x_prev: np.ndarray
     active: np.ndarray
     g0: np.ndarray | float = 0.0    # bonded: the gap at placement (the tie holds g = g0)
+    eps_scale: np.ndarray | float = 1.0  # per point factor on the normal penalty (raised where Uzawa overshoots)
 
     def copy(self) -> "ContactHistory":
-        g0 = self.g0.copy() if isinstance(self.g0, np.ndarray) else self.g0
-        return ContactHistory(self.lam_n.copy(), self.lam_t.copy(), self.x_prev.copy(), self.active.copy(), g0)
+        c = lambda v: v.copy() if isinstance(v, np.ndarray) else v  # noqa: E731
+        return ContactHistory(self.lam_n.copy(), self.lam_t.copy(), self.x_prev.copy(), self.active.copy(),
+                              c(self.g0), c(self.eps_scale))
 
 
 class ContactSurface:
@@ -176,6 +189,7 @@ class ContactPoints:
     Hn: np.ndarray = field(repr=False, default=None)
     near: np.ndarray = field(repr=False, default=None)
     dtau: np.ndarray = field(repr=False, default=None)
+    eps_scale: np.ndarray | float = field(repr=False, default=1.0)   # ContactHistory.eps_scale of the evaluation
 
 
 class FaceContact:
@@ -196,7 +210,7 @@ class FaceContact:
         if st.bonded:
             g = g - hist.g0
         t = np.stack([-n[..., 1], n[..., 0]], axis=-1)
-        eps_n = st.penalty * self.surface.modulus
+        eps_n = st.penalty * self.surface.modulus * hist.eps_scale
         eps_t = st.eps_t * self.surface.modulus
         p_trial = lam_n - eps_n * g
         active = p_trial > 0.0 if not st.bonded else np.ones(g.shape, dtype=bool)
@@ -221,7 +235,7 @@ class FaceContact:
             tau = np.zeros_like(p)
             dtau = tau
         return ContactPoints(x=x, g=g, n=n, t=t, p=p, tau=tau, active=active, stick=stick, Hn=Hn, near=near,
-                             dtau=dtau)
+                             dtau=dtau, eps_scale=hist.eps_scale)
 
     def element_terms(self, cp: ContactPoints, want_tangent: bool):
         """Element residual vectors (nf, m), their |terms| and tangent matrices (nf, m, m) (or None)."""
@@ -235,7 +249,7 @@ class FaceContact:
             return re, re_abs, None
         st = self.settings
         nn = cp.n[..., :, None] * cp.n[..., None, :]
-        eps_n = (st.penalty * S.modulus)[..., None, None]
+        eps_n = (st.penalty * S.modulus * cp.eps_scale)[..., None, None]
         D = np.where(cp.near[..., None, None], eps_n * nn - cp.p[..., None, None] * cp.Hn, 0.0)
         if st.mu > 0.0 or st.bonded:
             tt = cp.t[..., :, None] * cp.t[..., None, :]
@@ -293,6 +307,19 @@ class FaceContact:
             drift = 0.0 if hist is None else float(np.abs(np.einsum("fqi,fqi->fq", cp.t, cp.x - hist.x_prev)).max())
             return max(float(np.abs(cp.g).max()), drift)
         return float(np.max(-cp.g[cp.active], initial=0.0))
+
+    def separation(self, cp: ContactPoints) -> float:
+        """Largest gap g > 0 of a point that carries pressure (p > 0), in h (0 if none; bonded: 0, the tie's |g| is
+        its penetration): the complementarity residual of the multipliers held in the last solve."""
+        if self.settings.bonded:
+            return 0.0
+        return float(np.max(cp.g[cp.p > 0.0], initial=0.0))
+
+    def centroid(self, pressure: np.ndarray):
+        """(Σ W p, the p-weighted arc length s (h) or None) of a pressure field on the face points."""
+        w = self.surface.W * pressure
+        tot = float(w.sum())
+        return tot, (float((w * self.surface.s).sum() / tot) if tot > 0.0 else None)
 
     def resultant(self, cp: ContactPoints) -> tuple[np.ndarray, np.ndarray]:
         """(normal, tangential) force vectors (per unit width) that the finger exerts on the obstacle."""

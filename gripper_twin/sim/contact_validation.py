@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ConvergenceError, ParameterError
 from ..units import Scales
 from .design import GripperDesign, ObjectSpec
 
@@ -135,10 +135,12 @@ def place_object(c, u, case: ContactCase, scales: Scales):
 @dataclass
 class FEContactRow:
     H: float
-    force: np.ndarray          # normal resultant (finger on object), per unit width, dimensionless, finger frame
+    force: np.ndarray | None   # normal resultant (finger on object), per unit width, dimensionless, finger frame
     s_centroid: float | None   # h
     patch: tuple | None        # h
     penetration: float         # h
+    jumps: tuple = ()          # contact jumps the path took (snaps accepted at the jump floor), up to this field
+    failure: str = ""          # the FE found no quasi-static state at this field (its one-line reason)
 
 
 class FEContactReference:
@@ -169,17 +171,27 @@ class FEContactReference:
         c.contact_log.clear()
         Hs = [float(h) for h in fields]
         segs = tuple(Segment(f"field{i}", self.steps_per_field, H=h) for i, h in enumerate(Hs))
-        c.run(Program(segs, self.programmed.load), state=c.with_history(self.programmed))
-        rows = []
+        failure = ""
+        try:
+            c.run(Program(segs, self.programmed.load), state=c.with_history(self.programmed))
+        except ConvergenceError as e:   # e.g. the path ends at a limit point: the fields beyond it have no FE value
+            failure = str(e).split(":")[0]
+        rows, jumps = [], []
         for i, H in enumerate(Hs):
-            e = [x for x in c.contact_log if x["stage"] == f"field{i}"][-1]
+            log = [x for x in c.contact_log if x["stage"] == f"field{i}"]
+            for x in log:
+                jumps.extend(x.get("jumps", ()))
+            if not log or not math.isclose(log[-1]["H"], H, rel_tol=1e-9, abs_tol=1e-12):
+                rows.append(FEContactRow(H, None, None, None, 0.0, tuple(jumps), failure or "no FE state"))
+                continue
+            e = log[-1]
             s_c = None
             if e["profile"] is not None and e["active_points"]:
                 s, p = e["profile"]
                 if p.sum() > 0:
                     s_c = float((s * p).sum() / p.sum())
             rows.append(FEContactRow(H, np.asarray(e["force_normal"], float).copy(), s_c, e["patch"],
-                                     float(e["penetration"])))
+                                     float(e["penetration"]), tuple(jumps)))
         c.set_obstacle(None)
         return rows
 
@@ -316,11 +328,11 @@ def validate_contact(sur, design: GripperDesign | None = None, cases=None, field
         t2 = time.perf_counter()
         log(f"{case.label}: FE {t1 - t0:.1f} s, MuJoCo {t2 - t1:.1f} s")
         for f_kA, a, b in zip(fields_kA_m, fer, mjr):
-            F_fe = float(np.linalg.norm(a.force)) * N_per
+            F_fe = None if a.force is None else float(np.linalg.norm(a.force)) * N_per
             F_mj = float(np.linalg.norm(b["force_N"]))
             s_fe = None if a.s_centroid is None else a.s_centroid * h_mm
             s_mj = None if b["s_h"] is None else b["s_h"] * h_mm
-            err = F_mj / F_fe - 1.0 if F_fe > 0 else None
+            err = F_mj / F_fe - 1.0 if F_fe else None
             ds = None if s_fe is None or s_mj is None else s_mj - s_fe
             ok = err is not None and abs(err) <= FORCE_TARGET and ds is not None and abs(ds) <= seg_mm
             rows.append({"shape": case.shape, "size_mm": case.size_mm, "place": case.place, "H_kA_m": float(f_kA),
@@ -331,15 +343,18 @@ def validate_contact(sur, design: GripperDesign | None = None, cases=None, field
                          "note": _note(a, b, L_h=fe.c.model.geometry.length),
                          "fe_s_mm": s_fe, "mujoco_s_mm": s_mj, "ds_mm": ds, "segment_mm": seg_mm,
                          "fe_patch_mm": None if a.patch is None else [v * h_mm for v in a.patch],
-                         "fe_penetration_mm": a.penetration * h_mm,
-                         "direction_error_deg": _angle(a.force, b["force_N"]), "pass": bool(ok)})
+                         "fe_penetration_mm": a.penetration * h_mm, "fe_jumps": list(a.jumps),
+                         "direction_error_deg": None if a.force is None else _angle(a.force, b["force_N"]),
+                         "pass": bool(ok)})
     return rows
 
 
 def _note(a: FEContactRow, b: dict, L_h: float) -> str:
     """What a row that cannot be compared at 10 % shows (slid off, on the end face), else ''."""
     out = []
-    if a.s_centroid is None:
+    if a.failure:
+        out.append(f"FE: no quasi-static state ({a.failure})")
+    elif a.s_centroid is None:
         out.append("FE: no contact (slid off)")
     elif a.s_centroid > L_h + 1e-6:
         out.append("FE: contact on the end face")
@@ -363,7 +378,8 @@ def format_rows(rows: list[dict]) -> str:
         sm = "—" if r["mujoco_s_mm"] is None else f"{r['mujoco_s_mm']:.1f}"
         ds = "—" if r["ds_mm"] is None else f"{r['ds_mm']:+.1f}"
         da = "—" if r["direction_error_deg"] is None else f"{r['direction_error_deg']:+.1f}"
-        L.append(f"{lab:<22}{r['H_kA_m']:>6.0f}{r['fe_N']:>8.3f}{r['mujoco_N']:>8.3f}{e:>8}{sf:>7}{sm:>7}{ds:>6}{da:>6}"
+        fe = "—" if r["fe_N"] is None else f"{r['fe_N']:.3f}"
+        L.append(f"{lab:<22}{r['H_kA_m']:>6.0f}{fe:>8}{r['mujoco_N']:>8.3f}{e:>8}{sf:>7}{sm:>7}{ds:>6}{da:>6}"
                  f"{r['mujoco_gap0_mm']:>7.3f}  {'yes' if r['pass'] else 'NO'} {r['note']}")
     n = sum(r["pass"] for r in rows)
     L.append(f"{n} of {len(rows)} rows within {FORCE_TARGET:.0%} and one segment length")
