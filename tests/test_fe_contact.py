@@ -228,6 +228,7 @@ def test_finger_slides_off_a_cylinder_or_refuses_clearly():
     assert f.max() > 0.0 and f[-1] == 0.0  # touched, then slid off
 
 
+@pytest.mark.slow
 def test_pressed_points_touch_and_the_slide_off_does_not_depend_on_the_load_steps():
     """The cylinder of the slide-off case with 4 and 8 load steps. Every accepted step meets the complementarity
     g·p = 0 within the tolerance (no point pushes from more than tol away: before this check the held multiplier
