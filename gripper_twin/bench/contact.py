@@ -7,6 +7,9 @@
 * :func:`speed`: the paper's finger programmed and gripping a mirror-plane box at the tip by contact, against
   the held-patch :func:`~..fe.grip.grip_force` at the same mesh and steps (time ratio).
 * :func:`linear_solvers`: that contact grip with PARDISO and with SuperLU, alternating (time ratio, forces).
+* :func:`edge_convergence`: the box edge at mid-finger of ``sim validate-contact`` (the surrogate table's finger,
+  programmed) against a local mesh refinement k (the cells within 1.5 h of mid-finger along x and the MAE cells
+  above y = 0.6 h split k times; k = 1 is the table's mesh), sharp and with a rounded edge; observed order.
 
 Run: ``python -m gripper_twin.bench.contact`` (JSON on stdout). Timings depend on the machine and its load.
 """
@@ -124,6 +127,74 @@ def speed(mesh="medium", steps=10, width_m=0.01) -> dict:
             "contact_cuts": r.cuts}
 
 
+def _refined_mesh(x0: float, y_lo: float, k: int):
+    """A mesh generator like :func:`~..fe.mesh.make_mesh` ("diag" pattern) whose cells within 1.5 h of x0 along x
+    and above y_lo are split k times (tensor mesh: the y split runs along the whole finger)."""
+    import numpy as np
+    from skfem import MeshTri
+
+    from ..fe import mesh as M
+
+    def split(c, lo, hi):
+        out = [c[0]]
+        for a, b in zip(c[:-1], c[1:]):
+            out.extend(np.linspace(a, b, k + 1)[1:] if (k > 1 and a >= lo - 1e-12 and b <= hi + 1e-12) else [b])
+        return np.array(out)
+
+    def make(geometry, level="default", pattern="diag"):
+        spec = M.MeshSpec.from_level(level)
+        x = split(M.graded_coordinates(geometry.length, spec.nx, spec.clamp_grading), x0 - 1.5, x0 + 1.5)
+        y = split(M.y_coordinates(geometry.h_N, spec), y_lo, 1.0)
+        return MeshTri.init_tensor(x, y), spec
+
+    return make
+
+
+def edge_convergence(levels=(1, 2, 4), edge_radii=(0.0, 0.2), fields_kA_m=(22.0, 45.0, 90.0, 134.0, 178.0),
+                     size_mm: float = 10.0) -> dict:
+    """Force per finger (N) of the box edge at mid-finger (validate-contact's ``box SIZE mm at mid``) per local
+    refinement level and edge radius (h), with the observed order of the last three levels per field. A level
+    whose run finds no state at a field reports None there (the reason in ``failure``)."""
+    from dataclasses import replace
+    from unittest import mock
+
+    from ..fe import solver as fe_solver
+    from ..fe.grip_contact import place_at_gap
+    from ..sim import GripperDesign
+    from ..sim.contact_validation import ContactCase, FEContactReference, place_object
+    from ..surrogate import Surrogate, load
+    from ..surrogate.table import default_table_path
+    from ..units import Scales
+
+    sur = Surrogate(load(default_table_path()))
+    d = GripperDesign()
+    sc = Scales(G_MAE_Pa=d.finger.G_MAE_Pa, h_m=d.finger.thickness_m)
+    N_per = d.finger.G_MAE_Pa * d.finger.thickness_m * d.finger.width_m
+    Hs = [sc.field_from_kA_m(f) for f in fields_kA_m]
+    x0 = 0.5 * sur.table.spec.design.length
+    out = {"fields_kA_m": list(fields_kA_m), "levels": list(levels), "cases": []}
+    for er in edge_radii:
+        rows = []
+        for k in levels:
+            t0 = time.perf_counter()
+            with mock.patch.object(fe_solver, "make_mesh", _refined_mesh(x0, 0.6, k)):
+                fe = FEContactReference(sur.table, d.H_program, d.retention)
+            ob = place_object(fe.c, fe.programmed.u, ContactCase("box", size_mm, "mid"), sc)
+            if er > 0.0:
+                ob = place_at_gap(fe.c, replace(ob, edge_radius=er), fe.programmed.u, 0.0)
+            res = fe.run(ob, Hs)
+            rows.append({"k": k, "dofs": fe.c.ndof, "wall_s": time.perf_counter() - t0,
+                         "force_N": [None if r.force is None else float(math.hypot(*r.force)) * N_per for r in res],
+                         "force_vector_N": [None if r.force is None else [float(v) * N_per for v in r.force] for r in res],
+                         "failure": next((r.failure for r in res if r.failure), "")})
+        orders = []
+        for j in range(len(Hs)):
+            f = [r["force_N"][j] for r in rows[-3:]]
+            orders.append(observed_order(*f) if len(f) == 3 and None not in f else None)
+        out["cases"].append({"edge_radius_h": er, "rows": rows, "observed_order": orders})
+    return out
+
+
 if __name__ == "__main__":
     import sys
 
@@ -139,4 +210,6 @@ if __name__ == "__main__":
         out["speed"] = speed()
     if "pardiso" in what:
         out["pardiso"] = linear_solvers()
+    if "edge" in what:
+        out["edge"] = edge_convergence()
     print(json.dumps(out, indent=1, default=str))

@@ -355,7 +355,7 @@ def _note(a: FEContactRow, b: dict, L_h: float) -> str:
     if a.failure:
         out.append(f"FE: no quasi-static state ({a.failure})")
     elif a.s_centroid is None:
-        out.append("FE: no contact (slid off)")
+        out.append("FE: no contact (slid off" + (", a snap of the path at a limit point)" if a.jumps else ")"))
     elif a.s_centroid > L_h + 1e-6:
         out.append("FE: contact on the end face")
     if b["s_h"] is None:
