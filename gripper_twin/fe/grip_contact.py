@@ -46,6 +46,7 @@ class ContactGripStep:
     active_changes: int
     pressure_s_mm: list = field(default_factory=list, repr=False)
     pressure_kPa: list = field(default_factory=list, repr=False)
+    jumps: list = field(default_factory=list)  # contact jumps accepted in this step (snaps of the path; H dimensionless)
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
@@ -178,7 +179,8 @@ def _si_step(e: dict, scales: Scales, width_m: float) -> ContactGripStep:
                            patch_mm=patch, max_penetration_mm=scales.length_to_mm(e["penetration"]),
                            active_points=e["active_points"], sticking_points=e["sticking_points"],
                            uzawa=e["uzawa"], newton_iterations=e["newton_iterations"], cuts=e["cuts"],
-                           active_changes=e["active_changes"], pressure_s_mm=s_mm, pressure_kPa=p_kPa)
+                           active_changes=e["active_changes"], pressure_s_mm=s_mm, pressure_kPa=p_kPa,
+                           jumps=list(e.get("jumps", ())))
 
 
 def end_face_box(c: ContactCantilever, u: np.ndarray, depth: float = 5.0, along: float = 5.0):
