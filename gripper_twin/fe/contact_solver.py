@@ -47,6 +47,8 @@ class ContactSolverState(SolverState):
 class ContactCantilever(Cantilever):
     """Cantilever + one rigid obstacle touching its top (MAE) face and end face."""
 
+    _segment = None                 # (nominal steps, fraction reached) of the running segment: the jump floor
+
     def __init__(self, model=None, obstacle=None, settings: ContactSettings | None = None):
         model = model or Model()
         super().__init__(model)
@@ -60,8 +62,6 @@ class ContactCantilever(Cantilever):
         self.contact = FaceContact(surface, None, self.contact_settings)
         self.set_obstacle(obstacle)
         self._ctx = None            # (history, λ_N, λ_T, assemblies so far) held during one Newton solve
-        self._segment = None        # (nominal steps, fraction reached) of the running segment: the jump floor
-        self._jumps: list[str] = []  # jumps accepted at the floor since the last recorded step
         self.contact_log: list[dict] = []
 
     def set_obstacle(self, obstacle):
@@ -111,6 +111,13 @@ class ContactCantilever(Cantilever):
                 return (f"a face point that presses at the step's end (s = {float(self.contact.surface.s[pressed][moved.argmax()]):.3g}"
                         f" h) moved {float(moved.max()):.3g} h within it")
         return ""
+
+    def _jump_list(self) -> list[str]:
+        """The jumps accepted at the floor since the last recorded step (created on first use: subclasses such as
+        the 3-D contact finger set up their own state)."""
+        if "_jumps" not in self.__dict__:
+            self._jumps = []
+        return self._jumps
 
     def _at_jump_floor(self, s: float) -> bool:
         """Whether the step ending at segment fraction ``s`` is at most 2^-jump_cuts of the nominal step."""
@@ -187,7 +194,7 @@ class ContactCantilever(Cantilever):
                 if self._segment is not None:
                     self._segment[1] = s
                 if jump:
-                    self._jumps.append(f"H = {load.H:.4g}: {jump}")
+                    self._jump_list().append(f"H = {load.H:.4g}: {jump}")
                 info = dict(info, iterations=newton_its, uzawa=k + 1)
                 new_hist = ContactHistory(cp.p.copy(), cp.tau.copy(),
                                           hist.x_prev if cs.bonded else cp.x.copy(),  # a tie holds its placement
@@ -240,8 +247,8 @@ class ContactCantilever(Cantilever):
         cp = getattr(state, "points", None)
         entry = {"stage": stage, "step": step, "H": state.load.H, "uzawa": getattr(state, "uzawa", 0),
                  "newton_iterations": info["iterations"], "cuts": cuts,
-                 "active_changes": getattr(state, "active_changes", 0), "jumps": list(self._jumps)}
-        self._jumps.clear()
+                 "active_changes": getattr(state, "active_changes", 0), "jumps": list(self._jump_list())}
+        self._jump_list().clear()
         if cp is not None and self.enabled:
             fn, ft = self.contact.resultant(cp)
             entry.update(force_normal=fn, force_tangential=ft, patch=self.contact.patch(cp),
