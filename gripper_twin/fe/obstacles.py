@@ -52,10 +52,11 @@ class Rectangle:
     ``angle`` (radians, counter-clockwise) about its centre; ``edge_radius`` rounds its edges (0: sharp).
 
     A rounded box is the set within ``edge_radius`` of the rectangle shrunk by it (g = g_inner − r), so its normal
-    turns continuously round an edge. A sharp edge is a singular limit for the soft face: frictionless, the
-    corner's normal cone spans 90°, and the face points that dig in take the normal of whichever face their
-    penetration happens to be nearer, so the resultant's direction (and size) is set by the tolerance-scale
-    penetration pattern (:mod:`gripper_twin.sim.contact_validation`: a box edge at mid-finger)."""
+    turns continuously round an edge. A sharp edge pressed into the soft face has no mesh-converged force:
+    frictionless, the corner's normal cone spans 90°, the face points that dig in next to it take the normal of
+    whichever face they are nearer, and local refinement changes the force by 8–19 % per halving without an
+    observed order (the MAE under the edge collapses at the finest level), while a 0.2 h rounded edge converges to
+    1 % (``python -m gripper_twin.bench.contact edge``: the box edge at mid-finger of ``sim validate-contact``)."""
 
     cx: float
     cy: float
