@@ -94,7 +94,10 @@ class FEContactReference3D(FEContactReference):
         finally:
             self.c = view
         for r in rows:
-            r.force = np.asarray(r.force[:2], float)
+            if r.force is not None:
+                r.force = np.asarray(r.force[:2], float)
+            if r.failure and self.last_refusal is None:   # the 2-D run keeps the rows a refusal leaves (force None)
+                self.last_refusal = r.failure
         return rows
 
 
@@ -111,7 +114,7 @@ def validate_contact3d(sur, design, cases, fields_kA_m, fe: FEContactReference3D
             if log is not None:
                 log(f"{case.label}: FE refused: {fe.last_refusal[:160]}")
             for r in got:
-                if not np.isfinite(r["fe_N"]):
+                if r["fe_N"] is None or not np.isfinite(r["fe_N"]):
                     r.update(error=None, ds_mm=None, fe_s_mm=None, direction_error_deg=None, fe_patch_mm=None)
                     r["pass"] = False
                     r["note"] = "FE refused: " + fe.last_refusal[:160]
