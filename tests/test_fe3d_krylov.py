@@ -108,3 +108,98 @@ def test_finger3d_rejects_unknown_linear_modes():
         Finger3D(m, linear="amg")
     with pytest.raises(ParameterError, match="inertia"):
         Finger3D(m, inertia="never")
+
+
+def _rotation(axis, angle):
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    Kx = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx      # Rodrigues
+
+
+def test_element_tangents_turn_with_a_rigid_rotation_and_the_nodal_rotations_find_it():
+    # the fact the co-rotated preconditioner rests on (fe/corotation.py): at F = Q (a rigid rotation of the
+    # stress-free body) every element tangent is Q K_e(0) Qᵀ, Q acting on each node's components
+    from gripper_twin.fe import forms3d
+    from gripper_twin.fe.corotation import NodalRotations
+    m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh="draft"))
+    f = Finger3D(m)
+    Q = _rotation([0.3, -0.2, 1.0], 0.7)
+    X = f.basis.doflocs
+    u = ((Q - np.eye(3)) @ X).T.ravel()                    # interleaved dofs 3a + i
+    g = f.g_mae
+    law = forms3d.Hooke3(3.0, 1.0)
+    k0 = forms3d.group_kinematics3(g, np.zeros(f.ndof))
+    k1 = forms3d.group_kinematics3(g, u)
+    nb = g.edofs.shape[1] // 3
+    K0 = forms3d.element_residual_tangent3(g, k0, law)[1].reshape(g.n_elements, 3, nb, 3, nb)
+    K1 = forms3d.element_residual_tangent3(g, k1, law)[1].reshape(g.n_elements, 3, nb, 3, nb)
+    np.testing.assert_allclose(K1, np.einsum("ij,ejakb,lk->eialb", Q, K0, Q), rtol=0, atol=1e-12 * np.abs(K0).max())
+    R = NodalRotations(f.groups, [1e3, 1.0], f.ndof // 3).rotations(
+        [forms3d.group_kinematics3(gg, u).F.mean(axis=1) for gg in f.groups])
+    np.testing.assert_allclose(R, np.broadcast_to(Q, R.shape), rtol=0, atol=1e-12)
+
+
+def test_corotated_lagged_solves_equal_direct_ones():
+    from gripper_twin.fe.corotation import rotate
+    n = 300
+    rng = np.random.default_rng(7)
+    B = sp.block_diag([_rotation(rng.standard_normal(3), 1.0) for _ in range(n // 3)]).tocsr()
+    K0 = (B @ _spd(n, 6) @ B.T).tocsr()        # (a pattern of full 3 × 3 blocks: K1 below has the same)
+    R0 = np.stack([_rotation(rng.standard_normal(3), rng.random()) for _ in range(n // 3)])
+    R1 = np.stack([_rotation(rng.standard_normal(3), rng.random()) for _ in range(n // 3)])
+    free = np.arange(n)
+    D = R1 @ np.swapaxes(R0, 1, 2)
+    # K1 = D K0 Dᵀ: the co-rotated preconditioner is then exact (CG in one iteration)
+    Dm = sp.block_diag(list(D)).tocsr()
+    K1 = (Dm @ K0 @ Dm.T).tocsr()
+    s = LaggedKrylovSolver("superlu", rtol=1e-12)
+    s.set_frame(R0, free)
+    s.factor(sp.triu(K0, format="csr"), upper=True)
+    s.set_frame(R1)
+    s.factor(sp.triu(K1, format="csr"), upper=True)
+    b = rng.standard_normal(n)
+    x = s.solve(b)
+    assert s.stats["factorizations"] == 1 and s.stats["cg_iterations"] == 1
+    np.testing.assert_allclose(x, spla.spsolve(K1.tocsc(), b), rtol=0, atol=1e-9 * np.abs(x).max())
+    np.testing.assert_allclose(rotate(D, rotate(D, b, free, transpose=True), free), b, atol=1e-13)
+
+
+class _Slow:
+    """A direct solver whose factorisations and solves take ``factor_s`` / ``solve_s`` seconds more (to test
+    the cost rule of LaggedKrylovSolver)."""
+
+    def __init__(self, factor_s, solve_s):
+        from gripper_twin.fe.linsolve import make_solver
+        self.inner, self.factor_s, self.solve_s = make_solver("superlu"), factor_s, solve_s
+
+    def factor(self, K, upper=False):
+        import time
+        time.sleep(self.factor_s)
+        self.inner.factor(K, upper=upper)
+        return self
+
+    def solve(self, b):
+        import time
+        time.sleep(self.solve_s)
+        return self.inner.solve(b)
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.mark.parametrize("factor_s, solve_s, refactorised", [(0.5, 0.0, False), (0.0, 0.02, True)])
+def test_cost_rule_refactorises_once_cg_has_cost_more_than_a_factorisation(factor_s, solve_s, refactorised):
+    n = 300
+    K0 = _spd(n, 8)
+    K1 = K0.copy()
+    K1.data *= 1.0 + 0.2 * np.random.default_rng(9).random(K1.nnz)
+    K1 = ((K1 + K1.T) * 0.5 + 0.0 * K0).tocsr()
+    s = LaggedKrylovSolver(_Slow(factor_s, solve_s), rtol=1e-10)
+    s.factor(sp.triu((K0 + 0.0 * K1).tocsr(), format="csr"), upper=True)
+    b = np.random.default_rng(10).standard_normal(n)
+    for _ in range(3):
+        s.factor(sp.triu(K1, format="csr"), upper=True)
+        s.solve(b)
+    # a slow factorisation is worth many CG iterations: still the first one; an instant one is redone
+    # once the CG iterations (here ≥ 2 solves of 20 ms each) have cost more
+    assert (s.stats["factorizations"] > 1) == refactorised

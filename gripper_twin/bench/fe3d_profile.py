@@ -62,21 +62,26 @@ class TimedSolver:
 
 
 def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step",
-                segments: int | None = None) -> dict:
+                segments: int | None = None, corotate: bool = False, refresh: str = "cost", field_steps: int = 1) -> dict:
     """One run of the paper's program on ``mesh`` (its first ``segments`` segments only, if given); the
-    per-iteration split (module doc)."""
+    per-iteration split (module doc). The tangent's sparsity pattern and scatter map (built once per
+    constraint set) are built before the run and reported as ``setup_s``."""
+    from ..fe.krylov import LaggedKrylovSolver
     from ..fe.linsolve3d import make_solver3d
 
     m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0),
               solver=SolverSettings(dimension=3, mesh=tuple(mesh), threads=threads))
     t0 = time.perf_counter()
-    f = Finger3D(m, element=element, linear=linear, inertia=inertia)
-    prog = paper_program(H=0.1, steps=steps, field_steps=1)
+    f = Finger3D(m, element=element, linear=linear, inertia=inertia, corotate=corotate)
+    prog = paper_program(H=0.1, steps=steps, field_steps=field_steps)
     if segments is not None:
         prog = dataclasses.replace(prog, segments=prog.segments[:segments])
     c = f.constraints(prog.segments[0], f.initial_state().u)
     if not f.uses_krylov():
         f._linsolvers[c.key] = TimedSolver(make_solver3d(m.solver.linear_solver))
+    else:
+        f._linsolvers[c.key] = LaggedKrylovSolver(make_solver3d(m.solver.linear_solver), refresh=refresh)
+    f.scatter(c)
     setup = time.perf_counter() - t0
     res = f.run(prog)
     solver = f._linsolvers[c.key]
@@ -88,8 +93,9 @@ def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element=
     split = {"assembly": t["assembly"], "constitutive": t["constitutive"], "factorisation": factor_s,
              "solve": solve_s}
     split["overhead"] = res.wall_s - sum(split.values())
-    row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof), "linear": "krylov" if f.uses_krylov() else "direct",
-           "inertia": inertia, "threads": threads, "steps": steps, "newton": res.newton_iterations,
+    row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof),
+           "linear": ("krylov" + ("+corot" if corotate else "") + f"/{refresh}") if f.uses_krylov() else "direct",
+           "inertia": inertia, "field_steps": field_steps, "threads": threads, "steps": steps, "newton": res.newton_iterations,
            "wall_s": res.wall_s, "setup_s": setup, "per_iteration_s": res.wall_s / n,
            "split_per_iteration_s": {k: v / n for k, v in split.items()}, "solver_stats": dict(st),
            "tips": {k: v.tip_uy for k, v in res.stages.items()},
@@ -103,7 +109,7 @@ def format_row(r: dict) -> str:
     extra = r["solver_stats"]
     cg = (f", CG {extra['cg_iterations']} it in {extra['cg_solves']} solves, {extra['factorizations']} factorisations"
           if "cg_iterations" in extra else f", {extra['factorizations']} factorisations")
-    return (f"{r['linear']:<7}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
+    return (f"{r['linear']:<21}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
             f"{s['assembly']:.3f} + constitutive {s['constitutive']:.4f} + factorisation {s['factorisation']:.3f} + solve "
             f"{s['solve']:.3f} + overhead {s['overhead']:.3f}{cg}; wall {r['wall_s']:.1f} s, load {r['load_average'][0]:.1f}")
 
@@ -116,12 +122,16 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
     p.add_argument("--segments", type=int, help="run only the program's first N segments (1: the field ramp)")
+    p.add_argument("--field-steps", type=int, default=1, help="load steps of each field ramp")
+    p.add_argument("--refresh", default="cost", choices=("cost", "iterations"), help="Krylov: when to refactorise")
+    p.add_argument("--corotate", action="store_true", help="Krylov: the lagged factor turned by the nodal rotations")
     p.add_argument("--json")
     a = p.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(","))
     rows = []
     for lin in a.linear.split(","):
-        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia, segments=a.segments))
+        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia, segments=a.segments,
+                                corotate=a.corotate, refresh=a.refresh, field_steps=a.field_steps))
         print(format_row(rows[-1]), flush=True)
     if len(rows) == 2:
         d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])

@@ -19,6 +19,7 @@ from ..errors import ParameterError
 from . import forms, forms3d, mixed3d, niti, polar3d
 from .assembly import make_group
 from .kinematics import from6, principal_stretch_min3, to6
+from .corotation import NodalRotations
 from .krylov import LaggedKrylovSolver
 from .linsolve import LinearSolveError
 from .linsolve3d import make_solver3d
@@ -35,6 +36,9 @@ from .solver import Cantilever, SolverState
 INTORDER = {"hex2": 5, "hex20": 5, "hex20r": 3, "tet2": 2}
 ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": ElementHexS2, "tet2": ElementTetP2}
 
+
+#: weight of a NiTi element against an MAE one in the nodal rotations of the co-rotated preconditioner
+NITI_ROTATION_WEIGHT = 1e3
 
 #: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
 LINEAR_MODES = ("direct", "krylov")
@@ -56,13 +60,15 @@ class Finger3D(Cantilever):
     earlier tangent; measured no faster on the paper's bilayer at 16k dofs, README). inertia (krylov only):
     "step" factorises the converged tangent of every load step (exact inertia in every record, and the
     preconditioner of the next step), "lazy" refactorises only when CG slows down (records then carry
-    negative_pivots = −1 unless that step ended on a factorisation).
+    negative_pivots = −1 unless that step ended on a factorisation). corotate (krylov only): the lagged
+    factorisation turned with the nodal rotations of the finger (:mod:`~.corotation`).
     """
 
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None):
+                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None,
+                 corotate: bool = False):
         self.model = model = model or Model()
         s, geo = model.solver, model.geometry
         if geo.width is None:
@@ -75,7 +81,7 @@ class Finger3D(Cantilever):
         if inertia not in ("step", "lazy"):
             raise ParameterError(f"inertia = {inertia!r}; allowed: 'step', 'lazy'")
         self.element, self.half, self.side_uz = element, half, side_uz
-        self.linear, self.inertia_check = linear, inertia
+        self.linear, self.inertia_check, self.corotate = linear, inertia, bool(corotate)
         self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
         el = ELEMENT_CLASSES[element]()
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
@@ -126,6 +132,7 @@ class Finger3D(Cantilever):
         #: probe matrix (3 × scalar dofs): end-face centre, bottom and top of the mid-width line (x = l, z = 0)
         self.tip_probe = self.basis.probes(pts).tocsr()
         self._init_solver_caches()
+        self._rotations, self._mean_F = None, {}
         self._last_tangent = None   # the tangent of the last assembly (at a converged u after newton())
 
     # ------------------------------------------------------------------ dof sets and outputs
@@ -170,10 +177,26 @@ class Finger3D(Cantilever):
         return sc
 
     def residual_and_tangent(self, u, laws, f_ext, scatter, want_noise: bool = True):
+        self._mean_F = {}
         r, K, diag = super().residual_and_tangent(u, laws, f_ext, scatter, want_noise)
         if K is not None:
             self._last_tangent = K
+            if self.corotate and self.uses_krylov() and len(self._mean_F) == len(self.groups):
+                self._set_frame(scatter)
         return r, K, diag
+
+    def _set_frame(self, scatter):
+        """Give the Krylov solver of ``scatter``'s constraint set the nodal rotations of the tangent just
+        assembled (:mod:`.corotation`)."""
+        if self._rotations is None:
+            self._rotations = NodalRotations(self.groups, [NITI_ROTATION_WEIGHT if g is self.g_niti else 1.0
+                                                           for g in self.groups], self.ndof // 3)
+        t0 = time.perf_counter()
+        R = self._rotations.rotations([self._mean_F[id(g)] for g in self.groups])
+        for key, sc in self._scatter_cache.items():
+            if sc is scatter:
+                self._linsolvers[key].set_frame(R, np.flatnonzero(sc.free))
+        self.counters.timing["solve"] += time.perf_counter() - t0
 
     def solve_step(self, a, load, c, s, predictor=None):
         """:meth:`Cantilever.solve_step`; with the Krylov solver and ``inertia="step"`` the tangent at the
@@ -233,8 +256,12 @@ class Finger3D(Cantilever):
 
     # the element kernels of the 3-D solid (the residual/tangent loop itself is Cantilever's)
     def group_kinematics(self, g, u):
-        """F, E, det F at the quadrature points of group ``g`` (3-D)."""
-        return forms3d.group_kinematics3(g, u)
+        """F, E, det F at the quadrature points of group ``g`` (3-D); the element means of F are kept for
+        the co-rotated preconditioner."""
+        k = forms3d.group_kinematics3(g, u)
+        if self.corotate and self.uses_krylov():
+            self._mean_F[id(g)] = k.F.mean(axis=1)
+        return k
 
     @staticmethod
     def principal_stretch_min(F):

@@ -10,7 +10,14 @@ preconditioned conjugate gradient method (:func:`pcg`, M = K₀⁻¹), refactori
 * at once (and then solving directly) when CG does not reach its tolerance in ``max_iter`` iterations or
   meets a direction of non-positive curvature pᵀKp ≤ 0, which proves K is not positive definite: the
   direct factorisation then gives K's exact inertia;
-* when the factorised K₀ is not positive definite (an indefinite preconditioner does not suit CG).
+* when the factorised K₀ is not positive definite (an indefinite preconditioner does not suit CG);
+* when the CG time since the last factorisation exceeds that factorisation's time (``refresh="cost"``, the
+  default: a rent-or-buy rule, at most twice the cheaper of the two choices in hindsight; ``refresh="iterations"``
+  keeps the former rule, more than ``refresh_after`` iterations in one solve).
+
+Co-rotated preconditioner (optional, :meth:`LaggedKrylovSolver.set_frame`): with the nodal rotations R⁰ of the
+factorised tangent's state and R of the current one (:mod:`.corotation`), M⁻¹ = D K₀⁻¹ Dᵀ, D =
+blockdiag(R_a R⁰_aᵀ): the lagged stiffness turned with the finger.
 
 Newton's convergence test is unaffected: it is on the true residual; CG's relative tolerance only makes the
 increment inexact (an inexact Newton method). The tolerance follows Eisenstat & Walker's choice 2 (SIAM J.
@@ -98,9 +105,16 @@ class LaggedKrylovSolver:
     wants_upper = True
 
     def __init__(self, direct: str = "auto", rtol: float = 1e-8, eta_max: float = 1e-2, max_iter: int = 40,
-                 refresh_after: int = 15, threads: int | None = None):
+                 refresh_after: int = 15, threads: int | None = None, refresh: str = "cost"):
+        if refresh not in ("cost", "iterations"):
+            raise ValueError(f"refresh = {refresh!r}; allowed: 'cost', 'iterations'")
         self._direct = make_solver(direct) if isinstance(direct, str) else direct
         self.rtol, self.eta_max, self.max_iter, self.refresh_after, self.threads = rtol, eta_max, max_iter, refresh_after, threads
+        self.refresh = refresh
+        self._frame = self._frame0 = self._free = None   # nodal rotations of _K's / _P's state, free dofs
+        self._D = None            # R R⁰ᵀ per node (None: no rotation)
+        self._last_factor_s = 0.0     # seconds of the last factorisation
+        self._cg_since = 0.0          # CG seconds since then
         self._last_b = None       # ‖b‖ of the previous solve (forcing term)
         self._P = None            # the factorised matrix (upper triangle)
         self._K = None            # the matrix of the last factor() call
@@ -132,6 +146,8 @@ class LaggedKrylovSolver:
         finally:
             self.stats["factor_s"] += time.perf_counter() - t0
         self.stats["factorizations"] += 1
+        self._last_factor_s, self._cg_since = time.perf_counter() - t0, 0.0
+        self._frame0, self._D = self._frame, None
         self._P, self._K, self._mv = Ku, Ku, None
         self._fresh, self._refresh = True, False
         self._spd = self._direct.negative_pivots() == 0
@@ -143,11 +159,30 @@ class LaggedKrylovSolver:
         if self._P is None or self._refresh or not self._spd or not self._same_pattern(Ku):
             return self.factor_now(Ku)
         self._K, self._mv, self._fresh = Ku, None, False
+        self._D = None
+        if self._frame is not None and self._frame0 is not None:
+            self._D = self._frame @ np.swapaxes(self._frame0, 1, 2)
         return self
+
+    def set_frame(self, rotations: np.ndarray | None, free: np.ndarray | None = None):
+        """Nodal rotations (n_nodes, 3, 3) at the state of the matrix of the next :meth:`factor` call, and the
+        free dofs (indices into 3·n_nodes) the matrix is on; None: no co-rotation (module doc)."""
+        self._frame = rotations
+        if free is not None:
+            self._free = free
+        if rotations is None:
+            self._frame0 = self._D = None
 
     def _psolve(self, r):
         with thread_limit(self.threads):
             return self._direct.solve(r)
+
+    def _psolve_lagged(self, r):
+        if self._D is None:
+            return self._psolve(r)
+        from .corotation import rotate
+        y = self._psolve(rotate(self._D, r, self._free, transpose=True))
+        return rotate(self._D, y, self._free)
 
     def solve(self, b):
         """x = K⁻¹ b for the matrix of the last :meth:`factor`: directly if it is the factorised one, else by CG."""
@@ -162,11 +197,14 @@ class LaggedKrylovSolver:
                 return self._psolve(b)
             if self._mv is None:
                 self._mv = symmetric_matvec(self._K)
-            x, it, status = pcg(self._mv, self._psolve, b, self.forcing(float(np.linalg.norm(b))), self.max_iter)
+            t1 = time.perf_counter()
+            x, it, status = pcg(self._mv, self._psolve_lagged, b, self.forcing(float(np.linalg.norm(b))), self.max_iter)
+            self._cg_since += time.perf_counter() - t1
             self.stats["cg_solves"] += 1
             self.stats["cg_iterations"] += it
             if status == "converged" and np.all(np.isfinite(x)):
-                if it > self.refresh_after:
+                if (it > self.refresh_after if self.refresh == "iterations"
+                        else self._cg_since > self._last_factor_s):
                     self._refresh = True
                 return x
             self.stats["fallbacks"] += 1       # not positive definite, or too slow: solve it exactly
@@ -193,4 +231,5 @@ class LaggedKrylovSolver:
     def close(self):
         self._direct.close()
         self._P = self._K = self._mv = None
+        self._frame = self._frame0 = self._D = None
         self._fresh = self._refresh = self._spd = False
