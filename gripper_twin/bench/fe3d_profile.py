@@ -117,7 +117,7 @@ def format_row(r: dict) -> str:
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d_profile")
     p.add_argument("--mesh", default=",".join(map(str, DEFAULT_MESH)))
-    p.add_argument("--linear", default="direct,krylov")
+    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov, krylov-corot")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
@@ -130,8 +130,9 @@ def main(argv=None):
     mesh = tuple(int(v) for v in a.mesh.split(","))
     rows = []
     for lin in a.linear.split(","):
-        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia, segments=a.segments,
-                                corotate=a.corotate, refresh=a.refresh, field_steps=a.field_steps))
+        corot = a.corotate or lin == "krylov-corot"      # (krylov-corot: --corotate for this entry)
+        rows.append(profile_run(mesh, "krylov" if corot else lin, a.threads, a.steps, inertia=a.inertia,
+                                segments=a.segments, corotate=corot, refresh=a.refresh, field_steps=a.field_steps))
         print(format_row(rows[-1]), flush=True)
     if len(rows) == 2:
         d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])
