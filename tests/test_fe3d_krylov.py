@@ -203,3 +203,12 @@ def test_cost_rule_refactorises_once_cg_has_cost_more_than_a_factorisation(facto
     # a slow factorisation is worth many CG iterations: still the first one; an instant one is redone
     # once the CG iterations (here ≥ 2 solves of 20 ms each) have cost more
     assert (s.stats["factorizations"] > 1) == refactorised
+
+
+def test_polar_rotation_equals_the_svd_one():
+    from gripper_twin.fe.corotation import polar_rotation
+    rng = np.random.default_rng(11)
+    F = np.eye(3) + 0.4 * rng.standard_normal((500, 3, 3))
+    F = F[np.linalg.det(F) > 0]
+    U, _, Vt = np.linalg.svd(F)                  # R = U Vᵀ (independent method)
+    np.testing.assert_allclose(polar_rotation(F), U @ Vt, rtol=0, atol=1e-12)

@@ -45,13 +45,39 @@ class NodalRotations:
         Fe = np.concatenate([F.reshape(-1, 9) for F in element_mean_F])
         Fn = (self.average @ Fe).reshape(-1, 3, 3)
         Fn[np.all(Fn == 0.0, axis=(1, 2))] = np.eye(3)     # nodes of no element (none on a finger mesh)
-        U, _, Vt = np.linalg.svd(Fn)
-        R = U @ Vt
-        neg = np.linalg.det(R) < 0.0                         # (an inverted mean: keep a proper rotation)
-        if np.any(neg):
-            U[neg, :, -1] *= -1.0
-            R[neg] = U[neg] @ Vt[neg]
-        return R
+        return polar_rotation(Fn)
+
+
+def _inverse_transpose(X: np.ndarray):
+    """(X⁻ᵀ, det X) of 3 × 3 matrices (..., 3, 3) by cofactors: the columns of cof X are cross products of X's."""
+    x = [[X[..., i, j] for j in range(3)] for i in range(3)]
+    cof = np.empty_like(X)
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            cof[..., i, j] = x[i1][j1] * x[i2][j2] - x[i1][j2] * x[i2][j1]
+    det = x[0][0] * cof[..., 0, 0] + x[0][1] * cof[..., 0, 1] + x[0][2] * cof[..., 0, 2]
+    return cof / det[..., None, None], det
+
+
+def polar_rotation(F: np.ndarray, tol: float = 1e-13, max_iter: int = 30) -> np.ndarray:
+    """The orthogonal factor R of F = R U (..., 3, 3), det F > 0, by the scaled Newton iteration
+    X ← ½ (γ X + X⁻ᵀ/γ), γ = (‖X⁻¹‖_F/‖X‖_F)^½ (Higham, *Functions of Matrices*, SIAM 2008, § 8.6;
+    quadratic convergence; 5–8 iterations). A matrix with det F ≤ 0 gets R = I (no proper rotation near it;
+    a preconditioner's choice)."""
+    X = np.array(F, dtype=float, copy=True)
+    bad = _inverse_transpose(X)[1] <= 0.0
+    X[bad] = np.eye(3)
+    for _ in range(max_iter):
+        Y, _ = _inverse_transpose(X)
+        g = np.sqrt(np.sqrt(np.sum(Y * Y, axis=(-2, -1)) / np.sum(X * X, axis=(-2, -1))))[..., None, None]
+        Xn = 0.5 * (g * X + Y / g)
+        done = float(np.abs(Xn - X).max()) <= tol
+        X = Xn
+        if done:
+            break
+    return X
 
 
 def rotate(R: np.ndarray, v: np.ndarray, free: np.ndarray, transpose: bool = False) -> np.ndarray:
