@@ -212,3 +212,12 @@ def test_polar_rotation_equals_the_svd_one():
     F = F[np.linalg.det(F) > 0]
     U, _, Vt = np.linalg.svd(F)                  # R = U Vᵀ (independent method)
     np.testing.assert_allclose(polar_rotation(F), U @ Vt, rtol=0, atol=1e-12)
+
+
+def test_auto_linear_mode_takes_krylov_from_the_measured_size_on(monkeypatch):
+    from gripper_twin.fe import finger3d
+    m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0), solver=SolverSettings(dimension=3, mesh="draft"))
+    f = Finger3D(m)
+    assert f.linear == "direct" and f.ndof < finger3d.AUTO_KRYLOV_DOFS
+    monkeypatch.setattr(finger3d, "AUTO_KRYLOV_DOFS", f.ndof)
+    assert Finger3D(m).uses_krylov() and not Finger3D(m, linear="direct").uses_krylov()

@@ -62,7 +62,7 @@ class TimedSolver:
 
 
 def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step",
-                segments: int | None = None, corotate: bool = False, refresh: str = "cost", field_steps: int = 1) -> dict:
+                segments: int | None = None, corotate: bool = True, refresh: str = "cost", field_steps: int = 1) -> dict:
     """One run of the paper's program on ``mesh`` (its first ``segments`` segments only, if given); the
     per-iteration split (module doc). The tangent's sparsity pattern and scatter map (built once per
     constraint set) are built before the run and reported as ``setup_s``."""
@@ -94,7 +94,8 @@ def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element=
              "solve": solve_s}
     split["overhead"] = res.wall_s - sum(split.values())
     row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof),
-           "linear": ("krylov" + ("+corot" if corotate else "") + f"/{refresh}") if f.uses_krylov() else "direct",
+           "linear": "krylov" if f.uses_krylov() else "direct",
+           "variant": ("krylov" + ("+corot" if corotate else "") + f"/{refresh}") if f.uses_krylov() else "direct",
            "inertia": inertia, "field_steps": field_steps, "threads": threads, "steps": steps, "newton": res.newton_iterations,
            "wall_s": res.wall_s, "setup_s": setup, "per_iteration_s": res.wall_s / n,
            "split_per_iteration_s": {k: v / n for k, v in split.items()}, "solver_stats": dict(st),
@@ -109,7 +110,7 @@ def format_row(r: dict) -> str:
     extra = r["solver_stats"]
     cg = (f", CG {extra['cg_iterations']} it in {extra['cg_solves']} solves, {extra['factorizations']} factorisations"
           if "cg_iterations" in extra else f", {extra['factorizations']} factorisations")
-    return (f"{r['linear']:<21}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
+    return (f"{r.get('variant', r['linear']):<21}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
             f"{s['assembly']:.3f} + constitutive {s['constitutive']:.4f} + factorisation {s['factorisation']:.3f} + solve "
             f"{s['solve']:.3f} + overhead {s['overhead']:.3f}{cg}; wall {r['wall_s']:.1f} s, load {r['load_average'][0]:.1f}")
 
@@ -117,20 +118,20 @@ def format_row(r: dict) -> str:
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d_profile")
     p.add_argument("--mesh", default=",".join(map(str, DEFAULT_MESH)))
-    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov, krylov-corot")
+    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov (co-rotated unless --no-corotate), krylov-corot")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
     p.add_argument("--segments", type=int, help="run only the program's first N segments (1: the field ramp)")
     p.add_argument("--field-steps", type=int, default=1, help="load steps of each field ramp")
     p.add_argument("--refresh", default="cost", choices=("cost", "iterations"), help="Krylov: when to refactorise")
-    p.add_argument("--corotate", action="store_true", help="Krylov: the lagged factor turned by the nodal rotations")
+    p.add_argument("--no-corotate", action="store_true", help="Krylov: the lagged factor without the nodal rotations")
     p.add_argument("--json")
     a = p.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(","))
     rows = []
     for lin in a.linear.split(","):
-        corot = a.corotate or lin == "krylov-corot"      # (krylov-corot: --corotate for this entry)
+        corot = lin == "krylov-corot" or (lin == "krylov" and not a.no_corotate)
         rows.append(profile_run(mesh, "krylov" if corot else lin, a.threads, a.steps, inertia=a.inertia,
                                 segments=a.segments, corotate=corot, refresh=a.refresh, field_steps=a.field_steps))
         print(format_row(rows[-1]), flush=True)

@@ -41,7 +41,10 @@ ELEMENT_CLASSES = {"hex2": ElementHex2, "hex20": ElementHexS2, "hex20r": Element
 NITI_ROTATION_WEIGHT = 1e3
 
 #: Newton's linear solves of the 3-D finger (Finger3D(linear=...))
-LINEAR_MODES = ("direct", "krylov")
+LINEAR_MODES = ("auto", "direct", "krylov")
+#: linear = "auto" takes the lagged Krylov solve from this many dofs on (measured, README "Speed" of the
+#: 3-D finger: direct faster at 3.9k dofs, a tie at 16k, Krylov with co-rotation faster at 50k)
+AUTO_KRYLOV_DOFS = 30_000
 
 
 def _vector_dofs3(scalar_dofs: np.ndarray) -> np.ndarray:
@@ -55,9 +58,10 @@ class Finger3D(Cantilever):
     tip error, README), "hex20" (the same, 3×3×3 points), "hex2" (27-node hexahedra) or "tet2" (10-node
     tetrahedra) on the same structured grid.
 
-    linear: how Newton's linear systems are solved: "direct" (default: a factorisation per Newton iteration,
-    as in 2-D) or "krylov" (:class:`~.krylov.LaggedKrylovSolver`: CG preconditioned by the factorisation of an
-    earlier tangent; measured no faster on the paper's bilayer at 16k dofs, README). inertia (krylov only):
+    linear: how Newton's linear systems are solved: "direct" (a factorisation per Newton iteration, as in
+    2-D), "krylov" (:class:`~.krylov.LaggedKrylovSolver`: CG preconditioned by the factorisation of an
+    earlier tangent) or "auto" (default: "krylov" from :data:`AUTO_KRYLOV_DOFS` dofs on, else "direct";
+    measured, README). inertia (krylov only):
     "step" factorises the converged tangent of every load step (exact inertia in every record, and the
     preconditioner of the next step), "lazy" refactorises only when CG slows down (records then carry
     negative_pivots = −1 unless that step ended on a factorisation). corotate (krylov only): the lagged
@@ -67,8 +71,8 @@ class Finger3D(Cantilever):
     dim = 3
 
     def __init__(self, model: Model | None = None, *, element: str = "hex20r", half: bool = True,
-                 side_uz: bool = False, linear: str = "direct", inertia: str = "step", pressure: str | None = None,
-                 corotate: bool = False):
+                 side_uz: bool = False, linear: str = "auto", inertia: str = "step", pressure: str | None = None,
+                 corotate: bool = True):
         self.model = model = model or Model()
         s, geo = model.solver, model.geometry
         if geo.width is None:
@@ -81,11 +85,12 @@ class Finger3D(Cantilever):
         if inertia not in ("step", "lazy"):
             raise ParameterError(f"inertia = {inertia!r}; allowed: 'step', 'lazy'")
         self.element, self.half, self.side_uz = element, half, side_uz
-        self.linear, self.inertia_check, self.corotate = linear, inertia, bool(corotate)
+        self.inertia_check, self.corotate = inertia, bool(corotate)
         self.mesh, self.mesh_spec = make_mesh3d(geo, s.mesh, element, half)
         el = ELEMENT_CLASSES[element]()
         self.basis = CellBasis(self.mesh, el, intorder=INTORDER[element])
         self.ndof = 3 * self.basis.N
+        self.linear = linear if linear != "auto" else ("krylov" if self.ndof >= AUTO_KRYLOV_DOFS else "direct")
         is_niti = niti_elements(self.mesh, geo.h_N)
         # element groups in the component-major layout of the 3-D forms (forms3d.make_group3)
         self.g_niti = forms3d.make_group3(self.basis, np.flatnonzero(is_niti))
