@@ -118,7 +118,7 @@ def format_row(r: dict) -> str:
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d_profile")
     p.add_argument("--mesh", default=",".join(map(str, DEFAULT_MESH)))
-    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov (co-rotated unless --no-corotate), krylov-corot")
+    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov (co-rotated unless --no-corotate), krylov-corot, krylov-plain (not co-rotated)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
@@ -132,12 +132,12 @@ def main(argv=None):
     rows = []
     for lin in a.linear.split(","):
         corot = lin == "krylov-corot" or (lin == "krylov" and not a.no_corotate)
-        rows.append(profile_run(mesh, "krylov" if corot else lin, a.threads, a.steps, inertia=a.inertia,
+        rows.append(profile_run(mesh, "krylov" if lin.startswith("krylov") else lin, a.threads, a.steps, inertia=a.inertia,
                                 segments=a.segments, corotate=corot, refresh=a.refresh, field_steps=a.field_steps))
         print(format_row(rows[-1]), flush=True)
-    if len(rows) == 2:
-        d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])
-        print(f"largest relative difference of the stage tips between the two: {d:.2e}")
+    if len(rows) >= 2:
+        d = max(abs(r["tips"][k] / rows[0]["tips"][k] - 1.0) for r in rows[1:] for k in rows[0]["tips"])
+        print(f"largest relative difference of the stage tips from the first row's: {d:.2e}")
     if a.json:
         from pathlib import Path
 
