@@ -221,3 +221,24 @@ def test_auto_linear_mode_takes_krylov_from_the_measured_size_on(monkeypatch):
     assert f.linear == "direct" and f.ndof < finger3d.AUTO_KRYLOV_DOFS
     monkeypatch.setattr(finger3d, "AUTO_KRYLOV_DOFS", f.ndof)
     assert Finger3D(m).uses_krylov() and not Finger3D(m, linear="direct").uses_krylov()
+
+
+@pytest.mark.parametrize("linear, load, negative", [("direct", 3.0, [1, 1]), ("krylov", 3.0, [1, 1]),
+                                                     ("krylov", 0.7, [0, 0]), ("krylov", 10.0, [1, 2])])
+def test_an_unstable_straight_column_is_reported_by_both_linear_solves(linear, load, negative):
+    # a pure-MAE cantilever under an axial tip compression of ``load`` × Euler's P = π² E I / (4 L²) (per unit
+    # width, I = h³/12, E = G (3λ + 2G)/(λ + G)), in 2 steps: the straight state is an equilibrium with as many
+    # unstable modes as Euler loads (2k − 1)² P below the load (the half model's symmetry plane excludes
+    # bending in z): 0.7 → none, 3 → one (steps at 1.5 and 3), 10 → one at 5, two at 10 (> 9); the lagged
+    # Krylov path's counts come from its exact factorisation of each converged tangent
+    from gripper_twin.fe.program import Program, Segment
+    m = Model(geometry=Geometry(length=10.0, h_N=0.0, width=2.0), solver=SolverSettings(dimension=3, mesh="draft"))
+    f = Finger3D(m, linear=linear)
+    lam, G = m.mae.lam, m.mae.G
+    E = G * (3 * lam + 2 * G) / (lam + G)
+    P = np.pi ** 2 * E / 12.0 / (4.0 * m.geometry.length ** 2)
+    res = f.run(Program((Segment("push", steps=2, tip_force=(-load * P, 0.0)),)))
+    assert abs(res.history[-1].tip_uy) < 1e-8                 # still straight
+    assert [r.negative_pivots for r in res.history] == negative
+    if linear == "krylov":
+        assert f.uses_krylov()

@@ -1,8 +1,11 @@
 """Profile of the 3-D finger's Newton iterations: where the time of one iteration goes, direct vs lagged Krylov.
 
-``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov] [--threads 1]
-[--steps 2] [--segments N] [--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r;
-``steps`` cooling steps, one step per field ramp; only its first N segments with ``--segments``) and splits the wall time per Newton iteration into
+``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov,krylov-plain]
+[--threads 1] [--steps 2] [--field-steps 1] [--segments N] [--refresh cost|iterations] [--inertia step|lazy]
+[--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r; ``steps`` cooling steps,
+``field-steps`` steps per field ramp; only its first N segments with ``--segments``) with each linear
+solve in turn ("krylov": the co-rotated lagged Krylov solve, "krylov-plain" without co-rotation, module
+:mod:`gripper_twin.fe.krylov`) and splits the wall time per Newton iteration into
 
 * assembly: element kernels and the scatter into the sparse tangent (``Counters.timing["assembly"]`` minus
   the constitutive part below),

@@ -232,8 +232,9 @@ class Finger3D(Cantilever):
         t0 = time.perf_counter()
         R = self._rotations.rotations([self._mean_F[id(g)] for g in self.groups])
         for key, sc in self._scatter_cache.items():
-            if sc is scatter:
-                self._linsolvers[key].set_frame(R, sc.free)   # (indices of the free dofs)
+            solver = self._linsolvers.get(key)
+            if sc is scatter and hasattr(solver, "set_frame"):
+                solver.set_frame(R, sc.free)   # (indices of the free dofs)
         self.counters.timing["solve"] += time.perf_counter() - t0
 
     def solve_step(self, a, load, c, s, predictor=None):
