@@ -6,7 +6,9 @@ reference on :class:`~gripper_twin.fe.contact_solver3d.ContactFinger3D` of the 3
 (:class:`~gripper_twin.fe.obstacles3d.Prism`, spanning it, as MuJoCo's object is longer than the finger is
 wide), placed touching the programmed 3-D finger's contact faces anywhere across the width (their points
 projected on the x–y plane). The FE force is the whole finger's: per unit width × the design's width.
-Use: ``validate_contact(sur3d, design, cases, fields, fe=FEContactReference3D(sur3d.table, ...))``.
+Use: ``validate_contact3d(sur3d, design, cases, fields, FEContactReference3D(sur3d.table, ...))`` (as
+``sim validate-contact`` on a 3-D table does: the rows of an FE refusal say so), or
+``validate_contact(..., fe=FEContactReference3D(...))`` of the 2-D module directly.
 """
 from __future__ import annotations
 
@@ -94,7 +96,10 @@ class FEContactReference3D(FEContactReference):
         finally:
             self.c = view
         for r in rows:
-            r.force = np.asarray(r.force[:2], float)
+            if r.force is not None:
+                r.force = np.asarray(r.force[:2], float)
+            if r.failure and self.last_refusal is None:   # the 2-D run keeps the rows a refusal leaves (force None)
+                self.last_refusal = r.failure
         return rows
 
 
@@ -111,7 +116,7 @@ def validate_contact3d(sur, design, cases, fields_kA_m, fe: FEContactReference3D
             if log is not None:
                 log(f"{case.label}: FE refused: {fe.last_refusal[:160]}")
             for r in got:
-                if not np.isfinite(r["fe_N"]):
+                if r["fe_N"] is None or not np.isfinite(r["fe_N"]):
                     r.update(error=None, ds_mm=None, fe_s_mm=None, direction_error_deg=None, fe_patch_mm=None)
                     r["pass"] = False
                     r["note"] = "FE refused: " + fe.last_refusal[:160]
