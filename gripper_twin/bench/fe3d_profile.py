@@ -1,8 +1,11 @@
 """Profile of the 3-D finger's Newton iterations: where the time of one iteration goes, direct vs lagged Krylov.
 
-``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov] [--threads 1]
-[--steps 2] [--segments N] [--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r;
-``steps`` cooling steps, one step per field ramp; only its first N segments with ``--segments``) and splits the wall time per Newton iteration into
+``python -m gripper_twin.bench.fe3d_profile [--mesh nx,nN,nM,nz] [--linear direct,krylov,krylov-plain]
+[--threads 1] [--steps 2] [--field-steps 1] [--segments N] [--refresh cost|iterations] [--inertia step|lazy]
+[--json OUT]`` runs the paper's program (h_N = 0.1, H0 = 0.1, w = 2 h, hex20r; ``steps`` cooling steps,
+``field-steps`` steps per field ramp; only its first N segments with ``--segments``) with each linear
+solve in turn ("krylov": the co-rotated lagged Krylov solve, "krylov-plain" without co-rotation, module
+:mod:`gripper_twin.fe.krylov`) and splits the wall time per Newton iteration into
 
 * assembly: element kernels and the scatter into the sparse tangent (``Counters.timing["assembly"]`` minus
   the constitutive part below),
@@ -62,21 +65,26 @@ class TimedSolver:
 
 
 def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element="hex20r", inertia="step",
-                segments: int | None = None) -> dict:
+                segments: int | None = None, corotate: bool = True, refresh: str = "cost", field_steps: int = 1) -> dict:
     """One run of the paper's program on ``mesh`` (its first ``segments`` segments only, if given); the
-    per-iteration split (module doc)."""
+    per-iteration split (module doc). The tangent's sparsity pattern and scatter map (built once per
+    constraint set) are built before the run and reported as ``setup_s``."""
+    from ..fe.krylov import LaggedKrylovSolver
     from ..fe.linsolve3d import make_solver3d
 
     m = Model(geometry=Geometry(length=10.0, h_N=0.1, width=2.0),
               solver=SolverSettings(dimension=3, mesh=tuple(mesh), threads=threads))
     t0 = time.perf_counter()
-    f = Finger3D(m, element=element, linear=linear, inertia=inertia)
-    prog = paper_program(H=0.1, steps=steps, field_steps=1)
+    f = Finger3D(m, element=element, linear=linear, inertia=inertia, corotate=corotate)
+    prog = paper_program(H=0.1, steps=steps, field_steps=field_steps)
     if segments is not None:
         prog = dataclasses.replace(prog, segments=prog.segments[:segments])
     c = f.constraints(prog.segments[0], f.initial_state().u)
     if not f.uses_krylov():
         f._linsolvers[c.key] = TimedSolver(make_solver3d(m.solver.linear_solver))
+    else:
+        f._linsolvers[c.key] = LaggedKrylovSolver(make_solver3d(m.solver.linear_solver), refresh=refresh)
+    f.scatter(c)
     setup = time.perf_counter() - t0
     res = f.run(prog)
     solver = f._linsolvers[c.key]
@@ -88,8 +96,10 @@ def profile_run(mesh=DEFAULT_MESH, linear="krylov", threads=1, steps=2, element=
     split = {"assembly": t["assembly"], "constitutive": t["constitutive"], "factorisation": factor_s,
              "solve": solve_s}
     split["overhead"] = res.wall_s - sum(split.values())
-    row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof), "linear": "krylov" if f.uses_krylov() else "direct",
-           "inertia": inertia, "threads": threads, "steps": steps, "newton": res.newton_iterations,
+    row = {"mesh": list(mesh), "element": element, "dofs": int(f.ndof),
+           "linear": "krylov" if f.uses_krylov() else "direct",
+           "variant": ("krylov" + ("+corot" if corotate else "") + f"/{refresh}") if f.uses_krylov() else "direct",
+           "inertia": inertia, "field_steps": field_steps, "threads": threads, "steps": steps, "newton": res.newton_iterations,
            "wall_s": res.wall_s, "setup_s": setup, "per_iteration_s": res.wall_s / n,
            "split_per_iteration_s": {k: v / n for k, v in split.items()}, "solver_stats": dict(st),
            "tips": {k: v.tip_uy for k, v in res.stages.items()},
@@ -103,7 +113,7 @@ def format_row(r: dict) -> str:
     extra = r["solver_stats"]
     cg = (f", CG {extra['cg_iterations']} it in {extra['cg_solves']} solves, {extra['factorizations']} factorisations"
           if "cg_iterations" in extra else f", {extra['factorizations']} factorisations")
-    return (f"{r['linear']:<7}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
+    return (f"{r.get('variant', r['linear']):<21}{r['dofs']:>7} dofs {r['newton']:>4} Newton  {r['per_iteration_s']:7.3f} s/it = assembly "
             f"{s['assembly']:.3f} + constitutive {s['constitutive']:.4f} + factorisation {s['factorisation']:.3f} + solve "
             f"{s['solve']:.3f} + overhead {s['overhead']:.3f}{cg}; wall {r['wall_s']:.1f} s, load {r['load_average'][0]:.1f}")
 
@@ -111,21 +121,26 @@ def format_row(r: dict) -> str:
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m gripper_twin.bench.fe3d_profile")
     p.add_argument("--mesh", default=",".join(map(str, DEFAULT_MESH)))
-    p.add_argument("--linear", default="direct,krylov")
+    p.add_argument("--linear", default="direct,krylov", help="comma-separated: direct, krylov (co-rotated unless --no-corotate), krylov-corot, krylov-plain (not co-rotated)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--steps", type=int, default=2)
     p.add_argument("--inertia", default="step", choices=("step", "lazy"))
     p.add_argument("--segments", type=int, help="run only the program's first N segments (1: the field ramp)")
+    p.add_argument("--field-steps", type=int, default=1, help="load steps of each field ramp")
+    p.add_argument("--refresh", default="cost", choices=("cost", "iterations"), help="Krylov: when to refactorise")
+    p.add_argument("--no-corotate", action="store_true", help="Krylov: the lagged factor without the nodal rotations")
     p.add_argument("--json")
     a = p.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(","))
     rows = []
     for lin in a.linear.split(","):
-        rows.append(profile_run(mesh, lin, a.threads, a.steps, inertia=a.inertia, segments=a.segments))
+        corot = lin == "krylov-corot" or (lin == "krylov" and not a.no_corotate)
+        rows.append(profile_run(mesh, "krylov" if lin.startswith("krylov") else lin, a.threads, a.steps, inertia=a.inertia,
+                                segments=a.segments, corotate=corot, refresh=a.refresh, field_steps=a.field_steps))
         print(format_row(rows[-1]), flush=True)
-    if len(rows) == 2:
-        d = max(abs(rows[0]["tips"][k] / rows[1]["tips"][k] - 1.0) for k in rows[0]["tips"])
-        print(f"largest relative difference of the stage tips between the two: {d:.2e}")
+    if len(rows) >= 2:
+        d = max(abs(r["tips"][k] / rows[0]["tips"][k] - 1.0) for r in rows[1:] for k in rows[0]["tips"])
+        print(f"largest relative difference of the stage tips from the first row's: {d:.2e}")
     if a.json:
         from pathlib import Path
 
