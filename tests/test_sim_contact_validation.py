@@ -95,3 +95,21 @@ def test_cli_refuses_a_field_outside_the_surrogate_in_one_line(capsys):
     assert main(["sim", "validate-contact", "--sizes-mm", "10", "--fields-kA-m", "500"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]
+
+
+def test_cli_refuses_a_bad_field_on_a_3d_table_before_the_fe_work(capsys, monkeypatch):
+    """The range check comes before programming the 3-D FE finger (minutes): refused in one line, FE never built."""
+    import time
+
+    from gripper_twin.cli import main
+    from gripper_twin.sim import contact_validation3d
+
+    def _no_fe(*a, **k):
+        raise AssertionError("the 3-D FE finger was programmed before the field check")
+
+    monkeypatch.setattr(contact_validation3d, "FEContactReference3D", _no_fe)
+    t0 = time.perf_counter()
+    assert main(["sim", "validate-contact", "--dimension", "3", "--sizes-mm", "10", "--fields-kA-m", "90,500"]) == 2
+    assert time.perf_counter() - t0 < 10.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]

@@ -265,9 +265,10 @@ def run_sim(args) -> int:
             write_json(args.json, rep.to_dict())
         return 0
     if sc == "validate-contact":
-        from ..sim.contact_validation import cases_from_text, format_rows, validate_contact
+        from ..sim.contact_validation import cases_from_text, format_rows, surrogate_fields, validate_contact
 
         cases, fields = cases_from_text(args.shapes, args.places, args.sizes_mm, args.fields_kA_m)
+        surrogate_fields(sur, design, fields)   # refuse a bad field before the FE work (3-D: minutes)
         if sur.dimension == 3:   # the FE reference on the 3-D finger (gripper_twin/sim/contact_validation3d.py)
             from ..sim.contact_validation3d import FEContactReference3D, validate_contact3d
 

@@ -296,6 +296,21 @@ def mujoco_contact_forces(sur, design: GripperDesign, case: ContactCase, obstacl
 
 
 # ---------------------------------------------------------------------------------------------- the table
+def surrogate_fields(sur, design: GripperDesign, fields_kA_m) -> list[float]:
+    """The fields (kA/m) as dimensionless H of the design's finger; ParameterError (one line) for a field outside
+    the surrogate table's range. Cheap: callers check before the FE work (programming the 3-D finger: minutes)."""
+    sc = Scales(G_MAE_Pa=design.finger.G_MAE_Pa, h_m=design.finger.thickness_m)
+    lo, hi = sur.ranges["H"]
+    Hs = []
+    for f in fields_kA_m:
+        H = sc.field_from_kA_m(f)
+        if not lo - 1e-9 <= H <= hi + 1e-9:
+            raise ParameterError(f"field {f:g} kA/m is outside the surrogate's range "
+                                 f"[{sc.field_to_kA_m(lo):.1f}, {sc.field_to_kA_m(hi):.1f}] kA/m")
+        Hs.append(min(max(H, lo), hi))
+    return Hs
+
+
 def validate_contact(sur, design: GripperDesign | None = None, cases=None, fields_kA_m=DEFAULT_FIELDS_KA_M,
                      fe: FEContactReference | None = None, log=None) -> list[dict]:
     """One row per (case, field): FE and MuJoCo normal force per finger (N), contact location (mm), pass."""
@@ -303,13 +318,7 @@ def validate_contact(sur, design: GripperDesign | None = None, cases=None, field
     log = log or (lambda *a: None)
     cases = default_cases() if cases is None else list(cases)
     sc = Scales(G_MAE_Pa=design.finger.G_MAE_Pa, h_m=design.finger.thickness_m)
-    Hs = [sc.field_from_kA_m(f) for f in fields_kA_m]
-    lo, hi = sur.ranges["H"]
-    for f, H in zip(fields_kA_m, Hs):
-        if not lo - 1e-9 <= H <= hi + 1e-9:
-            raise ParameterError(f"field {f:g} kA/m is outside the surrogate's range "
-                                 f"[{sc.field_to_kA_m(lo):.1f}, {sc.field_to_kA_m(hi):.1f}] kA/m")
-    Hs = [min(max(H, lo), hi) for H in Hs]
+    Hs = surrogate_fields(sur, design, fields_kA_m)
     if fe is None:
         log("FE: programming the table's finger ...")
         fe = FEContactReference(sur.table, design.H_program, design.retention)
