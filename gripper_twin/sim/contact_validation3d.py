@@ -67,7 +67,7 @@ class FEContactReference3D(FEContactReference):
 
     def run(self, obstacle, fields):
         """The rows of :meth:`FEContactReference.run` for ``obstacle`` (a 2-D section) extruded across the width.
-        A field the FE run is refused at (ConvergenceError) and the later ones get rows with a NaN force; the
+        A field the FE run is refused at (ConvergenceError) and the later ones get rows with no force (None); the
         refusal's message is kept in ``last_refusal`` (None when every field converged)."""
         from ..errors import ConvergenceError
         from .contact_validation import FEContactRow
@@ -83,7 +83,7 @@ class FEContactReference3D(FEContactReference):
                 done = [x for x in self.finger.contact_log if x["stage"] == f"field{i}"]
                 complete = done and done[-1]["step"] == (i + 1) * self.steps_per_field
                 if not complete:
-                    rows.append(FEContactRow(H, np.full(3, np.nan), None, None, float("nan")))
+                    rows.append(FEContactRow(H, None, None, None, 0.0, (), self.last_refusal))   # no NaN: JSON-safe
                     continue
                 e_ = done[-1]
                 s_c = None
