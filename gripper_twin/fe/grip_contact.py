@@ -85,6 +85,27 @@ class ContactGrip:
                 "history": [h.to_dict() for h in self.history]}
 
 
+def grip_from_programmed(c, programmed, obstacle, gap, H_grip, grip_steps, hold_steps, extra, scales, width_m):
+    """The grip run of :func:`contact_grip` (2-D) and :func:`~.grip_contact3d.contact_grip3d` on the contact finger
+    ``c`` from its ``programmed`` state: build ``obstacle`` (a shape, or a function (finger, programmed u) → shape),
+    move it to ``gap`` (h) if given, ramp to ``H_grip``, hold, run ``extra``.
+    Returns (obstacle, run result, SI history, last contact-log entry)."""
+    if callable(obstacle) and not hasattr(obstacle, "gap"):  # built from the programmed finger
+        obstacle = obstacle(c, programmed.u)
+    if gap is not None:
+        check_range("gap", gap, -0.5, 1e4)
+        obstacle = place_at_gap(c, obstacle, programmed.u, gap, scales=scales)
+    c.set_obstacle(obstacle)
+    c.contact_log.clear()
+    segs = [Segment("grip", grip_steps, H=H_grip)]
+    if hold_steps:
+        segs.append(Segment("hold", hold_steps))
+    segs.extend(extra)
+    res = c.run(Program(tuple(segs), programmed.load), state=c.with_history(programmed))
+    hist = [_si_step(e, scales, width_m) for e in c.contact_log]
+    return obstacle, res, hist, c.contact_log[-1]
+
+
 def contact_grip(model: Model | None, obstacle, H_grip: float = 0.1, H_program: float = 0.1, steps: int = 10,
                  grip_steps: int = 10, hold_steps: int = 0, settings: ContactSettings | None = None,
                  gap: float | None = None, program: Program | None = None, width_m: float = 0.01,
@@ -107,20 +128,8 @@ def contact_grip(model: Model | None, obstacle, H_grip: float = 0.1, H_program: 
     prog = program or paper_program(H=H_program, steps=steps)
     res0 = c.run(prog)
     programmed = res0.final_state
-    if callable(obstacle) and not hasattr(obstacle, "gap"):  # built from the programmed finger
-        obstacle = obstacle(c, programmed.u)
-    if gap is not None:
-        check_range("gap", gap, -0.5, 1e4)
-        obstacle = place_at_gap(c, obstacle, programmed.u, gap)
-    c.set_obstacle(obstacle)
-    c.contact_log.clear()
-    segs = [Segment("grip", grip_steps, H=H_grip)]
-    if hold_steps:
-        segs.append(Segment("hold", hold_steps))
-    segs.extend(extra)
-    res = c.run(Program(tuple(segs), programmed.load), state=c.with_history(programmed))
-    hist = [_si_step(e, scales, width_m) for e in c.contact_log]
-    last = c.contact_log[-1]
+    obstacle, res, hist, last = grip_from_programmed(c, programmed, obstacle, gap, H_grip, grip_steps, hold_steps,
+                                                     extra, scales, width_m)
     fn, ft = (float(np.linalg.norm(last["force_normal"])), float(np.linalg.norm(last["force_tangential"])))
     wall = time.perf_counter() - t0
     return ContactGrip(force_N=scales.force_to_N(fn, width_m), tangential_N=scales.force_to_N(ft, width_m),

@@ -17,10 +17,9 @@ from ..errors import check_range
 from ..units import PAPER_SCALES, Scales
 from .contact import ContactSettings
 from .contact_solver3d import ContactFinger3D
-from .grip_contact import ContactGrip, _si_step
+from .grip_contact import ContactGrip, grip_from_programmed
 from .obstacles import Rectangle
 from .obstacles3d import Prism
-from .placement import place_at_gap
 from .params import Model
 from .program import Program, Segment, paper_program
 
@@ -78,20 +77,8 @@ def contact_grip3d(model: Model, obstacle, H_grip: float = 0.1, H_program: float
     prog = program or paper_program(H=H_program, steps=steps)
     res0 = c.run(prog)
     programmed = res0.final_state
-    if callable(obstacle) and not hasattr(obstacle, "gap"):
-        obstacle = obstacle(c, programmed.u)
-    if gap is not None:
-        check_range("gap", gap, -0.5, 1e4)
-        obstacle = place_at_gap(c, obstacle, programmed.u, gap, scales=scales)
-    c.set_obstacle(obstacle)
-    c.contact_log.clear()
-    segs = [Segment("grip", grip_steps, H=H_grip)]
-    if hold_steps:
-        segs.append(Segment("hold", hold_steps))
-    segs.extend(extra)
-    res = c.run(Program(tuple(segs), programmed.load), state=c.with_history(programmed))
-    hist = [_si_step(e, scales, width_m) for e in c.contact_log]
-    last = c.contact_log[-1]
+    obstacle, res, hist, last = grip_from_programmed(c, programmed, obstacle, gap, H_grip, grip_steps, hold_steps,
+                                                     extra, scales, width_m)
     fn, ft = float(np.linalg.norm(last["force_normal"])), float(np.linalg.norm(last["force_tangential"]))
     pz = last.get("patch_z")
     return ContactGrip3D(force_N=scales.force_to_N(fn, width_m), tangential_N=scales.force_to_N(ft, width_m),
