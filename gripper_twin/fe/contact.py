@@ -135,6 +135,20 @@ class ContactHistory:
                               c(self.g0), c(self.eps_scale))
 
 
+def contact_facets(mesh, length: float, faces=FACES) -> np.ndarray:
+    """The mesh facets of the contact ``faces`` (2-D or 3-D mesh in h): top y = 1, tip (end face) x = ``length``.
+    ParameterError (one line) when none is found."""
+    sel = []
+    if "top" in faces:
+        sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[1], 1.0)))
+    if "tip" in faces:
+        sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[0], length)))
+    facets = np.unique(np.concatenate(sel)) if sel else np.zeros(0, dtype=np.int64)
+    if facets.size == 0:
+        raise ParameterError(f"contact faces {tuple(faces)}: no mesh facets found")
+    return facets
+
+
 class ContactSurface:
     """The contact faces of a cantilever: shape values at the face quadrature points.
 
@@ -144,12 +158,7 @@ class ContactSurface:
 
     def __init__(self, mesh, order: int, length: float, faces=FACES, points: int = 5, cell_modulus=None):
         element = ElementTriP2() if order == 2 else ElementTriP1()
-        sel = []
-        if "top" in faces:
-            sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[1], 1.0)))
-        if "tip" in faces:
-            sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[0], length)))
-        facets = np.unique(np.concatenate(sel))
+        facets = contact_facets(mesh, length, faces)
         fb = FacetBasis(mesh, element, facets=facets, quadrature=lobatto_facet_rule(points))
         nb = len(fb.basis)
         self.N = np.ascontiguousarray(np.stack([np.asarray(fb.basis[a][0]) for a in range(nb)], axis=-1))  # (nf, nq, nb)

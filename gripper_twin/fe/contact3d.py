@@ -31,8 +31,7 @@ from __future__ import annotations
 import numpy as np
 from skfem import FacetBasis
 
-from ..errors import ParameterError
-from .contact import FACES, ContactHistory, ContactPoints, FaceContact, lobatto_facet_rule
+from .contact import FACES, ContactHistory, ContactPoints, FaceContact, contact_facets, lobatto_facet_rule
 
 
 def lobatto_face_rule(n: int):
@@ -52,14 +51,7 @@ class ContactSurface3D:
     def __init__(self, basis, length: float, faces=FACES, points: int = 5, cell_modulus=None, width_modelled=1.0,
                  mirrored: bool = False):
         mesh = basis.mesh
-        sel = []
-        if "top" in faces:
-            sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[1], 1.0)))
-        if "tip" in faces:
-            sel.append(mesh.facets_satisfying(lambda x: np.isclose(x[0], length)))
-        facets = np.unique(np.concatenate(sel))
-        if facets.size == 0:
-            raise ParameterError(f"contact faces {tuple(faces)}: no mesh facets found")
+        facets = contact_facets(mesh, length, faces)
         fb = FacetBasis(mesh, basis.elem, facets=facets, quadrature=lobatto_face_rule(points))
         nb = len(fb.basis)
         self.N = np.ascontiguousarray(np.stack([np.asarray(fb.basis[a][0]) for a in range(nb)], axis=-1))
