@@ -242,3 +242,11 @@ def test_an_unstable_straight_column_is_reported_by_both_linear_solves(linear, l
     assert [r.negative_pivots for r in res.history] == negative
     if linear == "krylov":
         assert f.uses_krylov()
+
+
+def test_profile_bench_refuses_an_unknown_linear_variant(capsys):
+    # a misspelt variant ("krylov-foo") was run as the plain lagged Krylov solve; now refused before any FE work
+    from gripper_twin.bench.fe3d_profile import main
+    with pytest.raises(SystemExit) as e:
+        main(["--linear", "direct,krylov-foo"])
+    assert e.value.code == 2 and "krylov-foo" in capsys.readouterr().err

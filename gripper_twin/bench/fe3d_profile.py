@@ -132,6 +132,10 @@ def main(argv=None):
     p.add_argument("--json")
     a = p.parse_args(argv)
     mesh = tuple(int(v) for v in a.mesh.split(","))
+    variants = ("direct", "krylov", "krylov-corot", "krylov-plain")
+    bad = [v for v in a.linear.split(",") if v not in variants]
+    if bad:
+        p.error(f"--linear {','.join(bad)}: allowed: {', '.join(variants)}")
     rows = []
     for lin in a.linear.split(","):
         corot = lin == "krylov-corot" or (lin == "krylov" and not a.no_corotate)
