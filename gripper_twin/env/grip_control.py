@@ -113,7 +113,7 @@ class GripController:
         self.u, self.slip = 0.0, 0.0
         self.u_contact, self.u_max, self.F_close, self.u_close = None, 1.0, 0.0, 0.0
         self.closing, self.s_peak = True, 0.0
-        self.duration, self.n_steps = sch.duration, max(1, int(round(sch.duration / self.dt)))
+        self.n_steps = max(1, int(round(sch.duration / self.dt)))
         self.height = sch.height
         self.sent = []                   # commands sent, per step
         self.delay, self.slew = None, None   # estimated action delay (steps), field slew limit (per step)
