@@ -70,7 +70,9 @@ def test_fe_reference_does_not_depend_on_the_load_steps(sur, fe):
     for n in (2, 4):
         fe.steps_per_field = n
         try:
-            forces.append([float(np.linalg.norm(r.force)) for r in fe.run(ob, Hs)])
+            rows = fe.run(ob, Hs)
+            assert all(r.force is not None for r in rows), [r.failure for r in rows]   # a state at every field
+            forces.append([float(np.linalg.norm(r.force)) for r in rows])
         finally:
             fe.steps_per_field = 2
     assert np.allclose(forces[0], forces[1], rtol=0.01), forces
