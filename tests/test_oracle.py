@@ -303,3 +303,13 @@ def test_a_closed_loop_witness_labels_feasible_when_the_open_loop_families_fail(
     oracle = OracleController(**weak)
     _, ok, *_ = run_episode(env, oracle, seed=0, options=opts)
     assert oracle.label.label == "feasible" and oracle.plan_key == ("witness", "shipped") and ok
+
+
+def test_paired_eval_refuses_bad_policies_and_seeds_in_one_line(tmp_path, capsys):
+    # combine needs the oracle's labels (a KeyError traceback before); a negative seed reached the env
+    from gripper_twin.env.paired_eval import main
+    for argv in (["--policies", "shipped,scripted"], ["--policies", "oracle,bogus"], ["--seed", "-1"]):
+        with pytest.raises(SystemExit) as e:
+            main(["--out", str(tmp_path), *argv])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert e.value.code == 2 and err[-1].startswith("python -m gripper_twin.env.paired_eval: error: --"), err

@@ -159,9 +159,15 @@ def main(argv=None) -> int:
     ap.add_argument("--relabel-reach", action="store_true",
                     help="apply the reach condition to oracle chunks written before it (their undecided episodes)")
     ap.add_argument("--from-seed", type=int, default=0, help="combine only the chunks from this seed on")
-    ap.add_argument("--policies", default=",".join(POLICIES), help="comma-separated (default: all four)")
+    ap.add_argument("--policies", default=",".join(POLICIES), help="comma-separated, oracle among them (default: all of them)")
     a = ap.parse_args(argv)
     pol = tuple(p.strip() for p in a.policies.split(","))
+    bad = [p for p in pol if p not in POLICIES]
+    if bad or "oracle" not in pol:
+        ap.error(f"--policies {a.policies!r}: allowed: a subset of {', '.join(POLICIES)} that includes oracle")
+    if a.seed < 0 or a.episodes < 1 or a.chunk < 1:
+        ap.error(f"--seed {a.seed}, --episodes {a.episodes}, --chunk {a.chunk}: allowed: seed >= 0, episodes and "
+                 "chunk >= 1")
     if a.relabel_reach:
         print(f"relabelled {relabel_reach(a.out, a.sim_to_real)} undecided episodes infeasible (out of reach)")
     if a.relabel_witness:
