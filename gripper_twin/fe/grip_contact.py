@@ -23,7 +23,7 @@ from ..units import PAPER_SCALES, Scales
 from .contact import ContactSettings
 from .contact_solver import ContactCantilever
 from .params import Model
-from .placement import place_at_gap  # noqa: F401  (shared with 3-D; re-exported)
+from .placement import place_at_gap  # (also re-exported: bench.contact imports it from here)
 from .program import Program, Segment, paper_program
 
 
