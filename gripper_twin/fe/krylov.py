@@ -96,8 +96,9 @@ class LaggedKrylovSolver:
     """CG preconditioned by the factorisation of an earlier tangent (module doc); the :mod:`.linsolve` interface.
 
     direct: the factorising solver (a :func:`.linsolve.make_solver` name, or such a solver); rtol: CG's
-    relative residual; max_iter: CG iterations before falling back to a direct solve; refresh_after: CG
-    iterations above which the next matrix is factorised; threads: MKL/BLAS threads of the factorisations and their solves (None: those in
+    relative residual; max_iter: CG iterations before falling back to a direct solve; refresh: when the next
+    matrix is factorised, "cost" (default: once the CG seconds since the last factorisation exceed its seconds)
+    or "iterations" (after a solve of more than ``refresh_after`` CG iterations; unused with "cost"); threads: MKL/BLAS threads of the factorisations and their solves (None: those in
     force). ``stats``: factorisations, CG solves, CG iterations, fallbacks, and seconds in factorising and in
     CG (``factor_s``, ``krylov_s``; a direct solve counts to ``krylov_s`` too)."""
 
