@@ -117,34 +117,41 @@ def test_cli_refuses_a_bad_field_on_a_3d_table_before_the_fe_work(capsys, monkey
     assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]
 
 
-def test_3d_refusal_fallback_rows_carry_no_nan_and_print(monkeypatch):
-    """FEContactReference3D.run when the FE raises past the 2-D run: the field that completed keeps its force,
-    the refused one gets force None and the refusal (not NaN: the CLI writes the rows as JSON), and the table
-    prints '—' for it."""
+def test_3d_refusal_rows_carry_no_nan_and_print(monkeypatch):
+    """FEContactReference3D.run when the FE refuses the second field: the first keeps its force (in-plane part),
+    the refused one gets force None and the refusal (no NaN: the CLI writes the rows as JSON) and sets
+    ``last_refusal``; the table prints '—' for it."""
     import json
+    from types import SimpleNamespace
 
     from gripper_twin.errors import ConvergenceError
+    from gripper_twin.fe.program import LoadState
     from gripper_twin.sim import contact_validation3d as cv3
-    from gripper_twin.sim.contact_validation import FEContactReference, format_rows
+    from gripper_twin.sim.contact_validation import format_rows
 
-    class _Finger:
-        contact_log = [{"stage": "field0", "step": 2, "profile": None, "active_points": 0,
-                        "force_normal": [0.1, 0.2, 0.0], "patch": None, "penetration": 1e-4}]
+    class _Finger:          # logs the first field's state, then refuses (as ContactFinger3D.run would)
+        contact_log = []
 
         def set_obstacle(self, ob):
             pass
 
-    def _refuse(self, obstacle, fields):
-        raise ConvergenceError("Newton failed in segment 'field1': the tip slid off")
+        def with_history(self, state):
+            return state
 
-    monkeypatch.setattr(FEContactReference, "run", _refuse)
+        def run(self, program, state=None):
+            self.contact_log.append({"stage": "field0", "step": 2, "H": program.segments[0].H, "profile": None,
+                                     "active_points": 0, "force_normal": [0.1, 0.2, 0.0], "patch": None,
+                                     "penetration": 1e-4})
+            raise ConvergenceError("Newton failed in segment 'field1': the tip slid off")
+
     monkeypatch.setattr(cv3, "Prism", lambda ob: ob)
     fe = object.__new__(cv3.FEContactReference3D)
     fe.finger, fe.c, fe.steps_per_field = _Finger(), None, 2
+    fe.programmed = SimpleNamespace(load=LoadState(H=0.0))
     rows = fe.run(object(), [0.05, 0.1])
     assert rows[0].force.tolist() == [0.1, 0.2] and rows[1].force is None and rows[1].failure
     assert fe.last_refusal.startswith("Newton failed")
-    json.dumps([r.penetration for r in rows], allow_nan=False)
+    json.dumps([[r.penetration, r.s_centroid] for r in rows], allow_nan=False)
     row = {"shape": "box", "size_mm": 5.0, "place": "tip", "H_kA_m": 90.0, "fe_N": None, "mujoco_N": 1.0,
            "error": None, "fe_s_mm": None, "mujoco_s_mm": None, "ds_mm": None, "direction_error_deg": None,
            "mujoco_gap0_mm": 0.0, "pass": False, "note": "FE refused"}

@@ -67,32 +67,13 @@ class FEContactReference3D(FEContactReference):
 
     def run(self, obstacle, fields):
         """The rows of :meth:`FEContactReference.run` for ``obstacle`` (a 2-D section) extruded across the width.
-        A field the FE run is refused at (ConvergenceError) and the later ones get rows with no force (None); the
-        refusal's message is kept in ``last_refusal`` (None when every field converged)."""
-        from ..errors import ConvergenceError
-        from .contact_validation import FEContactRow
-
+        A field the FE run is refused at (ConvergenceError, caught there) and the later ones get rows with no
+        force (None) and the refusal in ``failure``; it is kept in ``last_refusal`` (None when every field
+        converged)."""
         view, self.c = self.c, self.finger
         self.last_refusal = None
         try:
             rows = super().run(Prism(obstacle), fields)
-        except ConvergenceError as e:
-            self.last_refusal = str(e).splitlines()[0]
-            rows = []
-            for i, H in enumerate(float(h) for h in fields):
-                done = [x for x in self.finger.contact_log if x["stage"] == f"field{i}"]
-                complete = done and done[-1]["step"] == (i + 1) * self.steps_per_field
-                if not complete:
-                    rows.append(FEContactRow(H, None, None, None, 0.0, (), self.last_refusal))   # no NaN: JSON-safe
-                    continue
-                e_ = done[-1]
-                s_c = None
-                if e_["profile"] is not None and e_["active_points"]:
-                    s, p = e_["profile"]
-                    s_c = float((s * p).sum() / p.sum()) if p.sum() > 0 else None
-                rows.append(FEContactRow(H, np.asarray(e_["force_normal"], float).copy(), s_c, e_["patch"],
-                                         float(e_["penetration"])))
-            self.finger.set_obstacle(None)
         finally:
             self.c = view
         for r in rows:
