@@ -70,7 +70,9 @@ def test_fe_reference_does_not_depend_on_the_load_steps(sur, fe):
     for n in (2, 4):
         fe.steps_per_field = n
         try:
-            forces.append([float(np.linalg.norm(r.force)) for r in fe.run(ob, Hs)])
+            rows = fe.run(ob, Hs)
+            assert all(r.force is not None for r in rows), [r.failure for r in rows]   # a state at every field
+            forces.append([float(np.linalg.norm(r.force)) for r in rows])
         finally:
             fe.steps_per_field = 2
     assert np.allclose(forces[0], forces[1], rtol=0.01), forces
@@ -95,3 +97,62 @@ def test_cli_refuses_a_field_outside_the_surrogate_in_one_line(capsys):
     assert main(["sim", "validate-contact", "--sizes-mm", "10", "--fields-kA-m", "500"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]
+
+
+def test_cli_refuses_a_bad_field_on_a_3d_table_before_the_fe_work(capsys, monkeypatch):
+    """The range check comes before programming the 3-D FE finger (minutes): refused in one line, FE never built."""
+    import time
+
+    from gripper_twin.cli import main
+    from gripper_twin.sim import contact_validation3d
+
+    def _no_fe(*a, **k):
+        raise AssertionError("the 3-D FE finger was programmed before the field check")
+
+    monkeypatch.setattr(contact_validation3d, "FEContactReference3D", _no_fe)
+    t0 = time.perf_counter()
+    assert main(["sim", "validate-contact", "--dimension", "3", "--sizes-mm", "10", "--fields-kA-m", "90,500"]) == 2
+    assert time.perf_counter() - t0 < 10.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "500" in err[0] and "kA/m" in err[0]
+
+
+def test_3d_refusal_rows_carry_no_nan_and_print(monkeypatch):
+    """FEContactReference3D.run when the FE refuses the second field: the first keeps its force (in-plane part),
+    the refused one gets force None and the refusal (no NaN: the CLI writes the rows as JSON) and sets
+    ``last_refusal``; the table prints '—' for it."""
+    import json
+    from types import SimpleNamespace
+
+    from gripper_twin.errors import ConvergenceError
+    from gripper_twin.fe.program import LoadState
+    from gripper_twin.sim import contact_validation3d as cv3
+    from gripper_twin.sim.contact_validation import format_rows
+
+    class _Finger:          # logs the first field's state, then refuses (as ContactFinger3D.run would)
+        contact_log = []
+
+        def set_obstacle(self, ob):
+            pass
+
+        def with_history(self, state):
+            return state
+
+        def run(self, program, state=None):
+            self.contact_log.append({"stage": "field0", "step": 2, "H": program.segments[0].H, "profile": None,
+                                     "active_points": 0, "force_normal": [0.1, 0.2, 0.0], "patch": None,
+                                     "penetration": 1e-4})
+            raise ConvergenceError("Newton failed in segment 'field1': the tip slid off")
+
+    monkeypatch.setattr(cv3, "Prism", lambda ob: ob)
+    fe = object.__new__(cv3.FEContactReference3D)
+    fe.finger, fe.c, fe.steps_per_field = _Finger(), None, 2
+    fe.programmed = SimpleNamespace(load=LoadState(H=0.0))
+    rows = fe.run(object(), [0.05, 0.1])
+    assert rows[0].force.tolist() == [0.1, 0.2] and rows[1].force is None and rows[1].failure
+    assert fe.last_refusal.startswith("Newton failed")
+    json.dumps([[r.penetration, r.s_centroid] for r in rows], allow_nan=False)
+    row = {"shape": "box", "size_mm": 5.0, "place": "tip", "H_kA_m": 90.0, "fe_N": None, "mujoco_N": 1.0,
+           "error": None, "fe_s_mm": None, "mujoco_s_mm": None, "ds_mm": None, "direction_error_deg": None,
+           "mujoco_gap0_mm": 0.0, "pass": False, "note": "FE refused"}
+    assert "—" in format_rows([row]).splitlines()[1]
