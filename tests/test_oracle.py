@@ -218,6 +218,23 @@ def test_paired_eval_combines_only_chunks_every_policy_has(tmp_path):
     assert s["ratio_se"] == pytest.approx(1.0 / (math.sqrt(2) * 0.5))
 
 
+def test_paired_eval_table_without_feasible_episodes_has_nulls_not_nan(tmp_path):
+    """A chunk where the oracle solved nothing and no episode is feasible: the success over feasible episodes and
+    the ratio to the oracle are undefined, so they are JSON null (strict JSON, no NaN); the defined ones stay."""
+    import json
+
+    from gripper_twin.env.paired_eval import combine
+
+    for name, success, label in (("oracle", [False, False], ["undecided", "infeasible"]),
+                                 ("scripted", [True, False], [])):
+        (tmp_path / f"{name}_0.json").write_text(json.dumps({"seed": [0, 1], "success": success, "label": label}))
+    r = combine(tmp_path, policies=("oracle", "scripted"))
+    json.dumps(r, allow_nan=False)   # raises on NaN
+    s = r["scripted"]
+    assert s["success"] == 0.5 and s["success_feasible"] is None and s["se_feasible"] is None
+    assert s["ratio_to_oracle"] is None and s["ratio_se"] is None
+
+
 def test_relabel_witness_turns_undecided_episodes_a_controller_solved_into_feasible(tmp_path):
     """Constructed chunks: of two undecided seeds, the scripted controller solved one; that one becomes feasible
     with the oracle's success True (the oracle would execute that run), the other stays undecided; a second

@@ -122,7 +122,8 @@ def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
         return {"episodes": 0}
     lab = np.array(per["oracle"]["label"])
     feas = lab == "feasible"
-    se = lambda p, n: float(np.sqrt(p * (1 - p) / n)) if n else float("nan")  # noqa: E731
+    # a quantity without data (no feasible episode, an oracle without successes) is None (JSON null), not NaN
+    se = lambda p, n: float(np.sqrt(p * (1 - p) / n)) if n and p is not None else None  # noqa: E731
     N = lab.size
     res = {"episodes": N, "first_seed": starts[0], "labels": {}}
     for c in ("feasible", "infeasible", "undecided"):
@@ -132,12 +133,12 @@ def combine(out, policies=POLICIES, from_seed: int = 0) -> dict:
     for n in policies:
         assert per[n]["seed"] == per["oracle"]["seed"], "chunks of different seeds"
         a = np.array(per[n]["success"], bool)
-        p, pf = float(a.mean()), float(a[feas].mean()) if feas.any() else float("nan")
+        p, pf = float(a.mean()), float(a[feas].mean()) if feas.any() else None
         d = paired_difference(a, o)
         po = float(o.mean())
-        ratio = p / po if po > 0 else float("nan")
+        ratio = p / po if po > 0 else None
         # delta method, paired: R − R̂ ≈ mean(a_i − R̂ o_i) / p_o, so SE(R̂) = std(a_i − R̂ o_i) / (√N p_o)
-        ratio_se = float(np.std(a - ratio * o) / (np.sqrt(N) * po)) if po > 0 else float("nan")
+        ratio_se = float(np.std(a - ratio * o) / (np.sqrt(N) * po)) if po > 0 else None
         res[n] = {"success": p, "se": se(p, N), "success_feasible": pf, "se_feasible": se(pf, int(feas.sum())),
                   "ratio_to_oracle": ratio, "ratio_se": ratio_se,
                   "paired_minus_oracle": d.difference, "paired_se": d.standard_error}
