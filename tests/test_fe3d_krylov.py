@@ -250,3 +250,11 @@ def test_profile_bench_refuses_an_unknown_linear_variant(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--linear", "direct,krylov-foo"])
     assert e.value.code == 2 and "krylov-foo" in capsys.readouterr().err
+
+
+def test_lagged_krylov_refuses_an_unknown_refresh_rule():
+    from gripper_twin.errors import ParameterError
+    from gripper_twin.fe.krylov import LaggedKrylovSolver
+
+    with pytest.raises(ParameterError, match="refresh"):
+        LaggedKrylovSolver(refresh="sometimes")

@@ -309,3 +309,14 @@ def test_contact_runs_take_pardiso_by_default_and_agree_with_superlu():
         if ls == "auto":
             assert all(isinstance(s, PardisoSolver) for s in c._linsolvers.values()) and c._linsolvers
     assert forces["auto"] == pytest.approx(forces["superlu"], rel=1e-9)
+
+
+@pytest.mark.parametrize("bad", [None, 2.5, "5", True, -1, 11])
+def test_contact_jump_cuts_refuses_non_integers_in_one_line(bad):
+    """jump_cuts is a count of halvings in [0, 10]: None, a fraction, a string or a bool are refused with the
+    ParameterError naming it (a TypeError from int(None) before)."""
+    from gripper_twin.errors import ParameterError
+    from gripper_twin.fe.contact import ContactSettings
+
+    with pytest.raises(ParameterError, match="jump_cuts"):
+        ContactSettings(jump_cuts=bad)

@@ -103,7 +103,8 @@ class ContactSettings:
         check_range("friction coefficient mu", self.mu, 0.0, 100.0)
         check_range("max_uzawa", self.max_uzawa, 1, 1000)
         check_range("contact jump_s (h)", self.jump_s, 0.0, 1e6, lo_open=True)
-        if int(self.jump_cuts) != self.jump_cuts or not 0 <= self.jump_cuts <= 10:
+        if (isinstance(self.jump_cuts, bool) or not isinstance(self.jump_cuts, (int, np.integer))
+                or not 0 <= self.jump_cuts <= 10):
             raise ParameterError(f"contact jump_cuts = {self.jump_cuts!r}; allowed: an integer in [0, 10]")
         if int(self.points) != self.points or not 3 <= self.points <= MAX_POINTS:
             raise ParameterError(f"contact points per facet = {self.points!r}; allowed: an integer in [3, {MAX_POINTS}]")

@@ -42,6 +42,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import ParameterError
 from .linsolve import Inertia, LinearSolveError, make_solver, thread_limit
 
 
@@ -108,7 +109,7 @@ class LaggedKrylovSolver:
     def __init__(self, direct: str = "auto", rtol: float = 1e-8, eta_max: float = 1e-2, max_iter: int = 40,
                  refresh_after: int = 15, threads: int | None = None, refresh: str = "cost"):
         if refresh not in ("cost", "iterations"):
-            raise ValueError(f"refresh = {refresh!r}; allowed: 'cost', 'iterations'")
+            raise ParameterError(f"refresh = {refresh!r}; allowed: 'cost', 'iterations'")
         self._direct = make_solver(direct) if isinstance(direct, str) else direct
         self.rtol, self.eta_max, self.max_iter, self.refresh_after, self.threads = rtol, eta_max, max_iter, refresh_after, threads
         self.refresh = refresh
