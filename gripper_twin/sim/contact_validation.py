@@ -175,7 +175,7 @@ class FEContactReference:
         try:
             c.run(Program(segs, self.programmed.load), state=c.with_history(self.programmed))
         except ConvergenceError as e:   # e.g. the path ends at a limit point: the fields beyond it have no FE value
-            failure = str(e).split(":")[0]
+            failure = (str(e).splitlines() or ["refused"])[0]   # the whole one-line reason: where and why
         rows, jumps = [], []
         for i, H in enumerate(Hs):
             log = [x for x in c.contact_log if x["stage"] == f"field{i}"]
