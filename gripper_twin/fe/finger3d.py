@@ -218,9 +218,6 @@ class Finger3D(Cantilever):
             self._last_tangent = K
             if self.corotate and self.uses_krylov() and all(id(g) in self._mean_F for g in self.groups):
                 self._set_frame(scatter)
-        if self.g_mae_clamp is not None:   # the MAE's smallest stretch includes its clamp column
-            F = forms3d.group_kinematics3(self.g_mae_clamp, u).F
-            diag["min_stretch_mae"] = min(diag["min_stretch_mae"], float(principal_stretch_min3(F).min()))
         return r, K, diag
 
     def _set_frame(self, scatter):

@@ -511,8 +511,8 @@ class Cantilever:
             if dmin < diag["min_detF"]:
                 diag["min_detF"] = dmin
                 diag["where"] = tuple(float(v) for v in g.xq.reshape(-1, self.dim)[i])
-            if g is self.g_mae:
-                diag["min_stretch_mae"] = float(self.principal_stretch_min(k.F).min())
+            if g is not self.g_niti:   # every MAE group (3-D: also its fully integrated clamp column)
+                diag["min_stretch_mae"] = min(diag["min_stretch_mae"], float(self.principal_stretch_min(k.F).min()))
             if dmin <= 0.0:
                 return None, None, diag
             (re, re_abs), ke = self.element_terms(g, k, law, magnet, want_tangent=scatter is not None,
