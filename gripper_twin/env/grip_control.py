@@ -38,16 +38,15 @@ Its constants were chosen by hand on training seeds (< 10⁶), nominal and with 
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ParameterError, check_range
+from ..io import atomic_write_text
+from .baselines import OBS_BASE, OBS_FIELD, OBS_LIMIT, OBS_OBJECT_VZ, OBS_OBJECT_Z, OBS_TIME
 
-OBS_NORMAL = slice(4, 6)
-OBS_OBJECT_Z, OBS_OBJECT_VZ, OBS_FIELD, OBS_BASE, OBS_TIME, OBS_LIMIT = 8, 11, 12, 13, 14, 15
 _MAX_DELAY = 10      # steps: a longer action delay is taken as 10 in the release timing
 
 
@@ -188,9 +187,8 @@ def save_grip_controller(path, params: GripParams, meta=None) -> Path:
     """Write the constants (and provenance ``meta``) as JSON, atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"kind": "grip_controller", "params": asdict(params), "meta": meta or {}}, indent=1))
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps({"kind": "grip_controller", "params": asdict(params), "meta": meta or {}},
+                                       indent=1))
     return path
 
 

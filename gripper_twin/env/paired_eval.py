@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_write_text
 from .compare import paired_difference
 
 POLICIES = ("oracle", "shipped", "trained", "scripted", "slip")
@@ -38,10 +38,9 @@ def run_chunks(out, episodes: int = 1000, chunk: int = 100, sim_to_real: bool = 
                 continue
             res = evaluate(load_policy(name), episodes=n, seed=s0, env_kwargs=kw,
                            label="planner" if name == "oracle" else "coulomb")
-            tmp = f.with_name(f.name + ".tmp")
             extra = {"reach_checked": True, "witness_checked": True} if name == "oracle" else {}
-            tmp.write_text(json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real, **extra}))
-            os.replace(tmp, f)
+            atomic_write_text(f, json.dumps({**res.per_episode(), "wall_s": res.wall_s, "sim_to_real": sim_to_real,
+                                             **extra}))
 
 
 def relabel_witness(out, witnesses=("shipped", "scripted")) -> int:
@@ -66,9 +65,7 @@ def relabel_witness(out, witnesses=("shipped", "scripted")) -> int:
                 d["label"][i], d["success"][i] = "feasible", True
                 n += 1
         d["witness_checked"] = True
-        tmp = f.with_name(f.name + ".tmp")
-        tmp.write_text(json.dumps(d))
-        os.replace(tmp, f)
+        atomic_write_text(f, json.dumps(d))
     return n
 
 
@@ -97,9 +94,7 @@ def relabel_reach(out, sim_to_real: bool = False) -> int:
                     d["label"][i] = "infeasible"
                     n += 1
         d["reach_checked"] = True
-        tmp = f.with_name(f.name + ".tmp")
-        tmp.write_text(json.dumps(d))
-        os.replace(tmp, f)
+        atomic_write_text(f, json.dumps(d))
     env.close()
     return n
 
