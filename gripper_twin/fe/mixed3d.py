@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assembly import ElementGroup
-from .forms3d import _dNt, _dNW_cols, _dNW_cols_abs, _rows   # the residual's shared element factors
+from .forms3d import _cached, _dNt, _dNW_cols, _dNW_cols_abs, _rows   # the shared element factors and cache
 from .kinematics import SYM6, green_lagrange3
 
 #: pressure spaces per element: discontinuous linear or constant
@@ -70,18 +70,11 @@ def pressure_shape(X: np.ndarray, space: str, simplex: bool = False) -> np.ndarr
     return np.hstack([one, lin])
 
 
-def _cached(g: ElementGroup, name: str, make):
-    key = "mixed3d:" + name
-    if key not in g._cache:
-        g._cache[key] = make()
-    return g._cache[key]
-
-
 def _dN_cols(g):
     def make():
         ne, nq, nb, d = g.dN.shape
         return np.ascontiguousarray(g.dN.transpose(0, 1, 3, 2).reshape(ne, nq * d, nb))
-    return _cached(g, "dN_cols", make)
+    return _cached(g, "mixed_dN_cols", make)
 
 
 def _scalar_block(g, A):
@@ -214,18 +207,26 @@ class MixedNeoHooke3(MixedLaw):
         # a v_ak v_bi: the blocks (i, k) of Mb exchanged
         ke = np.ascontiguousarray(Mb.reshape(ne, 3, nb, 3, nb).transpose(0, 3, 2, 1, 4)).reshape(ne, m, m)
         ke5 = ke.reshape(ne, 3, nb, 3, nb)
-        Kd = G * _cached(g, "laplace", lambda: _scalar_block(g, W[..., None, None] * np.eye(3)))   # Σ W ∇N_a·∇N_b
+        Kd = G * _cached(g, "mixed_laplace", lambda: _scalar_block(g, W[..., None, None] * np.eye(3)))   # Σ W ∇N_a·∇N_b
         for i in range(3):
             ke5[:, i, :, i, :] += Kd
         return (re, re_abs), self._condense(g, ke, v, F, Finv, p_hat)   # ∂ ln J/∂u_ai = v_ai
 
 
+#: _gradient_dots is kept per group only up to this size (bytes); larger groups recompute it per assembly
+GRADIENT_DOTS_CACHE_BYTES = 64 * 2**20
+
+
 def _gradient_dots(g):
-    """(ne, nq, nb·nb): ∇N_a·∇N_b at each point (reference configuration)."""
+    """(ne, nq, nb·nb): ∇N_a·∇N_b at each point (reference configuration); cached up to
+    :data:`GRADIENT_DOTS_CACHE_BYTES`."""
     def make():
         ne, nq, nb, _ = g.dN.shape
         return np.matmul(g.dN, _dNt(g)).reshape(ne, nq, nb * nb)
-    return _cached(g, "gradient_dots", make)
+    ne, nq, nb, _ = g.dN.shape
+    if 8 * ne * nq * nb * nb > GRADIENT_DOTS_CACHE_BYTES:
+        return make()
+    return _cached(g, "mixed_gradient_dots", make)
 
 
 @dataclass
